@@ -1,0 +1,68 @@
+"""modbot-gym: the modular robots of a controller-comparison study as Gymnasium environments.
+
+``import modbot_gym`` registers ``ModBot-<Name>-v0`` for the 20 robots of the suite
+(:data:`SUITE`) and ``ModBot-v0``, which takes any body: ``gym.make("ModBot-v0",
+body="C[F:H0-B0,Bk:H0-B0]")``. Every one truncates at 150 control steps (30 s at 5 Hz).
+"""
+
+from __future__ import annotations
+
+import os
+
+# mujoco picks its OpenGL back end when it is first imported: without a display, EGL
+# renders headless. An explicit MUJOCO_GL (egl, osmesa, glfw) always wins.
+if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
+    os.environ["MUJOCO_GL"] = "egl"
+
+from gymnasium.envs.registration import register, registry
+
+import zoo
+from modbot_gym.body import Body, BodySpecError, Module, brick, core, hinge
+from modbot_gym.env import ModBotEnv
+from modbot_gym.model import PHYSICS_PRESETS, Physics, build_model, build_spec
+
+__all__ = [
+    "PHYSICS_PRESETS",
+    "SUITE",
+    "Body",
+    "BodySpecError",
+    "ModBotEnv",
+    "Module",
+    "Physics",
+    "brick",
+    "build_model",
+    "build_spec",
+    "core",
+    "env_id",
+    "hinge",
+]
+__version__ = "0.1.0"
+
+#: Episode length of every registered environment: 30 s at 5 Hz.
+MAX_EPISODE_STEPS = 150
+#: The bodies of the paper's suite: name -> one-line spec.
+SUITE_SPECS: dict[str, str] = zoo.load_suite()
+#: The names of the 20 robots of the paper's suite, in alphabetical order.
+SUITE: tuple[str, ...] = tuple(SUITE_SPECS)
+
+
+def env_id(name: str) -> str:
+    """The Gymnasium id of a suite robot: ``env_id("gecko") == "ModBot-Gecko-v0"``."""
+    return f"ModBot-{name.capitalize()}-v0"
+
+
+def _register_all() -> None:
+    entry = "modbot_gym.env:ModBotEnv"
+    if "ModBot-v0" not in registry:
+        register(id="ModBot-v0", entry_point=entry, max_episode_steps=MAX_EPISODE_STEPS)
+    for name, spec in SUITE_SPECS.items():
+        if env_id(name) not in registry:
+            register(
+                id=env_id(name),
+                entry_point=entry,
+                max_episode_steps=MAX_EPISODE_STEPS,
+                kwargs={"body": spec},
+            )
+
+
+_register_all()

@@ -41,11 +41,11 @@ from typing import Any, Literal
 import numpy as np
 
 __all__ = [
+    "FACES",
+    "ROTATIONS",
     "Body",
     "BodySpecError",
-    "FACES",
     "Module",
-    "ROTATIONS",
     "brick",
     "core",
     "hinge",
@@ -110,7 +110,9 @@ class Module:
         # Validation that needs the position in a tree is done by Body; here only the
         # local facts, so that a Module is always well formed.
         if self.kind not in FACES:
-            raise BodySpecError(f"unknown module kind {self.kind!r} (expected core, brick or hinge)")
+            raise BodySpecError(
+                f"unknown module kind {self.kind!r} (expected core, brick or hinge)"
+            )
         bad_type = isinstance(self.rotation, bool) or not isinstance(self.rotation, int)
         if bad_type or self.rotation not in ROTATIONS or (self.kind == "core" and self.rotation):
             allowed = "0" if self.kind == "core" else "0, 90, -90, 180"
@@ -430,6 +432,11 @@ def _module_from_dict(data: Any, path: Path) -> Module:
     children = data.get("children", {})
     if not isinstance(children, dict):
         raise BodySpecError("'children' must be a dict of face to module", path=where)
+    for face in children:
+        if face not in FACES[kind]:
+            raise BodySpecError(
+                f"a {kind} has no face {face!r} (it has {', '.join(FACES[kind])})", path=where
+            )
     try:
         return Module(
             kind,

@@ -1,0 +1,262 @@
+"""The Gymnasium environment of one modular robot walking on a flat floor."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+from gymnasium import spaces
+
+from modbot_gym.body import Body
+from modbot_gym.model import Physics, build_model, diverged, resolve_physics
+
+__all__ = ["UNSTABLE_WARNINGS", "ModBotEnv"]
+
+#: MuJoCo warnings that mean the simulation blew up.
+UNSTABLE_WARNINGS = (
+    mujoco.mjtWarning.mjWARN_BADQACC,
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+)
+
+
+class ModBotEnv(gym.Env):
+    r"""A modular robot of the paper's test suite learning to walk.
+
+    The robot is built from a body tree (:mod:`modbot_gym.body`) as a MuJoCo model
+    (:mod:`modbot_gym.model`). Its N hinges are position servos; the task is to get the
+    core as far from its start point as possible in 30 s.
+
+    ## Action space
+
+    ``Box(-1, 1, (N,), float32)``: one target angle per hinge, rad, held for one
+    control period (0.2 s at the default 5 Hz). Values outside [-1, 1] are clipped.
+    Hinge ``i`` is ``body.hinges[i]``: depth-first from the core, faces in the order
+    F, R, Bk, L (core) and F, R, L (brick).
+
+    ## Observation space
+
+    ``Box(-high, high, (3N + 4,), float64)`` with ``high`` = pi for angles, 1 for the
+    quaternion:
+
+    ===============  ==========================================================  =====
+    index            observation                                                 unit
+    ===============  ==========================================================  =====
+    0 .. N-1         hinge angles now                                            rad
+    N .. 2N-1        hinge angles one control step ago (zeros before the start)  rad
+    2N .. 3N-1       hinge angles two control steps ago (zeros before the start) rad
+    3N .. 3N+3       core orientation quaternion (w, x, y, z)
+    ===============  ==========================================================  =====
+
+    No velocities, no normalisation (the paper's setting).
+
+    ## Rewards
+
+    ``reward = d_t - d_{t-1}``, the increase of the core's xy distance from its start
+    point over the control step, m. The return of an episode is therefore its final xy
+    displacement, and ``info["speed_cm_s"]`` at the end is the paper's fitness.
+
+    ## Starting state
+
+    At the origin, identity orientation, every hinge at 0, the lowest point of the body
+    on the floor, at rest. With ``reset_noise_scale > 0`` the hinge angles start
+    uniformly within +-``reset_noise_scale`` rad (seeded by ``reset(seed=...)``).
+
+    ## Episode end
+
+    ``gym.make`` truncates at ``max_episode_steps`` = 150 control steps (30 s at 5 Hz).
+    The episode terminates only if the simulation diverges (NaN or Inf, or a MuJoCo
+    instability warning): then ``terminated=True``, ``info["diverged"] = True``, the
+    observation and positions are the last finite ones, and the reward is ``-d_{t-1}``,
+    so that the return of a diverged episode (and its ``distance_from_origin`` and
+    ``speed_cm_s``) is 0: an evaluation that blew up never ranks above one that stood
+    still. No NaN ever reaches the caller.
+
+    ## Arguments
+
+    ======================  ==========  ===========================================
+    argument                default     meaning
+    ======================  ==========  ===========================================
+    ``body``                (required)  a :class:`~modbot_gym.body.Body` or its one-line spec
+    ``physics``             ``"paper"`` a preset of :data:`~modbot_gym.model.PHYSICS_PRESETS`
+    ``timestep``            preset      MuJoCo time step, s
+    ``integrator``          preset      ``"rk4"``, ``"euler"``, ``"implicit"``, ``"implicitfast"``
+    ``control_frequency``   5.0         control steps per simulated second, Hz
+    ``kp``                  5.0         servo position gain, N·m/rad
+    ``kv``                  0.05        servo velocity gain, N·m·s/rad
+    ``damping``             0.05        hinge damping, N·m·s/rad
+    ``armature``            0.0         hinge armature, kg·m²
+    ``torque_limit``        None        servo torque limit, N·m (real servo: 0.948)
+    ``self_collision``      True        whether robot parts collide with each other
+    ``reset_noise_scale``   0.0         uniform noise on the start hinge angles, rad
+    ``render_mode``         None        ``"rgb_array"`` (headless) or ``"human"``
+    ``width``, ``height``   640, 480    size of rendered frames, px
+    ======================  ==========  ===========================================
+
+    ## Info
+
+    ``x_position``, ``y_position`` (core, m), ``x_velocity``, ``y_velocity`` (over the
+    last control step, m/s), ``distance_from_origin`` (xy distance from the start
+    point, m), ``speed_cm_s`` (100 · distance / elapsed simulated s), ``diverged``.
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 5}
+
+    def __init__(
+        self,
+        body: Body | str,
+        *,
+        physics: str | Physics = "paper",
+        timestep: float | None = None,
+        integrator: str | None = None,
+        control_frequency: float = 5.0,
+        kp: float = 5.0,
+        kv: float = 0.05,
+        damping: float = 0.05,
+        armature: float = 0.0,
+        torque_limit: float | None = None,
+        self_collision: bool = True,
+        reset_noise_scale: float = 0.0,
+        render_mode: str | None = None,
+        width: int = 640,
+        height: int = 480,
+    ):
+        self.body = body if isinstance(body, Body) else Body.parse(body)
+        self.physics = resolve_physics(physics, timestep=timestep, integrator=integrator)
+        if not control_frequency > 0:
+            raise ValueError(f"control_frequency must be > 0 Hz, got {control_frequency!r}")
+        period = 1.0 / control_frequency
+        frame_skip = round(period / self.physics.timestep)
+        if frame_skip < 1 or abs(frame_skip * self.physics.timestep - period) > 1e-9:
+            raise ValueError(
+                f"the control period {period} s is not a whole number of time steps of "
+                f"{self.physics.timestep} s"
+            )
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}"
+            )
+        self.frame_skip = frame_skip
+        self.control_period = period
+        self.reset_noise_scale = reset_noise_scale
+        self.render_mode = render_mode
+        self.width, self.height = width, height
+
+        self.model = build_model(
+            self.body,
+            physics=self.physics,
+            kp=kp,
+            kv=kv,
+            damping=damping,
+            armature=armature,
+            torque_limit=torque_limit,
+            self_collision=self_collision,
+        )
+        self.data = mujoco.MjData(self.model)
+        n = self.body.num_hinges
+        self.num_hinges = n
+        joint_ids = [self.model.joint(f"hinge{i}").id for i in range(n)]
+        self._hinge_qpos = self.model.jnt_qposadr[joint_ids]
+        self.metadata = {**self.metadata, "render_fps": control_frequency}
+
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(n,), dtype=np.float32)
+        # Hinge angles stay within their +-60 degree range (soft limits: bounded by pi
+        # here), and a unit quaternion within [-1, 1].
+        high = np.concatenate([np.full(3 * n, np.pi), np.ones(4)])
+        self.observation_space = spaces.Box(-high, high, dtype=np.float64)
+
+        self._history = np.zeros((3, n))
+        self._start_xy = np.zeros(2)
+        self._xy = np.zeros(2)
+        self._distance = 0.0
+        self._obs = np.zeros(3 * n + 4)
+        self._renderer: mujoco.Renderer | None = None
+        self._viewer = None
+
+    # ----------------------------------------------------------------- gym API
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        mujoco.mj_resetData(self.model, self.data)
+        if self.reset_noise_scale > 0:
+            noise = self.np_random.uniform(
+                -self.reset_noise_scale, self.reset_noise_scale, self.num_hinges
+            )
+            self.data.qpos[self._hinge_qpos] += noise
+        mujoco.mj_forward(self.model, self.data)
+        self._start_xy = self.data.qpos[:2].copy()
+        self._xy = self._start_xy.copy()
+        self._distance = 0.0
+        self._history[:] = 0.0
+        self._history[0] = self.data.qpos[self._hinge_qpos]
+        self._obs = self._observation()
+        if self.render_mode == "human":
+            self.render()
+        return self._obs.copy(), self._info(np.zeros(2), diverged=False)
+
+    def step(self, action):
+        action = np.asarray(action, dtype=np.float64).reshape(self.num_hinges)
+        self.data.ctrl[:] = np.clip(np.nan_to_num(action, nan=0.0), -1.0, 1.0)
+        before = [self.data.warning[w].number for w in UNSTABLE_WARNINGS]
+        xy_before = self._xy.copy()
+        mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
+        warned = any(self.data.warning[w].number > b for w, b in zip(UNSTABLE_WARNINGS, before))
+        if warned or diverged(self.data.qpos, self.data.qvel):
+            # The score of a diverged episode is 0: this reward cancels what came before.
+            reward = -self._distance
+            self._distance = 0.0
+            return self._obs.copy(), reward, True, False, self._info(np.zeros(2), diverged=True)
+
+        self._history = np.roll(self._history, 1, axis=0)
+        self._history[0] = self.data.qpos[self._hinge_qpos]
+        self._xy = self.data.qpos[:2].copy()
+        distance = float(np.linalg.norm(self._xy - self._start_xy))
+        reward = distance - self._distance
+        self._distance = distance
+        self._obs = self._observation()
+        velocity = (self._xy - xy_before) / self.control_period
+        if self.render_mode == "human":
+            self.render()
+        return self._obs.copy(), reward, False, False, self._info(velocity, diverged=False)
+
+    def _observation(self) -> np.ndarray:
+        return np.concatenate([self._history.ravel(), self.data.qpos[3:7]])
+
+    def _info(self, velocity: np.ndarray, *, diverged: bool) -> dict[str, Any]:
+        elapsed = self.data.time
+        return {
+            "x_position": float(self._xy[0]),
+            "y_position": float(self._xy[1]),
+            "x_velocity": float(velocity[0]),
+            "y_velocity": float(velocity[1]),
+            "distance_from_origin": self._distance,
+            "speed_cm_s": 100.0 * self._distance / elapsed if elapsed > 0 else 0.0,
+            "diverged": diverged,
+        }
+
+    # --------------------------------------------------------------- rendering
+    def render(self):
+        if self.render_mode == "rgb_array":
+            if self._renderer is None:
+                self._renderer = mujoco.Renderer(self.model, self.height, self.width)
+            self._renderer.update_scene(self.data, camera="track")
+            return self._renderer.render()
+        if self.render_mode == "human":
+            if self._viewer is None:
+                from mujoco import viewer  # needs a display; imported only when asked
+
+                self._viewer = viewer.launch_passive(self.model, self.data)
+                self._viewer.cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+                self._viewer.cam.trackbodyid = self.model.body("core").id
+                self._viewer.cam.distance = 1.2
+            self._viewer.sync()
+        return None
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None

@@ -1,0 +1,379 @@
+"""MuJoCo models of body trees, built in code with :class:`mujoco.MjSpec`.
+
+The numbers are the v1 modules of ``modules.md`` (lengths in m, masses in kg, angles in
+rad). Each rigid part of the robot is one MuJoCo body: the core with everything fixed
+to it (bricks, the frames of the hinges that hang on it), and one body per hinge
+holding its two servo boxes and whatever is fixed beyond it. MuJoCo body ``hinge{i}``,
+joint ``hinge{i}`` and actuator ``hinge{i}`` belong to ``body.hinges[i]``.
+
+Two artefacts of the paper's runs are deliberately *not* copied (the README says how
+they differ): its loader recomputed the core's mass at 1000 kg/m^3 (0.478 kg instead of
+0.250, a brick fixed to the core 0.2385 instead of 0.030), and its runners put a spring
+of stiffness 1 on every joint (the free joint included) and, in the CPG runs, a damping
+of 1 on every joint. Here every geom carries its nominal mass, no joint has a spring,
+and the hinges have the damping of the ANN and PPO runs, 0.05.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from modbot_gym.body import FACE_YAW, Body, Module
+
+__all__ = [
+    "PHYSICS_PRESETS",
+    "Physics",
+    "build_model",
+    "build_spec",
+    "diverged",
+    "resolve_physics",
+    "start_height",
+]
+
+# ---------------------------------------------------------------- module geometry (m, kg)
+CORE_SIZE = (0.089, 0.089, 0.0603)
+CORE_MASS = 0.250
+CORE_FACE_OFFSET = 0.0445
+BRICK_SIZE = (0.06288625, 0.06288625, 0.0603)
+BRICK_MASS = 0.030
+BRICK_OFFSET = 0.0314431  # centre from the face it hangs on, and from centre to its faces
+HINGE_FRAME = ((0.018, 0.053, 0.0165891), 0.011, 0.009)  # size, mass, centre along x
+HINGE_SERVO1 = ((0.0583, 0.0512, 0.020), 0.058, 0.052525)
+HINGE_SERVO2 = ((0.002, 0.053, 0.053), 0.020, 0.082675)
+HINGE_AXIS = 0.034525
+HINGE_SLOT = 0.083675
+#: Joint range of every hinge, rad (60 degrees).
+JOINT_RANGE = 1.047197551
+#: MuJoCo's bound on any state value (mjMAXVAL).
+MAX_VALUE = 1e10
+
+_INTEGRATORS = {
+    "euler": mujoco.mjtIntegrator.mjINT_EULER,
+    "rk4": mujoco.mjtIntegrator.mjINT_RK4,
+    "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+}
+
+
+@dataclass(frozen=True)
+class Physics:
+    """Integrator and time step of a simulation.
+
+    Attributes:
+        integrator: one of ``"euler"``, ``"rk4"``, ``"implicit"``, ``"implicitfast"``.
+        timestep: the MuJoCo time step, s.
+    """
+
+    integrator: str
+    timestep: float
+
+    def __post_init__(self) -> None:
+        if self.integrator.lower() not in _INTEGRATORS:
+            raise ValueError(
+                f"unknown integrator {self.integrator!r}; choose one of {', '.join(_INTEGRATORS)}"
+            )
+        object.__setattr__(self, "integrator", self.integrator.lower())
+        if not (isinstance(self.timestep, int | float) and 0 < self.timestep <= 0.2):
+            raise ValueError(f"timestep must be in (0, 0.2] s, got {self.timestep!r}")
+
+
+#: Named physics presets: ``"paper"`` is what the paper's runs used, ``"revolve2"`` the
+#: standard of the framework it ran in.
+PHYSICS_PRESETS: dict[str, Physics] = {
+    "paper": Physics("rk4", 0.0005),
+    "revolve2": Physics("rk4", 0.001),
+}
+
+
+def resolve_physics(
+    physics: str | Physics = "paper",
+    *,
+    timestep: float | None = None,
+    integrator: str | None = None,
+) -> Physics:
+    """A preset by name (or a :class:`Physics`), with explicit overrides applied."""
+    if isinstance(physics, str):
+        if physics not in PHYSICS_PRESETS:
+            raise ValueError(
+                f"unknown physics preset {physics!r}; choose one of {', '.join(PHYSICS_PRESETS)}"
+            )
+        physics = PHYSICS_PRESETS[physics]
+    elif not isinstance(physics, Physics):
+        raise TypeError(f"physics must be a preset name or a Physics, not {type(physics).__name__}")
+    return Physics(
+        integrator if integrator is not None else physics.integrator,
+        timestep if timestep is not None else physics.timestep,
+    )
+
+
+# ------------------------------------------------------------------ rigid transforms
+def _yaw(deg: float) -> np.ndarray:
+    a = np.deg2rad(deg)
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _roll(deg: float) -> np.ndarray:
+    a = np.deg2rad(deg)
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def _quat(rot: np.ndarray) -> np.ndarray:
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, np.ascontiguousarray(rot).ravel())
+    return quat
+
+
+@dataclass
+class _Frame:
+    """A frame relative to the MuJoCo body it lies in, and relative to the world at q = 0."""
+
+    body: mujoco.MjsBody
+    pos: np.ndarray
+    rot: np.ndarray
+    world_pos: np.ndarray
+    world_rot: np.ndarray
+
+    def moved(self, offset: np.ndarray, turn: np.ndarray | None = None) -> _Frame:
+        turn = np.eye(3) if turn is None else turn
+        return _Frame(
+            self.body,
+            self.pos + self.rot @ offset,
+            self.rot @ turn,
+            self.world_pos + self.world_rot @ offset,
+            self.world_rot @ turn,
+        )
+
+
+class _Builder:
+    def __init__(self, spec: mujoco.MjSpec, *, self_collision: bool):
+        self.spec = spec
+        self.self_collision = self_collision
+        self.lowest = np.inf  # lowest point of any geom at q = 0, with the core at z = 0
+        self.num_hinges = 0
+        self.hinge_args: dict = {}
+
+    def box(self, frame: _Frame, size, mass: float, centre: float, name: str, rgba) -> None:
+        half = np.asarray(size, dtype=float) / 2
+        at = frame.moved(np.array([centre, 0.0, 0.0]))
+        geom = frame.body.add_geom()
+        geom.name = name
+        geom.type = mujoco.mjtGeom.mjGEOM_BOX
+        geom.size = half
+        geom.pos = at.pos
+        geom.quat = _quat(at.rot)
+        geom.mass = mass
+        geom.rgba = rgba
+        if not self.self_collision:
+            # Robot geoms then touch only the floor: (contype & floor's conaffinity).
+            geom.contype, geom.conaffinity = 1, 0
+        extent = at.world_pos[2] - np.abs(at.world_rot[2]) @ half
+        self.lowest = min(self.lowest, float(extent))
+
+    def module(self, module: Module, frame: _Frame, path: str) -> None:
+        if module.kind == "core":
+            self.box(frame, CORE_SIZE, CORE_MASS, 0.0, path, (0.95, 0.75, 0.1, 1))
+            for face, child in module.children:
+                slot = _yaw(FACE_YAW[face]) @ np.array([CORE_FACE_OFFSET, 0.0, 0.0])
+                self.child(child, frame, face, slot, path)
+        elif module.kind == "brick":
+            self.box(frame, BRICK_SIZE, BRICK_MASS, BRICK_OFFSET, path, (0.2, 0.45, 0.85, 1))
+            centre = frame.moved(np.array([BRICK_OFFSET, 0.0, 0.0]))
+            for face, child in module.children:
+                slot = _yaw(FACE_YAW[face]) @ np.array([BRICK_OFFSET, 0.0, 0.0])
+                self.child(child, centre, face, slot, path)
+        else:
+            self.hinge(module, frame, path)
+
+    def child(self, child: Module, frame: _Frame, face: str, slot: np.ndarray, path: str):
+        turn = _yaw(FACE_YAW[face]) @ _roll(child.rotation)
+        self.module(child, frame.moved(slot, turn), f"{path}.{face}")
+
+    def hinge(self, module: Module, frame: _Frame, path: str) -> None:
+        size, mass, centre = HINGE_FRAME
+        self.box(frame, size, mass, centre, f"{path}/frame", (0.3, 0.3, 0.3, 1))
+        index = self.num_hinges
+        self.num_hinges += 1
+        name = f"hinge{index}"
+        body = frame.body.add_body()
+        body.name = name
+        body.pos = frame.pos
+        body.quat = _quat(frame.rot)
+        joint = body.add_joint()
+        joint.name = name
+        joint.type = mujoco.mjtJoint.mjJNT_HINGE
+        joint.pos = [HINGE_AXIS, 0.0, 0.0]
+        joint.axis = [0.0, 1.0, 0.0]
+        joint.range = [-JOINT_RANGE, JOINT_RANGE]
+        joint.limited = mujoco.mjtLimited.mjLIMITED_TRUE
+        joint.damping = [self.hinge_args["damping"], 0.0, 0.0]  # linear term only
+        joint.armature = self.hinge_args["armature"]
+        local = _Frame(body, np.zeros(3), np.eye(3), frame.world_pos, frame.world_rot)
+        for part, label in ((HINGE_SERVO1, "servo1"), (HINGE_SERVO2, "servo2")):
+            psize, pmass, pcentre = part
+            self.box(local, psize, pmass, pcentre, f"{path}/{label}", (0.85, 0.3, 0.25, 1))
+        actuator = self.spec.add_actuator()
+        actuator.name = name
+        actuator.target = name
+        actuator.trntype = mujoco.mjtTrn.mjTRN_JOINT
+        actuator.set_to_position(kp=self.hinge_args["kp"], kv=self.hinge_args["kv"])
+        actuator.ctrlrange = [-JOINT_RANGE, JOINT_RANGE]
+        actuator.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+        if self.hinge_args["torque_limit"] is not None:
+            limit = self.hinge_args["torque_limit"]
+            actuator.forcerange = [-limit, limit]
+            actuator.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
+        child = module.child("F")
+        if child is not None:
+            slot = local.moved(np.array([HINGE_SLOT, 0.0, 0.0]), _roll(child.rotation))
+            self.module(child, slot, f"{path}.F")
+
+
+def _add_robot(
+    spec: mujoco.MjSpec,
+    body: Body,
+    *,
+    kp: float,
+    kv: float,
+    damping: float,
+    armature: float,
+    torque_limit: float | None,
+    self_collision: bool,
+) -> float:
+    core = spec.worldbody.add_body()
+    core.name = "core"
+    core.add_freejoint().name = "root"
+    builder = _Builder(spec, self_collision=self_collision)
+    builder.hinge_args = {
+        "kp": kp,
+        "kv": kv,
+        "damping": damping,
+        "armature": armature,
+        "torque_limit": torque_limit,
+    }
+    root = _Frame(core, np.zeros(3), np.eye(3), np.zeros(3), np.eye(3))
+    builder.module(body.root, root, "C")
+    height = -builder.lowest
+    core.pos = [0.0, 0.0, height]
+    camera = core.add_camera()
+    camera.name = "track"
+    camera.mode = mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM
+    eye = np.array([0.55, -0.75, 0.55])
+    z = eye / np.linalg.norm(eye)
+    x = np.cross([0.0, 0.0, 1.0], z)
+    x /= np.linalg.norm(x)
+    camera.pos = eye
+    camera.quat = _quat(np.column_stack([x, np.cross(z, x), z]))
+    return height
+
+
+def start_height(body: Body) -> float:
+    """Height of the core's centre, m, that puts the body's lowest point on the floor."""
+    spec = mujoco.MjSpec()
+    spec.compiler.degree = False
+    return _add_robot(
+        spec,
+        body,
+        kp=5.0,
+        kv=0.05,
+        damping=0.05,
+        armature=0.0,
+        torque_limit=None,
+        self_collision=True,
+    )
+
+
+def build_spec(
+    body: Body | str,
+    *,
+    physics: str | Physics = "paper",
+    timestep: float | None = None,
+    integrator: str | None = None,
+    kp: float = 5.0,
+    kv: float = 0.05,
+    damping: float = 0.05,
+    armature: float = 0.0,
+    torque_limit: float | None = None,
+    self_collision: bool = True,
+) -> mujoco.MjSpec:
+    """The MjSpec of a body on a flat floor.
+
+    Args:
+        body: a :class:`~modbot_gym.body.Body` or its one-line spec.
+        physics: a preset name of :data:`PHYSICS_PRESETS`, or a :class:`Physics`.
+        timestep: overrides the preset's time step, s.
+        integrator: overrides the preset's integrator.
+        kp: position gain of each hinge servo, N·m/rad.
+        kv: velocity gain of each servo, N·m·s/rad (its target velocity is always 0).
+        damping: passive damping of each hinge, N·m·s/rad.
+        armature: rotor inertia added to each hinge, kg·m^2.
+        torque_limit: servo torque limit, N·m; None (the paper's runs) for none. The
+            real servo is rated 0.948013269 N·m.
+        self_collision: whether parts of the robot collide with each other (MuJoCo
+            never collides a body with its parent); if False, only with the floor.
+    """
+    if isinstance(body, str):
+        body = Body.parse(body)
+    setting = resolve_physics(physics, timestep=timestep, integrator=integrator)
+    spec = mujoco.MjSpec()
+    spec.modelname = "modbot"
+    spec.compiler.degree = False  # every angle here is in rad
+    spec.option.timestep = setting.timestep
+    spec.option.integrator = _INTEGRATORS[setting.integrator]
+    spec.option.gravity = [0.0, 0.0, -9.81]
+    # A blown-up simulation must stay visible (see diverged), not restart silently.
+    spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_AUTORESET
+
+    texture = spec.add_texture()
+    texture.name = "grid"
+    texture.type = mujoco.mjtTexture.mjTEXTURE_2D
+    texture.builtin = mujoco.mjtBuiltin.mjBUILTIN_CHECKER
+    texture.rgb1 = [0.82, 0.84, 0.86]
+    texture.rgb2 = [0.7, 0.72, 0.75]
+    texture.width = texture.height = 256
+    material = spec.add_material()
+    material.name = "grid"
+    material.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "grid"
+    material.texrepeat = [20, 20]
+    floor = spec.worldbody.add_geom()
+    floor.name = "floor"
+    floor.type = mujoco.mjtGeom.mjGEOM_PLANE
+    floor.size = [10.0, 10.0, 0.05]
+    floor.material = "grid"
+    light = spec.worldbody.add_light()
+    light.pos = [0.0, 0.0, 3.0]
+    light.dir = [0.0, 0.0, -1.0]
+    light.type = mujoco.mjtLightType.mjLIGHT_DIRECTIONAL
+
+    _add_robot(
+        spec,
+        body,
+        kp=kp,
+        kv=kv,
+        damping=damping,
+        armature=armature,
+        torque_limit=torque_limit,
+        self_collision=self_collision,
+    )
+    return spec
+
+
+def diverged(qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray | bool:
+    """Whether a state (or each row of a batch of states) has blown up.
+
+    A state has diverged when any value is NaN, Inf or beyond MuJoCo's own bound
+    ``mjMAXVAL`` (1e10). The models disable MuJoCo's automatic reset on instability, so
+    a simulation that blew up stays blown up and every later check sees it too.
+    """
+    qpos, qvel = np.asarray(qpos), np.asarray(qvel)
+    bad = (~(np.abs(qpos) <= MAX_VALUE)).any(axis=-1) | (~(np.abs(qvel) <= MAX_VALUE)).any(axis=-1)
+    return bad if bad.ndim else bool(bad)
+
+
+def build_model(body: Body | str, **kwargs) -> mujoco.MjModel:
+    """Compile :func:`build_spec`; the keyword arguments are the same."""
+    return build_spec(body, **kwargs).compile()

@@ -1,0 +1,128 @@
+import json
+import re
+
+import pytest
+
+from modbot_gym.body import Body, BodySpecError, brick, core, hinge
+from zoo import load_suite
+
+SUITE = load_suite()
+# Hinge counts of the table in zoo.md.
+HINGES = {
+    "babya": 8, "babyb": 10, "blokky": 5, "garrix": 10, "gecko": 6, "insect": 9,
+    "linkin": 12, "longleg": 12, "penguin": 12, "pentapod": 10, "queen": 9,
+    "salamander": 14, "squarish": 6, "snake": 8, "spider": 8, "stingray": 9,
+    "tinlicker": 8, "turtle": 13, "ww": 10, "zappa": 11,
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("name", sorted(SUITE))
+def test_printing_a_parsed_suite_spec_gives_back_the_same_string(name):
+    assert str(Body.parse(SUITE[name])) == SUITE[name]
+
+
+@pytest.mark.parametrize("name", sorted(SUITE))
+def test_dict_form_round_trips_through_json(name):
+    body = Body.parse(SUITE[name])
+    assert Body.from_dict(json.loads(json.dumps(body.to_dict()))) == body
+
+
+def test_suite_has_the_twenty_robots_with_190_hinges():
+    counts = {name: Body.parse(spec).num_hinges for name, spec in SUITE.items()}
+    assert counts == HINGES
+    assert sum(counts.values()) == 190
+
+
+def test_spider_has_ten_neighbour_pairs_as_the_paper_says():
+    spider = Body.parse(SUITE["spider"])
+    pairs = spider.neighbour_pairs()
+    assert len(pairs) == 10
+    # Every pair of the four hip hinges meets through the core (distance 2) ...
+    hips = [i for i, path in enumerate(spider.hinges) if len(path) == 1]
+    assert all((a, b) in pairs for a in hips for b in hips if a < b)
+    # ... and a hip and its knee meet through the brick between them.
+    assert spider.tree_distance(("F",), ("F", "F", "F")) == 2
+
+
+def test_tree_distance_counts_every_module_on_the_path():
+    body = Body.parse("C[F:H0-B0[F:H0-H90]]")
+    assert body.tree_distance((), ("F",)) == 1
+    assert body.tree_distance(("F",), ("F", "F", "F", "F")) == 3
+    assert body.tree_distance(("F", "F", "F"), ("F", "F", "F")) == 0
+
+
+def test_hinge_order_does_not_depend_on_how_the_faces_were_written():
+    a = Body.parse("C[L:H0,F:H90-B0[R:H0,F:H0]]")
+    b = Body.parse("C[F:H90-B0[F:H0,R:H0],L:H0]")
+    assert a == b
+    assert a.hinges == (("F",), ("F", "F", "F"), ("F", "F", "R"), ("L",))
+
+
+def test_grid_cells_follow_faces_and_rotations():
+    body = Body.parse("C[F:B0,R:B0,Bk:B0,L:B90[L:B0]]")
+    cells = body.grid_cells()
+    assert cells[()] == (0, 0, 0)
+    assert cells[("F",)] == (1, 0, 0)
+    assert cells[("R",)] == (0, -1, 0)
+    assert cells[("Bk",)] == (-1, 0, 0)
+    assert cells[("L",)] == (0, 1, 0)
+    # A brick rolled by 90 degrees about its outward axis (+y here) has its left face up.
+    assert cells[("L", "L")] == (0, 1, 1)
+
+
+def test_python_constructors_build_the_same_body_as_the_notation():
+    built = Body(core(F=hinge(90, brick(-90, F=hinge(0, brick(0))))))
+    assert built == Body.parse("C[F:H90-B-90[F:H0-B0]]")
+    assert str(built) == "C[F:H90-B-90[F:H0-B0]]"
+
+
+@pytest.mark.parametrize(
+    ("spec", "message", "position"),
+    [
+        ("", "empty body spec", 0),
+        ("C[F:H0-", "expected a module letter", 7),
+        ("C[F:B0[", "expected a face", 7),
+        ("C[F:B0", "expected ']'", 6),
+        ("C[F:X0]", "expected a module letter (C, B or H), found 'X'", 4),
+        ("B0", "must start with the core", 0),
+        ("C[F:B0[Bk:H0]]", "a brick has no face 'Bk'", 7),
+        ("C[Q:H0]", "expected a face (F, R, Bk or L), found 'Q'", 2),
+        ("C[F:H0,L:B0,F:H90]", "face 'F' of this core is used twice", 12),
+        ("C[F:H45]", "rotation must be 0, 90, -90 or 180 degrees, found '45'", 5),
+        ("C[F:B-180]", "found '-180'", 5),
+        ("C[F:H0-C]", "a core can only be the root", 7),
+        ("C[F:H0[F:B0]]", "a hinge carries one module", 6),
+        ("C[F:B0[L:B0[L:B0[L:B0]]]]", "two modules in grid cell (0, 0, 0)", 19),
+        ("C[F:B0]]", "unexpected ']' after the end of the body", 7),
+    ],
+)
+def test_invalid_specs_raise_one_error_type_naming_the_position(spec, message, position):
+    with pytest.raises(BodySpecError, match=re.escape(message)) as caught:
+        Body.parse(spec)
+    assert caught.value.position == position
+    assert f"at position {position}" in str(caught.value)
+    assert isinstance(caught.value, ValueError)
+
+
+@pytest.mark.parametrize(
+    ("data", "message", "path"),
+    [
+        ({"module": "core", "children": {"F": {"module": "wheel"}}}, "unknown module", "C.F"),
+        (
+            {"module": "core", "children": {"F": {"module": "brick", "children": {"Bk": {}}}}},
+            "a brick has no face 'Bk'",
+            "C.F",
+        ),
+        (
+            {"module": "core", "children": {"L": {"module": "hinge", "rotation": 45}}},
+            "rotation 45",
+            "C.L",
+        ),
+        ({"module": "brick"}, "root of a body must be a core", "C"),
+        ({"module": "core", "colour": "red"}, "unknown keys", "C"),
+    ],
+)
+def test_invalid_dicts_raise_naming_the_path_in_the_tree(data, message, path):
+    with pytest.raises(BodySpecError, match=re.escape(message)) as caught:
+        Body.from_dict(data)
+    assert caught.value.path == path

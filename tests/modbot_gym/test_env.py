@@ -1,0 +1,172 @@
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import modbot_gym
+from modbot_gym import SUITE, ModBotEnv, env_id
+
+INFO_KEYS = {
+    "x_position",
+    "y_position",
+    "x_velocity",
+    "y_velocity",
+    "distance_from_origin",
+    "speed_cm_s",
+    "diverged",
+}
+
+
+def sine_actions(num_hinges: int, steps: int) -> np.ndarray:
+    t = np.arange(steps)[:, None] * 0.2
+    return np.sin(2 * np.pi * 0.8 * t + np.arange(num_hinges)[None, :])
+
+
+def test_every_suite_robot_is_registered_and_capitalised():
+    assert len(SUITE) == 20
+    ids = {env_id(name) for name in SUITE}
+    assert {"ModBot-Gecko-v0", "ModBot-Babya-v0", "ModBot-Ww-v0"} <= ids
+    assert ids <= set(gym.registry)
+    assert gym.spec("ModBot-Gecko-v0").max_episode_steps == 150
+
+
+@pytest.mark.parametrize("name", SUITE)
+def test_check_env_passes_for_every_robot(name):
+    env = gym.make(env_id(name))
+    assert env.action_space.shape == (env.unwrapped.num_hinges,)
+    assert env.observation_space.shape == (3 * env.unwrapped.num_hinges + 4,)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the checker warns about what it finds wrong
+        check_env(env.unwrapped, skip_render_check=True)
+
+
+def test_make_with_module_prefix_and_generic_env_with_a_body():
+    env = gym.make("modbot_gym:ModBot-Spider-v0")
+    assert env.action_space.shape == (8,)
+    generic = gym.make("ModBot-v0", body="C[F:H0-B0,Bk:H90]")
+    assert generic.action_space.shape == (2,)
+    assert generic.spec.max_episode_steps == 150
+    tree = gym.make("ModBot-v0", body=modbot_gym.Body.parse("C[L:H0]"))
+    assert tree.action_space.shape == (1,)
+
+
+def test_unwrapped_exposes_mujoco_model_and_data():
+    import mujoco
+
+    env = gym.make("ModBot-Gecko-v0")
+    assert isinstance(env.unwrapped.model, mujoco.MjModel)
+    assert isinstance(env.unwrapped.data, mujoco.MjData)
+    assert env.unwrapped.frame_skip == 400  # 0.2 s of 0.0005 s steps
+
+
+def test_observation_layout_at_reset_and_after_steps():
+    env = ModBotEnv(modbot_gym.SUITE_SPECS["gecko"], physics="revolve2")
+    obs, info = env.reset(seed=0)
+    n = env.num_hinges
+    assert set(info) >= INFO_KEYS
+    np.testing.assert_allclose(obs[: 3 * n], 0.0)
+    np.testing.assert_allclose(obs[3 * n :], [1, 0, 0, 0])
+    actions = sine_actions(n, 3)
+    seen = []
+    for a in actions:
+        obs, *_ = env.step(a)
+        seen.append(obs[:n].copy())
+    # newest first: now, one and two control steps ago
+    np.testing.assert_allclose(obs[n : 2 * n], seen[1])
+    np.testing.assert_allclose(obs[2 * n : 3 * n], seen[0])
+    np.testing.assert_allclose(np.linalg.norm(obs[3 * n :]), 1.0)
+    hinges = env.data.qpos[env._hinge_qpos]
+    np.testing.assert_allclose(obs[:n], hinges)
+
+
+def test_return_equals_final_displacement_over_a_paper_episode():
+    env = gym.make("ModBot-Gecko-v0")  # paper physics: RK4, 0.0005 s
+    env.reset(seed=0)
+    actions = sine_actions(env.unwrapped.num_hinges, 150)
+    total, steps = 0.0, 0
+    for a in actions:
+        _, reward, terminated, truncated, info = env.step(a)
+        total += reward
+        steps += 1
+        if terminated or truncated:
+            break
+    assert steps == 150 and truncated and not terminated
+    xy = np.array([info["x_position"], info["y_position"]])
+    assert total == pytest.approx(np.linalg.norm(xy), abs=1e-12)
+    assert info["distance_from_origin"] == pytest.approx(total, abs=1e-12)
+    assert info["speed_cm_s"] == pytest.approx(100 * total / 30.0)
+    assert env.unwrapped.data.time == pytest.approx(30.0)
+    assert total > 0.05  # the gait moves the robot (m)
+
+
+def test_same_seed_and_actions_give_the_same_observations():
+    def rollout():
+        env = gym.make("ModBot-Spider-v0", physics="revolve2", reset_noise_scale=0.1)
+        obs, _ = env.reset(seed=123)
+        out = [obs]
+        for a in sine_actions(8, 20):
+            out.append(env.step(a)[0])
+        return np.array(out)
+
+    first, second = rollout(), rollout()
+    np.testing.assert_array_equal(first, second)
+    env = gym.make("ModBot-Spider-v0", physics="revolve2", reset_noise_scale=0.1)
+    other, _ = env.reset(seed=124)
+    assert not np.array_equal(other, first[0])
+
+
+def test_divergence_terminates_without_nan():
+    # A stiff servo at a coarse explicit time step blows up at once.
+    env = gym.make("ModBot-Gecko-v0", kp=1e6, timestep=0.01, integrator="euler")
+    env.reset(seed=0)
+    obs, reward, terminated, truncated, info = env.step(np.ones(6, dtype=np.float32))
+    assert terminated and not truncated
+    assert info["diverged"] is True
+    assert np.isfinite(obs).all() and np.isfinite(reward)
+    assert all(np.isfinite(v) for v in info.values() if isinstance(v, float))
+    assert info["distance_from_origin"] == 0.0 and info["speed_cm_s"] == 0.0
+
+
+def test_a_diverged_episode_scores_zero():
+    env = ModBotEnv("C[F:H0-B0,Bk:H0-B0]", physics="revolve2")
+    env.reset(seed=0)
+    total = 0.0
+    for a in sine_actions(2, 10):
+        total += env.step(a)[1]
+    assert total > 0
+    env.model.actuator_gainprm[:, 0] = 1e9  # make the next step blow up
+    env.model.actuator_biasprm[:, 1] = -1e9
+    env.model.opt.integrator = 0  # Euler
+    _, reward, terminated, _, info = env.step(np.ones(2))
+    assert terminated and info["diverged"]
+    assert total + reward == pytest.approx(0.0)
+
+
+def test_actions_outside_the_box_are_clipped():
+    env = ModBotEnv(modbot_gym.SUITE_SPECS["spider"], physics="revolve2")
+    env.reset(seed=0)
+    env.step(np.full(8, 5.0))
+    np.testing.assert_allclose(env.data.ctrl, 1.0)
+
+
+def test_bad_arguments_name_the_problem():
+    with pytest.raises(ValueError, match="whole number of time steps"):
+        ModBotEnv("C[F:H0]", timestep=0.003)
+    with pytest.raises(ValueError, match="render_mode"):
+        ModBotEnv("C[F:H0]", render_mode="ascii")
+    with pytest.raises(modbot_gym.BodySpecError, match="position 4"):
+        gym.make("ModBot-v0", body="C[F:Z0]")
+
+
+def test_headless_rgb_render_is_not_blank():
+    env = gym.make("ModBot-Spider-v0", render_mode="rgb_array", width=160, height=120)
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape == (120, 160, 3) and frame.dtype == np.uint8
+    assert frame.std() > 10  # robot, floor and sky, not one flat colour
+    # the tracking camera keeps the robot (its orange core) in view
+    orange = (frame[..., 0] > 180) & (frame[..., 1] > 120) & (frame[..., 2] < 80)
+    assert orange.sum() > 20
+    env.close()

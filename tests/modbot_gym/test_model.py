@@ -1,0 +1,104 @@
+import mujoco
+import numpy as np
+import pytest
+
+from modbot_gym.body import Body
+from modbot_gym.model import (
+    BRICK_MASS,
+    CORE_MASS,
+    PHYSICS_PRESETS,
+    Physics,
+    build_model,
+    resolve_physics,
+)
+from zoo import load_suite
+
+SUITE = load_suite()
+HINGE_MASS = 0.011 + 0.058 + 0.020
+
+
+@pytest.mark.parametrize("name", sorted(SUITE))
+def test_total_mass_is_the_sum_of_nominal_module_masses(name):
+    body = Body.parse(SUITE[name])
+    kinds = [m.kind for m in body.modules.values()]
+    nominal = CORE_MASS + BRICK_MASS * kinds.count("brick") + HINGE_MASS * kinds.count("hinge")
+    model = build_model(body)
+    assert model.body_mass.sum() == pytest.approx(nominal, abs=1e-9)
+    # The core's own mass is its nominal 0.25 kg plus what is fixed to it, not the
+    # density-1000 value (0.478 kg) of the paper's loader.
+    assert model.body("core").mass[0] < 0.478
+
+
+@pytest.mark.parametrize("name", ["gecko", "babyb", "snake"])
+def test_start_pose_puts_the_lowest_point_on_the_floor(name):
+    model = build_model(SUITE[name])
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    lowest = np.inf
+    for g in range(model.ngeom):
+        if model.geom_bodyid[g] == 0:
+            continue
+        rot = data.geom_xmat[g].reshape(3, 3)
+        lowest = min(lowest, data.geom_xpos[g][2] - np.abs(rot[2]) @ model.geom_size[g])
+    assert lowest == pytest.approx(0.0, abs=1e-9)
+    np.testing.assert_allclose(data.qpos[3:7], [1, 0, 0, 0])
+
+
+def test_gecko_core_starts_at_the_documented_height():
+    model = build_model(SUITE["gecko"])
+    assert model.qpos0[2] == pytest.approx(0.03015)
+
+
+def test_joints_and_actuators_follow_the_body_hinge_order():
+    body = Body.parse(SUITE["spider"])
+    model = build_model(body)
+    assert model.nu == body.num_hinges == 8
+    names = [model.joint(j).name for j in range(1, model.njnt)]
+    assert names == [f"hinge{i}" for i in range(8)]
+    # hinge i hangs where body.hinges[i] says: the first hinge is on the core's front.
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    assert data.xanchor[model.joint("hinge0").id][0] > 0.04  # +x: the front face
+    assert data.xanchor[model.joint("hinge2").id][1] < -0.04  # -y: the right face
+
+
+def test_servo_and_hinge_constants():
+    model = build_model(SUITE["gecko"], kp=5.0, kv=0.05, damping=0.05)
+    np.testing.assert_allclose(model.actuator_gainprm[:, 0], 5.0)
+    np.testing.assert_allclose(model.actuator_biasprm[:, 1:3], [[-5.0, -0.05]] * 6)
+    np.testing.assert_allclose(model.dof_damping[6:], 0.05)
+    np.testing.assert_allclose(model.dof_damping[:6], 0.0)  # no damping on the free joint
+    np.testing.assert_allclose(model.jnt_range[1:], [[-1.047197551, 1.047197551]] * 6)
+    # the paper's runners put a spring on every joint; this model has none
+    assert not model.jnt_stiffness.any()
+
+
+def test_physics_presets_and_overrides():
+    assert PHYSICS_PRESETS["paper"] == Physics("rk4", 0.0005)
+    assert PHYSICS_PRESETS["revolve2"] == Physics("rk4", 0.001)
+    model = build_model(SUITE["gecko"], physics="revolve2")
+    assert model.opt.timestep == 0.001
+    assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
+    model = build_model(SUITE["gecko"], physics="paper", timestep=0.002, integrator="euler")
+    assert model.opt.timestep == 0.002
+    assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_EULER
+    assert resolve_physics("paper", integrator="implicitfast") == Physics("implicitfast", 0.0005)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"physics": "ludicrous"}, "unknown physics preset 'ludicrous'"),
+        ({"integrator": "verlet"}, "unknown integrator 'verlet'"),
+        ({"timestep": -0.001}, "timestep must be in"),
+    ],
+)
+def test_bad_physics_names_the_setting(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        build_model(SUITE["gecko"], **kwargs)
+
+
+def test_torque_limit_is_optional():
+    assert not build_model(SUITE["gecko"]).actuator_forcelimited.any()
+    limited = build_model(SUITE["gecko"], torque_limit=0.948013269)
+    np.testing.assert_allclose(limited.actuator_forcerange[:, 1], 0.948013269)
