@@ -1,0 +1,1 @@
+"""The paper's baselines: controllers, optimisers and the algorithms that join them."""

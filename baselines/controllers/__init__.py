@@ -1,0 +1,14 @@
+"""Controllers: flat parameter vectors -> target angles, in plain numpy and torch.
+
+They know nothing of MuJoCo or of optimisers: an optimiser proposes vectors of
+``num_params`` values, a controller turns each into one target angle per hinge (rad).
+
+- :class:`CpgController`: coupled oscillators, open loop (:mod:`.cpg`).
+- :class:`AnnController` and its torch twin :class:`AnnNetwork`: a feed-forward net
+  from hinge angles and the core's orientation (:mod:`.ann`).
+"""
+
+from baselines.controllers.ann import AnnController, AnnNetwork, AnnWeights
+from baselines.controllers.cpg import CpgController
+
+__all__ = ["AnnController", "AnnNetwork", "AnnWeights", "CpgController"]
