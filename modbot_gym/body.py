@@ -272,10 +272,16 @@ class Body:
             out[path] = (tuple(int(c) for c in cell), orient)
             for face, child in module.children:
                 facing = orient @ _rot_z(FACE_YAW[face])
-                child_cell = cell + facing[:, 0]
+                child_cell = cell + facing[:, 0]  # one step out of the face
                 child_orient = facing @ _rot_x(child.rotation)
                 queue.append(((*path, face), child, child_cell, child_orient))
         return out
+
+    def cell_beyond(self, path: Path, face: str) -> tuple[int, int, int]:
+        """The grid cell a module on ``face`` of the module at ``path`` occupies."""
+        cell, orient = self._cells_and_orientations[tuple(path)]
+        step = (orient @ _rot_z(FACE_YAW[face]))[:, 0]
+        return tuple(int(c) for c in np.add(cell, step))
 
     def grid_cells(self) -> dict[Path, tuple[int, int, int]]:
         """The integer grid cell of every module; the core is ``(0, 0, 0)``.

@@ -48,16 +48,6 @@ Path = tuple[str, ...]
 #: The mutation operators, in the order they are drawn from.
 MUTATIONS: tuple[str, ...] = ("add", "remove", "rotate")
 
-# One grid step out of each face, in the frame of the module that has the face (its
-# x axis outward, z up): the directions of ``modbot_gym.body.FACE_YAW``.
-_FACE_STEP = {
-    "F": np.array([1, 0, 0]),
-    "L": np.array([0, 1, 0]),
-    "Bk": np.array([-1, 0, 0]),
-    "R": np.array([0, -1, 0]),
-}
-
-
 def replace_subtree(root: Module, path: Path, new: Module | None) -> Module:
     """``root`` with the module at ``path`` (and all it carries) replaced by ``new``.
 
@@ -100,15 +90,13 @@ def free_faces(body: Body, planar: bool = True) -> list[tuple[Path, str]]:
     below the core's layer are left out. Pre-order of the modules, faces in
     :data:`modbot_gym.body.FACES` order.
     """
-    cells = body.grid_cells()
-    occupied = set(cells.values())
+    occupied = set(body.grid_cells().values())
     out = []
     for path, module in body.modules.items():
-        orient = body.orientation(path)
         for face in FACES[module.kind]:
             if module.child(face) is not None:
                 continue
-            cell = tuple(int(c) for c in np.add(cells[path], orient @ _FACE_STEP[face]))
+            cell = body.cell_beyond(path, face)
             if cell not in occupied and not (planar and cell[2] != 0):
                 out.append((path, face))
     return out

@@ -1,0 +1,66 @@
+"""Wall time of one 30 s evaluation for every robot and physics preset.
+
+    python -m benchmarks.cost_table                      # all 20 robots, every preset
+    python -m benchmarks.cost_table --robots gecko spider --repeats 5
+
+One evaluation is one 150-step episode of the Gymnasium environment, driven by a fixed
+sine gait (the cost of stepping hardly depends on the controller), on one core. Prints
+min / median / max over the repeats, in seconds, and the MuJoCo steps per second.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from modbot_gym import PHYSICS_PRESETS, SUITE, SUITE_SPECS, ModBotEnv
+
+EPISODE_STEPS = 150
+
+
+def sine_gait(num_hinges: int, steps: int = EPISODE_STEPS) -> np.ndarray:
+    """Targets (steps, num_hinges), rad: a 0.8 Hz sine with a phase shift per hinge."""
+    t = np.arange(steps)[:, None] * 0.2
+    return np.sin(2 * np.pi * 0.8 * t + np.arange(num_hinges)[None, :])
+
+
+def time_episode(env: ModBotEnv, actions: np.ndarray) -> float:
+    env.reset(seed=0)
+    start = time.perf_counter()
+    for action in actions:
+        env.step(action)
+    return time.perf_counter() - start
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--robots", nargs="+", default=list(SUITE), choices=SUITE)
+    parser.add_argument("--physics", nargs="+", default=list(PHYSICS_PRESETS))
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args(argv)
+
+    header = f"{'robot':<11}{'physics':<10}{'min s':>8}{'median s':>10}{'max s':>8}{'steps/s':>10}"
+    print(header)
+    print("-" * len(header))
+    medians: dict[str, list[float]] = {p: [] for p in args.physics}
+    for name in args.robots:
+        for preset in args.physics:
+            env = ModBotEnv(SUITE_SPECS[name], physics=preset)
+            actions = sine_gait(env.num_hinges)
+            times = np.array([time_episode(env, actions) for _ in range(args.repeats)])
+            steps = EPISODE_STEPS * env.frame_skip
+            med = float(np.median(times))
+            medians[preset].append(med)
+            print(
+                f"{name:<11}{preset:<10}{times.min():8.3f}{med:10.3f}{times.max():8.3f}"
+                f"{steps / med:10.0f}"
+            )
+    print()
+    for preset, values in medians.items():
+        print(f"mean over robots, {preset}: {np.mean(values):.3f} s per 30 s evaluation")
+
+
+if __name__ == "__main__":
+    main()
