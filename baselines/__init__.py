@@ -1,1 +1,10 @@
-"""The paper's baselines: controllers, optimisers and the algorithms that join them."""
+"""The paper's baselines: controllers, optimisers and the SB3 algorithms that join them.
+
+from baselines import RevDE, CMAES
+model = RevDE("CpgPolicy", gym.make("ModBot-Spider-v0")).learn(150_000)
+"""
+
+from baselines.cmaes import CMAES
+from baselines.revde import RevDE
+
+__all__ = ["CMAES", "RevDE"]

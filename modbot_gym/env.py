@@ -196,7 +196,9 @@ class ModBotEnv(gym.Env):
         return self._obs.copy(), self._info(np.zeros(2), diverged=False)
 
     def step(self, action):
-        action = np.asarray(action, dtype=np.float64).reshape(self.num_hinges)
+        # Actions are float32, the action space's dtype, whatever the caller passes: a
+        # batched evaluator rounds the same way and drives the very same targets.
+        action = np.asarray(action, dtype=np.float32).reshape(self.num_hinges)
         self.data.ctrl[:] = np.clip(np.nan_to_num(action, nan=0.0), -1.0, 1.0)
         before = [self.data.warning[w].number for w in UNSTABLE_WARNINGS]
         xy_before = self._xy.copy()

@@ -113,6 +113,8 @@ class AnnController:
             :class:`AnnNetwork` (paper: 32 each).
     """
 
+    open_loop = False
+
     def __init__(
         self,
         num_hinges: int,

@@ -65,6 +65,9 @@ Output = Literal["tanh", "clip"]
 class CpgController:
     """Coupled linear oscillators whose ``x`` neurons give the hinges' target angles.
 
+    Open loop (``open_loop = True``): the targets depend on time only, never on what
+    the robot senses, so a whole episode's targets can be computed up front.
+
     Every method takes one parameter vector ``(P,)`` or a population ``(B, P)``; the
     outputs then have no batch axis or a leading ``B`` axis.
 
@@ -81,6 +84,8 @@ class CpgController:
         output: ``"tanh"`` (target = tanh(x), the paper's text) or ``"clip"``
             (target = clip(x, -1, 1), the published code). Targets are in rad.
     """
+
+    open_loop = True
 
     def __init__(
         self,

@@ -1,0 +1,298 @@
+"""Black-box learning inside Stable-Baselines3: an optimiser, a controller, an evaluator.
+
+:class:`BlackBoxAlgorithm` is an SB3 :class:`~stable_baselines3.common.base_class.BaseAlgorithm`
+(``learn``, ``predict``, ``save``/``load``, callbacks, the SB3 logger) that joins
+
+- a black-box policy (:mod:`baselines.policies.blackbox`): the flat parameter vector,
+- an ask/tell optimiser (:mod:`baselines.optimisers`): which vectors to try next,
+- an evaluator: every candidate of a generation in one call of
+  :class:`~baselines.evaluation.BatchEvaluator` (MuJoCo's thread pool) for ModBot
+  environments and the CPG or ANN policy, or else one episode after another on the
+  VecEnv (any Gymnasium environment with a Box action space).
+
+One generation is one ``ask``, the evaluation of every candidate, one ``tell``. The
+budget ``total_timesteps`` counts environment steps, 150 per 30 s ModBot evaluation, so
+RevDE's 1000 evaluations (10 + 33 generations of 30) are exactly 150 000 steps. After
+each generation the policy holds the best parameters found so far, and so ``predict``
+uses them after learning.
+
+Logged each generation (SB3 logger: stdout, CSV, TensorBoard alike):
+
+=========================  ===========================================================
+key                        value
+=========================  ===========================================================
+``fitness/best``           best fitness of the generation (episode return; m for ModBot)
+``fitness/mean``           mean fitness of the generation
+``fitness/best_so_far``    best fitness of the whole run
+``fitness/*_cm_s``         the same three as speed, cm/s (ModBot environments only)
+``rollout/ep_rew_mean``    mean episode return of the generation (= ``fitness/mean``)
+``rollout/ep_len_mean``    mean episode length of the generation, steps
+``time/evaluations``       evaluations so far (one evaluation = one candidate's episodes)
+``time/generation``        generations so far
+``time/fps``               environment steps per wall-clock second of this ``learn``
+=========================  ===========================================================
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any, ClassVar, TypeVar
+
+import numpy as np
+from gymnasium import spaces
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.vec_env import DummyVecEnv
+from tqdm.auto import tqdm
+
+from baselines.evaluation import BatchEvaluator, Evaluation
+from baselines.optimisers import Optimiser
+from baselines.policies.blackbox import AnnPolicy, BlackBoxPolicy, CpgPolicy, MlpPolicy
+from modbot_gym.env import ModBotEnv
+
+__all__ = ["BlackBoxAlgorithm"]
+
+SelfBlackBox = TypeVar("SelfBlackBox", bound="BlackBoxAlgorithm")
+
+#: Episode length of a ModBot environment without a time limit wrapper (30 s at 5 Hz).
+DEFAULT_EPISODE_STEPS = 150
+
+
+class BlackBoxAlgorithm(BaseAlgorithm):
+    """Base of :class:`~baselines.RevDE` and :class:`~baselines.CMAES`.
+
+    Args:
+        policy: ``"CpgPolicy"``, ``"AnnPolicy"``, ``"MlpPolicy"`` or a
+            :class:`~baselines.policies.blackbox.BlackBoxPolicy` subclass.
+        env: a Gymnasium environment (or its id) with a Box action space, or a VecEnv.
+        n_eval_episodes: episodes per evaluation; the fitness is their mean return. A
+            ModBot environment is deterministic, so 1.
+        batched: evaluate whole generations in MuJoCo's thread pool where possible
+            (a ModBot environment with the CPG or ANN policy); False forces the
+            episode-by-episode path, which gives the same fitness.
+        nthread: MuJoCo threads for batched evaluation; 0 uses every core.
+        policy_kwargs: extra arguments for the policy.
+        tensorboard_log, verbose, seed, device: as in SB3.
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BlackBoxPolicy]]] = {
+        "CpgPolicy": CpgPolicy,
+        "AnnPolicy": AnnPolicy,
+        "MlpPolicy": MlpPolicy,
+    }
+    policy: BlackBoxPolicy
+
+    def __init__(
+        self,
+        policy: str | type[BlackBoxPolicy],
+        env: Any,
+        *,
+        n_eval_episodes: int = 1,
+        batched: bool = True,
+        nthread: int = 0,
+        policy_kwargs: dict[str, Any] | None = None,
+        tensorboard_log: str | None = None,
+        verbose: int = 0,
+        seed: int | None = None,
+        device: str = "cpu",
+        _init_setup_model: bool = True,
+    ):
+        # BaseAlgorithm wants a learning rate; a black-box optimiser has none of its own.
+        super().__init__(
+            policy,
+            env,
+            learning_rate=0.0,
+            policy_kwargs=policy_kwargs,
+            tensorboard_log=tensorboard_log,
+            verbose=verbose,
+            device=device,
+            support_multi_env=True,
+            seed=seed,
+            supported_action_spaces=(spaces.Box,),
+        )
+        if n_eval_episodes < 1:
+            raise ValueError(f"n_eval_episodes must be >= 1, got {n_eval_episodes}")
+        self.n_eval_episodes = n_eval_episodes
+        self.batched = batched
+        self.nthread = nthread
+        self.optimiser: Optimiser | None = None
+        self.best_fitness = -np.inf
+        self.best_params: np.ndarray | None = None
+        self.num_evaluations = 0
+        self.num_generations = 0
+        if _init_setup_model:
+            self._setup_model()
+
+    # ------------------------------------------------------------------ set-up
+    def _make_optimiser(self, rng: np.random.Generator) -> Optimiser:
+        """The optimiser for this policy, its randomness drawn from ``rng``."""
+        raise NotImplementedError
+
+    def _modbot_env(self) -> ModBotEnv | None:
+        """The ModBot environment behind ``self.env``, if it is one in this process."""
+        if isinstance(self.env, DummyVecEnv) and isinstance(self.env.envs[0].unwrapped, ModBotEnv):
+            return self.env.envs[0].unwrapped
+        return None
+
+    def _episode_steps(self) -> int:
+        spec = self.env.envs[0].spec if isinstance(self.env, DummyVecEnv) else None
+        if spec is not None and spec.max_episode_steps is not None:
+            return int(spec.max_episode_steps)
+        return DEFAULT_EPISODE_STEPS
+
+    def _setup_model(self) -> None:
+        self.set_random_seed(self.seed)
+        modbot = self._modbot_env() if self.env is not None else None
+        if modbot is not None:
+            self.policy_kwargs = {**self.policy_class.env_kwargs(modbot), **self.policy_kwargs}
+        self.policy = self.policy_class(
+            self.observation_space, self.action_space, **self.policy_kwargs
+        )
+        self.policy = self.policy.to(self.device)
+        self.episode_seconds = None
+        self.evaluator = None
+        if modbot is not None:
+            steps = self._episode_steps()
+            self.episode_seconds = steps * modbot.control_period
+            if self.batched and self.policy.batch_controller is not None:
+                self.evaluator = BatchEvaluator(modbot, episode_steps=steps, nthread=self.nthread)
+        if self.optimiser is None:  # a loaded model keeps its optimiser's state
+            self.optimiser = self._make_optimiser(np.random.default_rng(self.seed))
+        if self.best_params is not None:
+            self.policy.set_vector(self.best_params)
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "evaluator"]
+
+    # --------------------------------------------------------------- evaluation
+    def evaluate_population(self, candidates: np.ndarray) -> Evaluation:
+        """Fitness of every row of ``candidates`` (episode returns), without learning."""
+        if self.evaluator is not None:
+            return self.evaluator.evaluate(self.policy.batch_controller, candidates)
+        if self.env is None:
+            raise ValueError("this model has no environment: pass env= to load() to evaluate")
+        fitness, steps = [], []
+        keep = self.policy.get_vector()
+        for candidate in candidates:
+            self.policy.set_vector(candidate)
+            returns, lengths = self._run_episodes(self.n_eval_episodes)
+            fitness.append(float(np.mean(returns)))
+            steps.append(int(np.sum(lengths)))
+        self.policy.set_vector(keep)
+        fitness = np.asarray(fitness)
+        return Evaluation(fitness, np.asarray(steps), ~np.isfinite(fitness))
+
+    def _run_episodes(self, n: int) -> tuple[list[float], list[int]]:
+        """Returns and lengths of ``n`` deterministic episodes on the VecEnv.
+
+        Like SB3's ``evaluate_policy``, each of the VecEnv's environments runs its share
+        of the episodes; unlike it, the returns are summed here rather than read from
+        the Monitor wrapper, which rounds them to 6 decimals.
+        """
+        env = self.env
+        targets = np.array([(n + i) // env.num_envs for i in range(env.num_envs)])
+        done_counts = np.zeros(env.num_envs, dtype=int)
+        running = np.zeros(env.num_envs)
+        length = np.zeros(env.num_envs, dtype=int)
+        returns: list[float] = []
+        lengths: list[int] = []
+        obs, state = env.reset(), None
+        starts = np.ones(env.num_envs, dtype=bool)
+        while (done_counts < targets).any():
+            actions, state = self.policy.predict(obs, state, starts, deterministic=True)
+            obs, rewards, dones, _ = env.step(actions)
+            running += rewards
+            length += 1
+            for i in np.flatnonzero(dones):
+                if done_counts[i] < targets[i]:
+                    returns.append(float(running[i]))
+                    lengths.append(int(length[i]))
+                    done_counts[i] += 1
+                running[i], length[i] = 0.0, 0
+            starts = dones
+        return returns, lengths
+
+    # ------------------------------------------------------------------ learning
+    def learn(
+        self: SelfBlackBox,
+        total_timesteps: int,
+        callback=None,
+        log_interval: int = 1,
+        tb_log_name: str | None = None,
+        reset_num_timesteps: bool = True,
+        progress_bar: bool = False,
+    ) -> SelfBlackBox:
+        """Run generations until ``total_timesteps`` environment steps have been spent.
+
+        ``log_interval`` is in generations. ``callback.on_step()`` is called once per
+        generation, with the generation's ``candidates`` and ``evaluation`` in its
+        locals; returning False stops learning.
+        """
+        total_timesteps, callback = self._setup_learn(
+            total_timesteps,
+            callback,
+            reset_num_timesteps,
+            tb_log_name or type(self).__name__,
+            progress_bar=False,  # SB3's bar counts env.step calls; ours counts timesteps
+        )
+        bar = tqdm(
+            total=total_timesteps, initial=self.num_timesteps, unit="step", disable=not progress_bar
+        )
+        callback.on_training_start(locals(), globals())
+        start_steps, start = self.num_timesteps, time.time_ns()
+        while self.num_timesteps < total_timesteps:
+            callback.on_rollout_start()
+            candidates = self.optimiser.ask()
+            evaluation = self.evaluate_population(candidates)
+            self.optimiser.tell(candidates, evaluation.fitness)
+            self._record(candidates, evaluation)
+            bar.update(int(evaluation.steps.sum()))
+            bar.set_postfix(best=f"{self.best_fitness:.4g}")
+            callback.update_locals(locals())
+            if not callback.on_step():
+                break
+            callback.on_rollout_end()
+            self._log_generation(evaluation, start_steps, start)
+            if log_interval and self.num_generations % log_interval == 0:
+                self.logger.dump(step=self.num_timesteps)
+        bar.close()
+        callback.on_training_end()
+        return self
+
+    def _record(self, candidates: np.ndarray, evaluation: Evaluation) -> None:
+        self.num_timesteps += int(evaluation.steps.sum())
+        self.num_evaluations += len(candidates)
+        self.num_generations += 1
+        best = int(np.argmax(evaluation.fitness))
+        if evaluation.fitness[best] > self.best_fitness:
+            self.best_fitness = float(evaluation.fitness[best])
+            self.best_params = np.array(candidates[best], dtype=np.float64)
+        self.policy.set_vector(self.best_params)
+
+    def speed_cm_s(self, fitness: float | np.ndarray) -> float | np.ndarray:
+        """A ModBot fitness (displacement, m) as the paper's speed, cm/s."""
+        if self.episode_seconds is None:
+            raise ValueError("speed is defined for ModBot environments only")
+        return 100.0 * np.asarray(fitness) / self.episode_seconds
+
+    def _log_generation(self, evaluation: Evaluation, start_steps: int, start_ns: int) -> None:
+        fitness = evaluation.fitness
+        values = {
+            "fitness/best": float(fitness.max()),
+            "fitness/mean": float(fitness.mean()),
+            "fitness/best_so_far": self.best_fitness,
+        }
+        for key, value in values.items():
+            self.logger.record(key, value)
+            if self.episode_seconds is not None:
+                self.logger.record(f"{key}_cm_s", float(self.speed_cm_s(value)))
+        self.logger.record("rollout/ep_rew_mean", float(fitness.mean()))
+        self.logger.record(
+            "rollout/ep_len_mean", float(evaluation.steps.mean() / self.n_eval_episodes)
+        )
+        self.logger.record("rollout/diverged", int(evaluation.diverged.sum()))
+        elapsed = max((time.time_ns() - start_ns) / 1e9, 1e-9)
+        self.logger.record("time/evaluations", self.num_evaluations)
+        self.logger.record("time/generation", self.num_generations)
+        self.logger.record("time/fps", int((self.num_timesteps - start_steps) / elapsed))
+        self.logger.record("time/time_elapsed", int(elapsed), exclude="tensorboard")
+        self.logger.record("time/total_timesteps", self.num_timesteps, exclude="tensorboard")

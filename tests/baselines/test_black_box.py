@@ -1,0 +1,206 @@
+"""RevDE and CMA-ES as SB3 algorithms: budgets, batched evaluation, save/load, logging."""
+
+import csv
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.logger import configure
+from torch.nn.utils import parameters_to_vector
+
+import modbot_gym  # noqa: F401  (registers the environments)
+from baselines import CMAES, RevDE
+from baselines.evaluation import BatchEvaluator
+from baselines.policies import AnnPolicy, CpgPolicy
+
+
+def short_spider(steps: int = 10, **kwargs):
+    return gym.make("ModBot-Spider-v0", physics="revolve2", max_episode_steps=steps, **kwargs)
+
+
+def tiny_body(steps: int = 1):
+    # one hinge and one-step episodes: a whole RevDE budget in a second or two
+    return gym.make("ModBot-v0", body="C[F:H0-B0]", physics="revolve2", max_episode_steps=steps)
+
+
+class CountGenerations(BaseCallback):
+    def __init__(self):
+        super().__init__()
+        self.calls = 0
+        self.evaluations = []
+        self.best = []
+
+    def _on_step(self) -> bool:
+        self.calls += 1
+        self.evaluations.append(len(self.locals["candidates"]))
+        self.best.append(self.locals["evaluation"].fitness.max())
+        return True
+
+
+def test_policy_parameters_are_exactly_the_searched_vector():
+    spider = RevDE("CpgPolicy", short_spider(), seed=0)
+    assert len(parameters_to_vector(spider.policy.parameters())) == 18
+    gecko = RevDE("AnnPolicy", gym.make("ModBot-Gecko-v0"), seed=0)
+    assert len(parameters_to_vector(gecko.policy.parameters())) == 3046
+    vector = np.arange(18, dtype=float)
+    spider.policy.set_vector(vector)
+    np.testing.assert_array_equal(spider.policy.get_vector(), vector)
+
+
+def test_a_budget_of_1000_episodes_is_1000_evaluations_in_34_generations():
+    # A ModBot episode is 150 steps, so 150 000 steps are 1000 evaluations; here the
+    # episodes are one step long, so that the same count costs a second.
+    assert RevDE("CpgPolicy", gym.make("ModBot-Spider-v0"))._episode_steps() == 150
+    callback = CountGenerations()
+    model = RevDE("CpgPolicy", tiny_body(steps=1), seed=0)
+    model.learn(1000, callback=callback)
+    assert model.num_timesteps == 1000
+    assert model.num_evaluations == 1000
+    assert model.num_generations == 34 == callback.calls
+    assert callback.evaluations == [10] + [30] * 33
+
+
+@pytest.mark.parametrize("policy", ["CpgPolicy", "AnnPolicy"])
+def test_batched_fitness_equals_stepping_the_environment(policy):
+    batched = RevDE(policy, short_spider(steps=12), seed=1)
+    sequential = RevDE(policy, short_spider(steps=12), seed=1, batched=False)
+    assert batched.evaluator is not None and sequential.evaluator is None
+    candidates = batched.policy.sample_initial_population(np.random.default_rng(3), 4)
+    fast = batched.evaluate_population(candidates)
+    slow = sequential.evaluate_population(candidates)
+    # the VecEnv hands rewards over as float32: their sum agrees to ~1e-8 m
+    np.testing.assert_allclose(fast.fitness, slow.fitness, rtol=0, atol=1e-6)
+    np.testing.assert_array_equal(fast.steps, slow.steps)
+    assert (fast.fitness > 0).all()
+
+
+def test_diverged_candidates_score_zero_in_both_paths():
+    kwargs = {"kp": 1e6, "timestep": 0.01, "integrator": "euler"}
+    batched = RevDE("CpgPolicy", short_spider(steps=5, **kwargs), seed=0)
+    sequential = RevDE("CpgPolicy", short_spider(steps=5, **kwargs), seed=0, batched=False)
+    candidates = batched.policy.sample_initial_population(np.random.default_rng(0), 3)
+    fast = batched.evaluate_population(candidates)
+    slow = sequential.evaluate_population(candidates)
+    assert fast.diverged.all()
+    np.testing.assert_array_equal(fast.fitness, 0.0)
+    np.testing.assert_array_equal(slow.fitness, 0.0)
+    np.testing.assert_array_equal(fast.steps, slow.steps)
+
+
+def test_short_learning_run_on_the_spider_improves_on_its_initial_population():
+    model = RevDE("CpgPolicy", short_spider(steps=10), seed=0)
+    model.learn(10 * 10)  # generation 0: the initial population
+    assert model.num_generations == 1
+    initial_best = model.best_fitness
+    model.learn(10 * 30 * 2, reset_num_timesteps=False)
+    assert model.best_fitness > initial_best
+    # predict uses the best parameters found
+    np.testing.assert_array_equal(model.policy.get_vector(), model.best_params)
+    again = model.evaluate_population(model.best_params[None])
+    assert again.fitness[0] == pytest.approx(model.best_fitness, abs=1e-12)
+
+
+def test_same_seed_same_run_different_seed_different_run():
+    def run(seed):
+        model = RevDE("AnnPolicy", short_spider(steps=5), seed=seed)
+        model.learn(5 * 40)
+        return model.best_fitness, model.best_params
+
+    (f1, p1), (f2, p2), (f3, _) = run(7), run(7), run(8)
+    assert f1 == f2
+    np.testing.assert_array_equal(p1, p2)
+    assert f3 != f1
+
+
+@pytest.mark.parametrize(
+    ("algo", "policy"), [(RevDE, "CpgPolicy"), (RevDE, "AnnPolicy"), (CMAES, "CpgPolicy")]
+)
+def test_save_load_round_trip_acts_identically(tmp_path, algo, policy):
+    env = short_spider(steps=5)
+    model = algo(policy, env, seed=0)
+    model.learn(5 * 40)
+    model.save(tmp_path / "model.zip")
+    loaded = algo.load(tmp_path / "model.zip", env=short_spider(steps=5))
+    np.testing.assert_array_equal(loaded.policy.get_vector(), model.policy.get_vector())
+    assert loaded.best_fitness == model.best_fitness
+    obs, _ = env.reset(seed=0)
+    state_a = state_b = None
+    for _ in range(5):
+        a, state_a = model.predict(obs, state=state_a, deterministic=True)
+        b, state_b = loaded.predict(obs, state=state_b, deterministic=True)
+        np.testing.assert_array_equal(a, b)
+        obs, *_ = env.step(a)
+    # the optimiser's state came along: both continue identically
+    model.learn(5 * 30, reset_num_timesteps=False)
+    loaded.learn(5 * 30, reset_num_timesteps=False)
+    np.testing.assert_array_equal(loaded.best_params, model.best_params)
+
+
+def test_cpg_predict_carries_the_oscillator_state():
+    model = RevDE("CpgPolicy", short_spider(), seed=0)
+    policy: CpgPolicy = model.policy
+    obs = np.zeros((2, 28))
+    first, state = policy.predict(obs)
+    np.testing.assert_allclose(first, np.tanh(np.sqrt(2) / 2), rtol=1e-6)
+    second, state2 = policy.predict(obs, state=state, episode_start=np.array([False, True]))
+    targets = policy.controller.targets(policy.get_vector(), 2)
+    np.testing.assert_allclose(second[0], targets[1], rtol=1e-6)  # advanced one period
+    np.testing.assert_allclose(second[1], targets[0], rtol=1e-6)  # restarted episode
+    assert state2.shape == (2, 16)
+
+
+def test_generation_scalars_reach_the_sb3_logger(tmp_path):
+    model = RevDE("CpgPolicy", short_spider(steps=5), seed=0)
+    model.set_logger(configure(str(tmp_path), ["csv"]))
+    model.learn(5 * 40)
+    with open(tmp_path / "progress.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 2
+    for key in [
+        "fitness/best",
+        "fitness/mean",
+        "fitness/best_so_far",
+        "fitness/best_so_far_cm_s",
+        "time/evaluations",
+        "time/fps",
+        "rollout/ep_rew_mean",
+    ]:
+        assert key in rows[-1], key
+    last = rows[-1]
+    assert float(last["time/evaluations"]) == 40
+    assert float(last["fitness/best_so_far"]) == pytest.approx(model.best_fitness)
+    # cm/s over the episode's 1 s (5 steps of 0.2 s)
+    assert float(last["fitness/best_so_far_cm_s"]) == pytest.approx(100 * model.best_fitness / 1.0)
+
+
+@pytest.mark.parametrize("algo", [RevDE, CMAES])
+def test_mlp_policy_learns_pendulum_episode_by_episode(algo):
+    env = gym.make("Pendulum-v1", max_episode_steps=50)
+    model = algo("MlpPolicy", env, seed=0)
+    assert model.evaluator is None
+    callback = CountGenerations()
+    model.learn(50 * 100, callback=callback)
+    assert model.num_timesteps >= 5000 and callback.calls >= 3
+    assert model.best_fitness == max(callback.best)
+    assert model.best_fitness > callback.best[0]  # better than the first generation
+
+
+def test_a_callback_can_stop_learning():
+    class StopAfterTwo(BaseCallback):
+        def _on_step(self) -> bool:
+            return self.n_calls < 2
+
+    model = RevDE("CpgPolicy", short_spider(steps=5), seed=0)
+    model.learn(10_000, callback=StopAfterTwo())
+    assert model.num_generations == 2
+
+
+def test_batch_evaluator_rejects_a_controller_for_another_body():
+    env = short_spider()
+    evaluator = BatchEvaluator(env.unwrapped, episode_steps=5)
+    gecko = AnnPolicy(
+        gym.make("ModBot-Gecko-v0").observation_space, gym.make("ModBot-Gecko-v0").action_space
+    )
+    with pytest.raises(ValueError, match="6 hinges, the body has 8"):
+        evaluator.evaluate(gecko.batch_controller, np.zeros((1, gecko.num_params)))
