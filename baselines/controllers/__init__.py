@@ -8,7 +8,7 @@ They know nothing of MuJoCo or of optimisers: an optimiser proposes vectors of
   from hinge angles and the core's orientation (:mod:`.ann`).
 """
 
-from baselines.controllers.ann import AnnController, AnnNetwork, AnnWeights
+from baselines.controllers.ann import AnnController, AnnNetwork, AnnWeights, ObservationEncoder
 from baselines.controllers.cpg import CpgController
 
-__all__ = ["AnnController", "AnnNetwork", "AnnWeights", "CpgController"]
+__all__ = ["AnnController", "AnnNetwork", "AnnWeights", "CpgController", "ObservationEncoder"]

@@ -14,18 +14,18 @@ It is deterministic. Flat parameter vector, the order of
 ``torch.nn.utils.parameters_to_vector(AnnNetwork(N).parameters())``; every weight is
 torch's ``(out, in)`` matrix, row-major:
 
-================================  ==========  =====================
-block                             shape       values (paper widths)
-================================  ==========  =====================
-``hinge_encoder.weight``          (32, 3N)    96 N
-``hinge_encoder.bias``            (32,)       32
-``orientation_encoder.weight``    (32, 4)     128
-``orientation_encoder.bias``      (32,)       32
-``hidden.weight``                 (32, 64)    2048
-``hidden.bias``                   (32,)       32
-``head.weight``                   (N, 32)     32 N
-``head.bias``                     (N,)        N
-================================  ==========  =====================
+========================================  ==========  =====================
+block                                     shape       values (paper widths)
+========================================  ==========  =====================
+``encoder.hinge_encoder.weight``          (32, 3N)    96 N
+``encoder.hinge_encoder.bias``            (32,)       32
+``encoder.orientation_encoder.weight``    (32, 4)     128
+``encoder.orientation_encoder.bias``      (32,)       32
+``encoder.hidden.weight``                 (32, 64)    2048
+``encoder.hidden.bias``                   (32,)       32
+``head.weight``                           (N, 32)     32 N
+``head.bias``                             (N,)        N
+========================================  ==========  =====================
 
 ``129 N + 2272`` values in all (gecko, 6 hinges: 3046). The paper prints 32 fewer: it
 counts one bias vector too few.
@@ -46,17 +46,60 @@ from torch import nn
 if TYPE_CHECKING:
     from modbot_gym.body import Body
 
-__all__ = ["AnnController", "AnnNetwork", "AnnWeights"]
+__all__ = ["AnnController", "AnnNetwork", "AnnWeights", "ObservationEncoder"]
+
+
+class ObservationEncoder(nn.Module):
+    """The two-branch encoder of the ModBot observation: ``3N + 4`` -> ``hidden_width``.
+
+    ``tanh(W_z [tanh(W_h q + b_h), tanh(W_o quat + b_o)] + b_z)``: the ANN controller's
+    first three layers, and each of the DRL policy's two encoders (actor and critic).
+
+    Args:
+        num_hinges: ``N``; the input has ``3N + 4`` values.
+        hinge_width: outputs of the hinge encoder (paper: 32).
+        orientation_width: outputs of the orientation encoder (paper: 32).
+        hidden_width: outputs of the hidden layer after the concatenation (paper: 32).
+        dtype: ``torch.float64`` or ``torch.float32``.
+        activation_fn: the nonlinearity after each layer (paper: tanh).
+    """
+
+    def __init__(
+        self,
+        num_hinges: int,
+        hinge_width: int = 32,
+        orientation_width: int = 32,
+        hidden_width: int = 32,
+        dtype: torch.dtype = torch.float32,
+        activation_fn: type[nn.Module] = nn.Tanh,
+    ):
+        super().__init__()
+        if num_hinges < 1:
+            raise ValueError(f"an encoder needs at least one hinge, got {num_hinges}")
+        self.num_hinges = num_hinges
+        self.output_width = hidden_width
+        self.activation = activation_fn()
+        # Registration order below is the flat-vector order; do not reorder.
+        self.hinge_encoder = nn.Linear(3 * num_hinges, hinge_width, dtype=dtype)
+        self.orientation_encoder = nn.Linear(4, orientation_width, dtype=dtype)
+        self.hidden = nn.Linear(hinge_width + orientation_width, hidden_width, dtype=dtype)
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        """``(..., 3N + 4)`` observations -> ``(..., hidden_width)`` features."""
+        split = 3 * self.num_hinges
+        h = self.activation(self.hinge_encoder(obs[..., :split]))
+        o = self.activation(self.orientation_encoder(obs[..., split:]))
+        return self.activation(self.hidden(torch.cat([h, o], dim=-1)))
 
 
 class AnnNetwork(nn.Module):
     """The ANN controller as a torch module; its parameter order is the flat layout.
 
+    An :class:`ObservationEncoder` and a linear head clipped to [-1, 1].
+
     Args:
         num_hinges: ``N``; the input has ``3N + 4`` values, the output ``N``.
-        hinge_width: outputs of the hinge encoder (paper: 32).
-        orientation_width: outputs of the orientation encoder (paper: 32).
-        hidden_width: outputs of the hidden layer after the concatenation (paper: 32).
+        hinge_width, orientation_width, hidden_width: see :class:`ObservationEncoder`.
         dtype: ``torch.float64`` or ``torch.float32``.
     """
 
@@ -72,19 +115,14 @@ class AnnNetwork(nn.Module):
         if num_hinges < 1:
             raise ValueError(f"an ANN controller needs at least one hinge, got {num_hinges}")
         self.num_hinges = num_hinges
-        # Registration order below is the flat-vector order; do not reorder.
-        self.hinge_encoder = nn.Linear(3 * num_hinges, hinge_width, dtype=dtype)
-        self.orientation_encoder = nn.Linear(4, orientation_width, dtype=dtype)
-        self.hidden = nn.Linear(hinge_width + orientation_width, hidden_width, dtype=dtype)
+        self.encoder = ObservationEncoder(
+            num_hinges, hinge_width, orientation_width, hidden_width, dtype=dtype
+        )
         self.head = nn.Linear(hidden_width, num_hinges, dtype=dtype)
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         """``(..., 3N + 4)`` observations -> ``(..., N)`` target angles in [-1, 1] rad."""
-        split = 3 * self.num_hinges
-        h = torch.tanh(self.hinge_encoder(obs[..., :split]))
-        o = torch.tanh(self.orientation_encoder(obs[..., split:]))
-        z = torch.tanh(self.hidden(torch.cat([h, o], dim=-1)))
-        return torch.clamp(self.head(z), -1.0, 1.0)
+        return torch.clamp(self.head(self.encoder(obs)), -1.0, 1.0)
 
 
 class AnnWeights(NamedTuple):

@@ -158,7 +158,10 @@ def test_paper_parameter_counts_of_spider_and_gecko():
 
 
 def test_ann_weights_fields_follow_the_torch_parameter_order():
-    names = [name.replace(".", "_") for name, _ in AnnNetwork(3).named_parameters()]
+    names = [
+        name.removeprefix("encoder.").replace(".", "_")
+        for name, _ in AnnNetwork(3).named_parameters()
+    ]
     assert names == list(AnnWeights._fields)
 
 

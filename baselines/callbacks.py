@@ -1,0 +1,116 @@
+"""An SB3 callback that records every evaluation, for black-box algorithms and PPO alike.
+
+One *evaluation* is one candidate's episode for RevDE and CMA-ES, and one finished
+episode of the rollout for PPO (10 per update in the paper's setting). Every evaluation
+becomes a row of ``evaluations.csv`` (written as it happens, so a run that dies keeps
+what it finished) and a point of the TensorBoard scalars ``fitness_by_evaluation/*``,
+whose step is the evaluation count; the SB3 logger's ``fitness/*`` (against timesteps)
+get the same names for all three frameworks.
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.logger import TensorBoardOutputFormat
+
+from baselines.black_box import BlackBoxAlgorithm
+
+__all__ = ["FitnessLogger"]
+
+CSV_COLUMNS = ("evaluation", "timestep", "fitness_m", "speed_cm_s")
+
+
+class FitnessLogger(BaseCallback):
+    """Writes ``evaluations.csv`` and the per-evaluation TensorBoard scalars.
+
+    Args:
+        csv_path: the CSV file to create (evaluation index, timestep at the end of the
+            evaluation, fitness in m, speed in cm/s).
+        episode_seconds: simulated seconds of one evaluation (30 s), for the speed.
+    """
+
+    def __init__(self, csv_path: str | Path, episode_seconds: float, verbose: int = 0):
+        super().__init__(verbose)
+        self.csv_path = Path(csv_path)
+        self.episode_seconds = episode_seconds
+        self.best_so_far = -np.inf
+        self.count = 0
+        self.best_parameters: np.ndarray | None = None  # PPO: the policy of the best episode
+        self._file = None
+        self._writer = None
+        self._tb = None
+        self._pending: list[float] = []
+
+    def speed(self, fitness: float) -> float:
+        return 100.0 * fitness / self.episode_seconds
+
+    def _on_training_start(self) -> None:
+        new = not self.csv_path.exists()
+        self._file = open(self.csv_path, "a", newline="")  # closed in _on_training_end
+        self._writer = csv.writer(self._file)
+        if new:
+            self._writer.writerow(CSV_COLUMNS)
+        self._tb = next(
+            (
+                f.writer
+                for f in self.logger.output_formats
+                if isinstance(f, TensorBoardOutputFormat)
+            ),
+            None,
+        )
+
+    def _write(self, fitness: float, timestep: int) -> None:
+        self.count += 1
+        if fitness > self.best_so_far:
+            self.best_so_far = fitness
+        self._writer.writerow(
+            (self.count, timestep, f"{fitness:.9g}", f"{self.speed(fitness):.9g}")
+        )
+        if self._tb is not None:
+            for key, value in (("fitness", fitness), ("best_so_far", self.best_so_far)):
+                self._tb.add_scalar(f"fitness_by_evaluation/{key}", value, self.count)
+                self._tb.add_scalar(
+                    f"fitness_by_evaluation/{key}_cm_s", self.speed(value), self.count
+                )
+
+    def _on_step(self) -> bool:
+        if isinstance(self.model, BlackBoxAlgorithm):
+            evaluation = self.locals["evaluation"]
+            ends = self.model.num_timesteps - evaluation.steps.sum() + np.cumsum(evaluation.steps)
+            for fitness, timestep in zip(evaluation.fitness, ends):
+                self._write(float(fitness), int(timestep))
+        else:  # an on-policy algorithm: every finished episode is an evaluation
+            for done, info in zip(self.locals["dones"], self.locals["infos"]):
+                if done:
+                    fitness = float(
+                        info.get("distance_from_origin", info.get("episode", {}).get("r", 0.0))
+                    )
+                    if fitness > self.best_so_far:
+                        self.best_parameters = self.model.policy.parameters_to_vector()
+                    self._write(fitness, self.num_timesteps)
+                    self._pending.append(fitness)
+        self._file.flush()
+        return True
+
+    def _on_rollout_end(self) -> None:
+        # PPO: the same fitness/* names as the black-box algorithms, per update
+        if self._pending:
+            values = {
+                "fitness/best": max(self._pending),
+                "fitness/mean": float(np.mean(self._pending)),
+                "fitness/best_so_far": self.best_so_far,
+            }
+            for key, value in values.items():
+                self.logger.record(key, value)
+                self.logger.record(f"{key}_cm_s", self.speed(value))
+            self.logger.record("time/evaluations", self.count)
+            self._pending = []
+
+    def _on_training_end(self) -> None:
+        if self._file is not None:
+            self._file.close()
+            self._file = None

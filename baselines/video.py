@@ -1,0 +1,84 @@
+"""Replaying a learned controller for one episode, and writing it as a video.
+
+Used by ``baselines.train --video`` (a GIF in the run folder and on TensorBoard) and by
+``baselines.enjoy`` (``--video gait.gif`` or ``gait.mp4``).
+"""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["gif_bytes", "replay", "tensorboard_video", "write_video"]
+
+
+def replay(
+    model: Any, env: Any, *, render: bool = False
+) -> tuple[dict[str, Any], list[np.ndarray]]:
+    """One deterministic episode of ``model`` on ``env`` (a Gymnasium env).
+
+    Returns the final ``info`` and, with ``render``, one RGB frame per control step
+    (``env`` must then have ``render_mode="rgb_array"``).
+    """
+    obs, info = env.reset(seed=0)
+    frames = [env.render()] if render else []
+    state, start = None, np.ones(1, dtype=bool)
+    while True:
+        action, state = model.predict(obs, state=state, episode_start=start, deterministic=True)
+        start = np.zeros(1, dtype=bool)
+        obs, _, terminated, truncated, info = env.step(action)
+        if render:
+            frames.append(env.render())
+        if terminated or truncated:
+            return info, frames
+
+
+def gif_bytes(frames: list[np.ndarray], fps: float) -> bytes:
+    """The frames as an animated GIF."""
+    from PIL import Image
+
+    images = [Image.fromarray(f) for f in frames]
+    out = io.BytesIO()
+    images[0].save(
+        out, format="GIF", save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0
+    )
+    return out.getvalue()
+
+
+def write_video(frames: list[np.ndarray], path: str | Path, fps: float) -> Path:
+    """Write ``.gif`` (Pillow) or ``.mp4`` (imageio's ffmpeg) by the file's suffix."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if path.suffix.lower() == ".gif":
+        path.write_bytes(gif_bytes(frames, fps))
+    elif path.suffix.lower() == ".mp4":
+        import imageio.v2 as imageio
+
+        # H.264 wants even sizes; macro_block_size=1 keeps the frames as they are.
+        with imageio.get_writer(path, fps=fps, codec="libx264", macro_block_size=1) as writer:
+            for frame in frames:
+                writer.append_data(frame)
+    else:
+        raise ValueError(f"video file must end in .gif or .mp4, got {path.name!r}")
+    return path
+
+
+def tensorboard_video(
+    writer: Any, tag: str, frames: list[np.ndarray], fps: float, step: int
+) -> None:
+    """Add the frames to a TensorBoard ``SummaryWriter`` as an animated image.
+
+    TensorBoard shows an image summary holding a GIF as an animation, which is what
+    ``SummaryWriter.add_video`` writes too, without needing moviepy.
+    """
+    from tensorboard.compat.proto.summary_pb2 import Summary
+
+    height, width = frames[0].shape[:2]
+    image = Summary.Image(
+        height=height, width=width, colorspace=3, encoded_image_string=gif_bytes(frames, fps)
+    )
+    writer.file_writer.add_summary(Summary(value=[Summary.Value(tag=tag, image=image)]), step)
+    writer.flush()

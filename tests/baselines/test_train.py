@@ -1,0 +1,146 @@
+"""The command lines: every framework writes its run folder, enjoy replays it, bad flags exit 2."""
+
+import csv
+import json
+
+import numpy as np
+import pytest
+from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+from baselines import enjoy, train
+
+TINY = ["--physics", "revolve2", "--max-episode-steps", "8"]
+FILES = ["config.json", "model.zip", "best_params.npy", "evaluations.csv", "progress.csv"]
+
+
+def scalars(run):
+    events = EventAccumulator(str(run), size_guidance={"scalars": 0, "images": 0})
+    events.Reload()
+    return events
+
+
+def read_rows(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+@pytest.mark.parametrize(
+    ("algo", "policy", "evaluations", "extra"),
+    [
+        ("revde", "cpg", 40, []),
+        ("revde", "ann", 40, []),
+        ("cmaes", "cpg", 30, []),
+        ("ppo", None, 20, ["-params", "n_envs:2"]),
+    ],
+)
+def test_each_framework_writes_every_artefact(tmp_path, capsys, algo, policy, evaluations, extra):
+    argv = ["--algo", algo, "--evaluations", str(evaluations), "--log-dir", str(tmp_path), *TINY]
+    argv += ["--policy", policy] if policy else []
+    run = train.main(argv + extra)
+    assert run == tmp_path / f"{algo}_{policy or 'drl'}" / "Spider_1"
+    for name in FILES:
+        assert (run / name).is_file(), name
+    assert list(run.glob("events.out.tfevents.*"))
+    config = json.loads((run / "config.json").read_text())
+    assert (
+        config["config"]["algo"] == algo and config["config"]["total_timesteps"] == evaluations * 8
+    )
+    assert config["hyperparameters"]["num_params"] > 0
+    rows = read_rows(run / "evaluations.csv")
+    assert len(rows) >= evaluations
+    assert [int(r["evaluation"]) for r in rows] == list(range(1, len(rows) + 1))
+    speeds = np.array([float(r["speed_cm_s"]) for r in rows])
+    metres = np.array([float(r["fitness_m"]) for r in rows])
+    np.testing.assert_allclose(speeds, 100 * metres / (8 * 0.2), rtol=1e-6)
+    timesteps = [int(r["timestep"]) for r in rows]
+    assert (
+        timesteps == sorted(timesteps)
+        and timesteps[-1] <= config["config"]["total_timesteps"] + 8 * 10
+    )
+
+    events = scalars(run)
+    tags = set(events.Tags()["scalars"])
+    expected = ["fitness/best", "fitness/mean", "fitness/best_so_far", "fitness/best_so_far_cm_s"]
+    expected += ["fitness_by_evaluation/best_so_far", "fitness_by_evaluation/fitness_cm_s"]
+    for tag in expected:
+        assert tag in tags, tag
+    if algo == "ppo":
+        assert {"train/learning_rate_actor", "train/learning_rate_critic", "train/loss"} <= tags
+    by_eval = events.Scalars("fitness_by_evaluation/best_so_far")
+    assert by_eval[-1].step == len(rows)
+    assert by_eval[-1].value == pytest.approx(metres.max(), rel=1e-5)
+    assert "best speed" in capsys.readouterr().out.splitlines()[-1]
+
+
+def test_reruns_never_overwrite(tmp_path):
+    argv = ["--algo", "revde", "--evaluations", "10", "--log-dir", str(tmp_path), *TINY]
+    first, second = train.main(argv), train.main(argv)
+    assert first.name == "Spider_1" and second.name == "Spider_2"
+    assert (first / "model.zip").is_file() and (second / "model.zip").is_file()
+
+
+def test_enjoy_reproduces_the_logged_best_fitness_of_a_revde_run(tmp_path, capsys):
+    run = train.main(
+        [
+            "--algo",
+            "revde",
+            "--policy",
+            "ann",
+            "--robot",
+            "gecko",
+            "--evaluations",
+            "40",
+            "--log-dir",
+            str(tmp_path),
+            "--video",
+            *TINY,
+        ]
+    )
+    best = max(float(r["speed_cm_s"]) for r in read_rows(run / "evaluations.csv"))
+    assert (run / "best_gait.gif").stat().st_size > 1000
+    assert "video/best_gait" in scalars(run).Tags()["images"]
+    speed = enjoy.main(["--run", str(run), "--video", str(tmp_path / "gait.mp4")])
+    assert speed == pytest.approx(best, rel=1e-6)
+    assert (tmp_path / "gait.mp4").stat().st_size > 1000
+    assert f"{best:.3f} cm/s" in capsys.readouterr().out
+
+
+def test_hparams_reach_tensorboard(tmp_path):
+    run = train.main(["--algo", "revde", "--evaluations", "10", "--log-dir", str(tmp_path), *TINY])
+    hparam_events = [p for p in run.rglob("events.out.tfevents.*")]
+    content = b"".join(p.read_bytes() for p in hparam_events)
+    assert b"_hparams_/session_start_info" in content
+    assert b"population_size" in content
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (
+            ["--algo", "ppo", "--policy", "cpg"],
+            "--algo ppo cannot train --policy cpg; choose one of drl",
+        ),
+        (["--algo", "revde", "--policy", "drl"], "choose one of cpg, ann, mlp"),
+        (["--algo", "revde", "--robot", "dog"], "unknown robot 'dog'; choose one of babya"),
+        (["--algo", "sac"], "invalid choice: 'sac'"),
+        (["--algo", "revde", "--body", "C[F:H0-X]"], "--body: expected a module letter"),
+        (["--algo", "revde", "--physics", "warp"], "unknown --physics 'warp'; choose one of paper"),
+        (["--algo", "revde", "--evaluations", "0"], "--evaluations must be >= 1"),
+        (["--algo", "revde", "-params", "population_size"], "-params wants key:value"),
+        (["--algo", "revde", "-params", "popsize:3"], "unexpected keyword argument 'popsize'"),
+    ],
+)
+def test_bad_flags_exit_2_with_one_line(tmp_path, capsys, argv, message):
+    with pytest.raises(SystemExit) as caught:
+        train.main([*argv, "--log-dir", str(tmp_path)])
+    assert caught.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and message in err
+    assert not any(tmp_path.rglob("model.zip"))
+
+
+def test_enjoy_rejects_a_folder_that_is_not_a_run(tmp_path, capsys):
+    with pytest.raises(SystemExit) as caught:
+        enjoy.main(["--run", str(tmp_path)])
+    assert caught.value.code == 2
+    assert "is not a run folder" in capsys.readouterr().err
