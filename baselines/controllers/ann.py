@@ -43,6 +43,8 @@ import numpy as np
 import torch
 from torch import nn
 
+from baselines.controllers.cpg import check_params
+
 if TYPE_CHECKING:
     from modbot_gym.body import Body
 
@@ -198,13 +200,7 @@ class AnnController:
         return net
 
     def _check_params(self, params: np.ndarray) -> np.ndarray:
-        params = np.asarray(params, dtype=float)
-        if params.ndim not in (1, 2) or params.shape[-1] != self.num_params:
-            raise ValueError(
-                f"params must have shape ({self.num_params},) or (B, {self.num_params}), "
-                f"got {params.shape}"
-            )
-        return params
+        return check_params(params, self.num_params)
 
     def unpack(self, params: np.ndarray) -> AnnWeights:
         """Views of the weight matrices and biases of ``(P,)`` or ``(B, P)`` parameters.

@@ -62,6 +62,16 @@ Integrator = Literal["expm", "rk4"]
 Output = Literal["tanh", "clip"]
 
 
+def check_params(params: np.ndarray, num_params: int) -> np.ndarray:
+    """``params`` as floats, checked to be one vector (P,) or a population (B, P)."""
+    params = np.asarray(params, dtype=float)
+    if params.ndim not in (1, 2) or params.shape[-1] != num_params:
+        raise ValueError(
+            f"params must have shape ({num_params},) or (B, {num_params}), got {params.shape}"
+        )
+    return params
+
+
 class CpgController:
     """Coupled linear oscillators whose ``x`` neurons give the hinges' target angles.
 
@@ -149,13 +159,7 @@ class CpgController:
         return 2 * self.num_hinges
 
     def _check_params(self, params: np.ndarray) -> np.ndarray:
-        params = np.asarray(params, dtype=float)
-        if params.ndim not in (1, 2) or params.shape[-1] != self.num_params:
-            raise ValueError(
-                f"params must have shape ({self.num_params},) or (B, {self.num_params}), "
-                f"got {params.shape}"
-            )
-        return params
+        return check_params(params, self.num_params)
 
     def initial_state(self, batch: int | None = None) -> np.ndarray:
         """The state at t = 0: ``(2N,)``, or ``(batch, 2N)``; x then y, all equal."""

@@ -6,7 +6,7 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-__all__ = ["Optimiser", "validate_tell"]
+__all__ = ["AskTellOptimiser", "Optimiser", "validate_tell"]
 
 
 def validate_tell(
@@ -86,3 +86,64 @@ class Optimiser(Protocol):
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Restore a state from :meth:`state_dict`."""
         ...
+
+
+class AskTellOptimiser:
+    """Bookkeeping every optimiser here shares: the best so far, counters, alternation.
+
+    Subclasses call :meth:`_check_ask` at the start of ``ask``, :meth:`_record` at the
+    end of ``tell``, and save and restore :meth:`_counters` with their own state.
+    """
+
+    def __init__(self) -> None:
+        self._best_x: np.ndarray | None = None
+        self._best_fitness = -np.inf
+        self._num_evaluations = 0
+        self._generation = 0
+        self._pending = None
+
+    @property
+    def best_x(self) -> np.ndarray | None:
+        """Best candidate ever told, shape (dim,); ``None`` before the first tell."""
+        return None if self._best_x is None else self._best_x.copy()
+
+    @property
+    def best_fitness(self) -> float:
+        """Fitness of ``best_x``; -inf before the first tell."""
+        return self._best_fitness
+
+    @property
+    def num_evaluations(self) -> int:
+        """Number of fitness values told so far."""
+        return self._num_evaluations
+
+    @property
+    def generation(self) -> int:
+        """Number of generations told so far (the index of the next generation to ask)."""
+        return self._generation
+
+    def _check_ask(self) -> None:
+        if self._pending is not None:
+            raise RuntimeError("ask() called twice without tell(); ask and tell must alternate")
+
+    def _record(self, candidates: np.ndarray, fitness: np.ndarray) -> None:
+        best = int(np.argmax(fitness))
+        if self._best_x is None or fitness[best] > self._best_fitness:
+            self._best_x = np.array(candidates[best], dtype=float)
+            self._best_fitness = float(fitness[best])
+        self._num_evaluations += len(fitness)
+        self._generation += 1
+
+    def _counters(self) -> dict[str, Any]:
+        return {
+            "best_x": self.best_x,
+            "best_fitness": self._best_fitness,
+            "num_evaluations": self._num_evaluations,
+            "generation": self._generation,
+        }
+
+    def _load_counters(self, state: dict[str, Any]) -> None:
+        self._best_x = None if state["best_x"] is None else np.array(state["best_x"], dtype=float)
+        self._best_fitness = float(state["best_fitness"])
+        self._num_evaluations = int(state["num_evaluations"])
+        self._generation = int(state["generation"])

@@ -8,7 +8,7 @@ from typing import Any
 import cma
 import numpy as np
 
-from baselines.optimisers.base import validate_tell
+from baselines.optimisers.base import AskTellOptimiser, validate_tell
 
 STATE_KIND = "cma-es"
 
@@ -34,7 +34,7 @@ class _StandardNormal:
         return self.rng.standard_normal(shape)
 
 
-class CMAESOptimiser:
+class CMAESOptimiser(AskTellOptimiser):
     """CMA-ES through pycma, as ask/tell over plain arrays; maximises fitness.
 
     cma minimises, so it is told the cost −fitness; a failed candidate (fitness −inf) costs
@@ -87,13 +87,9 @@ class CMAESOptimiser:
             options["popsize"] = int(popsize)
         if bounds is not None:
             options["bounds"] = [float(bounds[0]), float(bounds[1])]
+        super().__init__()
         self._es = cma.CMAEvolutionStrategy(x0, float(sigma0), options)
         self._dim = x0.shape[0]
-        self._best_x: np.ndarray | None = None
-        self._best_fitness = -np.inf
-        self._num_evaluations = 0
-        self._generation = 0
-        self._pending: list[np.ndarray] | None = None
 
     @property
     def dim(self) -> int:
@@ -115,34 +111,13 @@ class CMAESOptimiser:
         """The current overall step size, in the units of ``x0``."""
         return float(self._es.sigma)
 
-    @property
-    def best_x(self) -> np.ndarray | None:
-        """Best candidate ever told, shape (dim,); ``None`` before the first tell."""
-        return None if self._best_x is None else self._best_x.copy()
-
-    @property
-    def best_fitness(self) -> float:
-        """Fitness of ``best_x``; -inf before the first tell."""
-        return self._best_fitness
-
-    @property
-    def num_evaluations(self) -> int:
-        """Number of fitness values told so far."""
-        return self._num_evaluations
-
-    @property
-    def generation(self) -> int:
-        """Number of generations told so far."""
-        return self._generation
-
     def ask(self) -> np.ndarray:
         """The next ``popsize`` candidates, shape (popsize, dim).
 
         Raises:
             RuntimeError: the previous ask has not been told.
         """
-        if self._pending is not None:
-            raise RuntimeError("ask() called twice without tell(); ask and tell must alternate")
+        self._check_ask()
         self._pending = self._es.ask()
         return np.array(self._pending, dtype=float)
 
@@ -163,12 +138,7 @@ class CMAESOptimiser:
         cost = np.where(np.isneginf(fitness), FAILED_COST, -fitness)
         self._es.tell(self._pending, cost.tolist())
         self._pending = None
-        best = int(np.argmax(fitness))
-        if self._best_x is None or fitness[best] > self._best_fitness:
-            self._best_x = pending[best].copy()
-            self._best_fitness = float(fitness[best])
-        self._num_evaluations += len(fitness)
-        self._generation += 1
+        self._record(pending, fitness)
 
     def state_dict(self) -> dict[str, Any]:
         """The whole state: cma's strategy pickled to bytes (with its random generator and
@@ -179,10 +149,7 @@ class CMAESOptimiser:
         return {
             "kind": STATE_KIND,
             "es_pickle": pickle.dumps((self._es, self._pending)),
-            "best_x": None if self._best_x is None else self._best_x.copy(),
-            "best_fitness": self._best_fitness,
-            "num_evaluations": self._num_evaluations,
-            "generation": self._generation,
+            **self._counters(),
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
@@ -202,7 +169,4 @@ class CMAESOptimiser:
             raise ValueError(f"state has dimension {es.N}, this optimiser has {self._dim}")
         self._es = es
         self._pending = pending
-        self._best_x = None if state["best_x"] is None else np.array(state["best_x"], dtype=float)
-        self._best_fitness = float(state["best_fitness"])
-        self._num_evaluations = int(state["num_evaluations"])
-        self._generation = int(state["generation"])
+        self._load_counters(state)

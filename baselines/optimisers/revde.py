@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from baselines.optimisers.base import validate_tell
+from baselines.optimisers.base import AskTellOptimiser, validate_tell
 
 STATE_KIND = "revde"
 
@@ -56,7 +56,7 @@ def _copy_or_none(x: np.ndarray | None) -> np.ndarray | None:
     return None if x is None else np.array(x, dtype=float)
 
 
-class RevDEOptimiser:
+class RevDEOptimiser(AskTellOptimiser):
     """Reversible differential evolution (RevDE); maximises fitness.
 
     RevDE (Tomczak, Weglarz-Tomczak and Eiben, "Differential evolution with reversible linear
@@ -122,17 +122,13 @@ class RevDEOptimiser:
             if not low < high:
                 raise ValueError(f"bounds must be (low, high) with low < high, got {bounds}")
             bounds = (low, high)
+        super().__init__()
         self._f = float(f)
         self._cr = float(cr)
         self._bounds = bounds
         self._rng = np.random.default_rng(seed)
         self._population = population
         self._population_fitness: np.ndarray | None = None
-        self._best_x: np.ndarray | None = None
-        self._best_fitness = -np.inf
-        self._num_evaluations = 0
-        self._generation = 0
-        self._pending: np.ndarray | None = None
 
     @property
     def mu(self) -> int:
@@ -154,34 +150,13 @@ class RevDEOptimiser:
         """Fitness of the current parents, shape (mu,), best first; ``None`` before a tell."""
         return _copy_or_none(self._population_fitness)
 
-    @property
-    def best_x(self) -> np.ndarray | None:
-        """Best candidate ever told, shape (dim,); ``None`` before the first tell."""
-        return _copy_or_none(self._best_x)
-
-    @property
-    def best_fitness(self) -> float:
-        """Fitness of ``best_x``; -inf before the first tell."""
-        return self._best_fitness
-
-    @property
-    def num_evaluations(self) -> int:
-        """Number of fitness values told so far."""
-        return self._num_evaluations
-
-    @property
-    def generation(self) -> int:
-        """Number of generations told so far (the index of the next generation to ask)."""
-        return self._generation
-
     def ask(self) -> np.ndarray:
         """Candidates to evaluate: the initial population first, then 3·mu children each time.
 
         Raises:
             RuntimeError: the previous ask has not been told.
         """
-        if self._pending is not None:
-            raise RuntimeError("ask() called twice without tell(); ask and tell must alternate")
+        self._check_ask()
         if self._generation == 0:
             candidates = self._population.copy()
         else:
@@ -221,12 +196,7 @@ class RevDEOptimiser:
         survivors = np.argsort(-pool_fitness, kind="stable")[: self.mu]
         self._population = pool[survivors]
         self._population_fitness = pool_fitness[survivors]
-        best = int(np.argmax(fitness))
-        if self._best_x is None or fitness[best] > self._best_fitness:
-            self._best_x = candidates[best].copy()
-            self._best_fitness = float(fitness[best])
-        self._num_evaluations += len(fitness)
-        self._generation += 1
+        self._record(candidates, fitness)
 
     def state_dict(self) -> dict[str, Any]:
         """The whole state as plain numpy arrays and python scalars (copies).
@@ -241,10 +211,7 @@ class RevDEOptimiser:
             "bounds": self._bounds,
             "population": self._population.copy(),
             "population_fitness": _copy_or_none(self._population_fitness),
-            "best_x": _copy_or_none(self._best_x),
-            "best_fitness": self._best_fitness,
-            "num_evaluations": self._num_evaluations,
-            "generation": self._generation,
+            **self._counters(),
             "pending": _copy_or_none(self._pending),
             "rng_state": self._rng.bit_generator.state,
         }
@@ -274,8 +241,5 @@ class RevDEOptimiser:
         self._rng = rng
         self._population = population
         self._population_fitness = _copy_or_none(state["population_fitness"])
-        self._best_x = _copy_or_none(state["best_x"])
-        self._best_fitness = float(state["best_fitness"])
-        self._num_evaluations = int(state["num_evaluations"])
-        self._generation = int(state["generation"])
+        self._load_counters(state)
         self._pending = _copy_or_none(state["pending"])
