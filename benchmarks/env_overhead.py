@@ -1,0 +1,73 @@
+"""Environment overhead: ``env.step`` over whole episodes against a bare ``mj_step`` loop.
+
+    python -m benchmarks.env_overhead                    # gecko, paper physics
+    python -m benchmarks.env_overhead --robot spider --physics revolve2 --repeats 5
+
+Both sides run the same compiled model for one 150-step episode with the same targets:
+150 control updates of ``frame_skip`` MuJoCo steps each. The bare side writes
+``data.ctrl`` and calls ``mj_step(model, data, nstep=frame_skip)``; the environment side
+is ``ModBotEnv.step`` (observation, reward, divergence check and info included), with
+and without Gymnasium's wrappers from ``gym.make``. Runs alternate, so that both see the
+same machine; prints min / median / max seconds per episode and the overhead.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+
+from benchmarks.cost_table import sine_gait
+from modbot_gym import SUITE, env_id
+
+
+def bare_episode(model: mujoco.MjModel, data: mujoco.MjData, frame_skip: int, actions) -> float:
+    mujoco.mj_resetData(model, data)
+    mujoco.mj_forward(model, data)
+    start = time.perf_counter()
+    for action in actions:
+        data.ctrl[:] = action
+        mujoco.mj_step(model, data, nstep=frame_skip)
+    return time.perf_counter() - start
+
+
+def env_episode(env: gym.Env, actions) -> float:
+    env.reset(seed=0)
+    start = time.perf_counter()
+    for action in actions:
+        env.step(action)
+    return time.perf_counter() - start
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--robot", default="gecko", choices=SUITE)
+    parser.add_argument("--physics", default="paper")
+    parser.add_argument("--repeats", type=int, default=5)
+    args = parser.parse_args(argv)
+
+    wrapped = gym.make(env_id(args.robot), physics=args.physics)
+    env = wrapped.unwrapped
+    actions = sine_gait(env.num_hinges).astype(np.float32)
+    data = mujoco.MjData(env.model)
+    times: dict[str, list[float]] = {"bare mj_step": [], "ModBotEnv.step": [], "gym.make env": []}
+    for _ in range(args.repeats):
+        times["bare mj_step"].append(bare_episode(env.model, data, env.frame_skip, actions))
+        times["ModBotEnv.step"].append(env_episode(env, actions))
+        times["gym.make env"].append(env_episode(wrapped, actions))
+    print(
+        f"{args.robot}, physics={args.physics}: 150 control steps x {env.frame_skip} MuJoCo steps"
+    )
+    print(f"{'path':<16}{'min s':>8}{'median s':>10}{'max s':>8}{'overhead':>10}")
+    base = float(np.median(times["bare mj_step"]))
+    for label, values in times.items():
+        v = np.array(values)
+        over = 100 * (np.median(v) / base - 1)
+        print(f"{label:<16}{v.min():8.3f}{np.median(v):10.3f}{v.max():8.3f}{over:9.1f}%")
+
+
+if __name__ == "__main__":
+    main()
