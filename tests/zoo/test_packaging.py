@@ -21,7 +21,7 @@ def test_the_wheel_ships_the_twenty_body_specs(tmp_path):
             "-w",
             str(tmp_path),
             str(ROOT),
-        ],  # fmt: skip
+        ],
         check=True,
         capture_output=True,
     )
