@@ -48,6 +48,7 @@ Path = tuple[str, ...]
 #: The mutation operators, in the order they are drawn from.
 MUTATIONS: tuple[str, ...] = ("add", "remove", "rotate")
 
+
 def replace_subtree(root: Module, path: Path, new: Module | None) -> Module:
     """``root`` with the module at ``path`` (and all it carries) replaced by ``new``.
 
