@@ -220,3 +220,28 @@ def descriptors(body: Body, max_modules: int = MAX_MODULES) -> dict[str, float]:
 def descriptor_vector(body: Body, max_modules: int = MAX_MODULES) -> np.ndarray:
     """The descriptors as a float64 vector of length 8, in :data:`DESCRIPTOR_NAMES` order."""
     return np.array(list(descriptors(body, max_modules).values()), dtype=np.float64)
+
+
+def markdown_table(specs: dict[str, str], max_modules: int = MAX_MODULES) -> str:
+    """The descriptors of every body of ``specs`` (name -> spec) as a Markdown table."""
+    head = "| robot | " + " | ".join(n.replace("_", " ") for n in DESCRIPTOR_NAMES) + " |"
+    rule = "|---|" + "---:|" * len(DESCRIPTOR_NAMES)
+    rows = [
+        f"| {name} | "
+        + " | ".join(f"{v:.3f}" for v in descriptor_vector(Body.parse(spec), max_modules))
+        + " |"
+        for name, spec in specs.items()
+    ]
+    return "\n".join([head, rule, *rows])
+
+
+if __name__ == "__main__":
+    import argparse
+
+    from zoo import SUITE_DIR, load_suite
+
+    parser = argparse.ArgumentParser(description="Print the descriptors of a suite as Markdown.")
+    parser.add_argument("--suite", default=str(SUITE_DIR), help="folder of *.txt body specs")
+    parser.add_argument("--max-modules", type=int, default=MAX_MODULES)
+    args = parser.parse_args()
+    print(markdown_table(load_suite(args.suite), args.max_modules))

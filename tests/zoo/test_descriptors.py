@@ -183,3 +183,15 @@ def test_size_uses_max_modules_and_rejects_larger_bodies():
     assert descriptors(body, max_modules=50)["size"] == 0.5
     with pytest.raises(ValueError, match="more than max_modules"):
         descriptors(body, max_modules=20)
+
+
+def test_markdown_table_lists_every_robot_with_its_values():
+    from zoo import load_suite
+    from zoo.descriptors import markdown_table
+
+    suite = load_suite()
+    lines = markdown_table(suite).splitlines()
+    assert len(lines) == 2 + len(suite)
+    gecko = next(line for line in lines if line.startswith("| gecko |"))
+    values = [float(v) for v in gecko.strip("|").split("|")[1:]]
+    np.testing.assert_allclose(values, descriptor_vector(Body.parse(suite["gecko"])), atol=5e-4)
