@@ -144,3 +144,13 @@ def test_enjoy_rejects_a_folder_that_is_not_a_run(tmp_path, capsys):
         enjoy.main(["--run", str(tmp_path)])
     assert caught.value.code == 2
     assert "is not a run folder" in capsys.readouterr().err
+
+
+def test_plot_draws_the_learning_curves_of_runs(tmp_path):
+    from baselines import plot
+
+    run = train.main(["--algo", "revde", "--evaluations", "10", "--log-dir", str(tmp_path), *TINY])
+    label, speeds = plot.read_run(run)
+    assert label == "CPG+REVDE (spider)" and len(speeds) == 10
+    out = plot.plot_runs([run], tmp_path / "curve.png")
+    assert out.stat().st_size > 5000

@@ -1,0 +1,64 @@
+"""Plot learning curves of training runs: best-so-far speed against evaluations.
+
+    python -m baselines.plot logs/revde_cpg/Spider_1 logs/revde_ann/Spider_1 \\
+        logs/ppo_drl/Spider_1 --out docs/learning_curve.png
+
+Reads each run folder's ``evaluations.csv`` (written by ``baselines.train``) and draws,
+per run, the speed of every evaluation (dots) and the best so far (line), cm/s.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+
+
+def read_run(run: Path) -> tuple[str, np.ndarray]:
+    """The run's label (framework and robot) and its speeds in evaluation order, cm/s."""
+    with open(run / "evaluations.csv") as f:
+        speeds = np.array([float(row["speed_cm_s"]) for row in csv.DictReader(f)])
+    config = json.loads((run / "config.json").read_text())["config"]
+    robot = config["robot"] or "custom body"
+    return f"{config['policy'].upper()}+{config['algo'].upper()} ({robot})", speeds
+
+
+def plot_runs(runs: list[Path], out: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for run in runs:
+        label, speeds = read_run(run)
+        x = np.arange(1, len(speeds) + 1)
+        (line,) = ax.plot(x, np.maximum.accumulate(speeds), label=label, lw=2)
+        ax.scatter(x, speeds, s=3, alpha=0.25, color=line.get_color())
+    ax.set_xlabel("evaluations (30 s episodes)")
+    ax.set_ylabel("speed (cm/s): each evaluation, and best so far")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+    return out
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("runs", nargs="+", type=Path, help="run folders of baselines.train")
+    parser.add_argument("--out", type=Path, default=Path("learning_curve.png"))
+    args = parser.parse_args(argv)
+    for run in args.runs:
+        if not (run / "evaluations.csv").is_file():
+            parser.error(f"{run} has no evaluations.csv: not a run folder of baselines.train")
+    print(f"wrote {plot_runs(args.runs, args.out)}")
+
+
+if __name__ == "__main__":
+    main()
