@@ -49,6 +49,9 @@ HINGE_SLOT = 0.083675
 JOINT_RANGE = 1.047197551
 #: MuJoCo's bound on any state value (mjMAXVAL).
 MAX_VALUE = 1e10
+#: A core faster than this (m/s) has been thrown by an instability, not by a gait: these
+#: robots walk at cm/s, and even falling from 1 m the core reaches only 4.4 m/s.
+MAX_CORE_SPEED = 10.0
 
 _INTEGRATORS = {
     "euler": mujoco.mjtIntegrator.mjINT_EULER,
@@ -366,11 +369,17 @@ def diverged(qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray | bool:
     """Whether a state (or each row of a batch of states) has blown up.
 
     A state has diverged when any value is NaN, Inf or beyond MuJoCo's own bound
-    ``mjMAXVAL`` (1e10). The models disable MuJoCo's automatic reset on instability, so
-    a simulation that blew up stays blown up and every later check sees it too.
+    ``mjMAXVAL`` (1e10), or when the core moves faster than :data:`MAX_CORE_SPEED`: an
+    explicit integrator at too coarse a step can fling a robot off at hundreds of m/s
+    with every number still finite. The models disable MuJoCo's automatic reset on
+    instability, so a NaN stays a NaN; the environment and the batched evaluator both
+    check after every control step and stop there.
+
+    ``qpos`` and ``qvel`` are those of a ModBot model: the core's free joint first.
     """
     qpos, qvel = np.asarray(qpos), np.asarray(qvel)
     bad = (~(np.abs(qpos) <= MAX_VALUE)).any(axis=-1) | (~(np.abs(qvel) <= MAX_VALUE)).any(axis=-1)
+    bad |= ~(np.linalg.norm(qvel[..., :3], axis=-1) <= MAX_CORE_SPEED)
     return bad if bad.ndim else bool(bad)
 
 

@@ -170,3 +170,16 @@ def test_headless_rgb_render_is_not_blank():
     orange = (frame[..., 0] > 180) & (frame[..., 1] > 120) & (frame[..., 2] < 80)
     assert orange.sum() > 20
     env.close()
+
+
+def test_a_robot_flung_off_by_an_instability_counts_as_diverged():
+    # linkin's hinge chains blow up under RK4 at 1 ms with every number finite: the core
+    # leaves at far more than any gait's speed
+    env = gym.make("ModBot-Linkin-v0", physics="revolve2")
+    env.reset(seed=0)
+    _, reward, terminated, _, info = env.step(np.zeros(12, dtype=np.float32))
+    assert terminated and info["diverged"]
+    assert np.isfinite(env.unwrapped.data.qpos).all()  # finite, and still caught
+    stable = gym.make("ModBot-Linkin-v0")  # the paper's 0.5 ms
+    stable.reset(seed=0)
+    assert not stable.step(np.zeros(12, dtype=np.float32))[4]["diverged"]
