@@ -11,21 +11,19 @@ action of the policy that produced the best episode, which sampled its actions.
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from baselines.train import ALGORITHMS, ArgumentError, TrainConfig, load_best, make_env
+from baselines.train import ALGORITHMS, TrainConfig, load_best, make_env
 from baselines.video import replay, write_video
+from modbot_gym.cli import ArgumentError, Parser
 
 
 def main(argv: list[str] | None = None) -> float:
-    parser = argparse.ArgumentParser(
-        prog="python -m baselines.enjoy", description=__doc__.splitlines()[0]
-    )
+    parser = Parser(prog="python -m baselines.enjoy", description=__doc__.splitlines()[0])
     parser.add_argument("--run", required=True, help="a run folder written by baselines.train")
     parser.add_argument("--video", help="write the episode to this .gif or .mp4 file")
     args = parser.parse_args(argv)

@@ -49,6 +49,7 @@ from baselines.ppo import PAPER_N_ENVS, PaperPPO, make_paper_ppo, make_vec_env_f
 from baselines.revde import RevDE
 from baselines.video import replay, tensorboard_video, write_video
 from modbot_gym.body import Body, BodySpecError
+from modbot_gym.cli import ArgumentError, Parser
 from modbot_gym.model import PHYSICS_PRESETS
 
 ALGORITHMS: dict[str, type] = {"revde": RevDE, "cmaes": CMAES, "ppo": PaperPPO}
@@ -56,19 +57,6 @@ POLICIES = {"cpg": "CpgPolicy", "ann": "AnnPolicy", "mlp": "MlpPolicy", "drl": "
 #: The policies each algorithm can train, the first its default.
 VALID_POLICIES = {"revde": ("cpg", "ann", "mlp"), "cmaes": ("cpg", "ann", "mlp"), "ppo": ("drl",)}
 EPISODE_STEPS = modbot_gym.MAX_EPISODE_STEPS
-
-
-class ArgumentError(SystemExit):
-    """A bad command line: a one-line message and exit status 2."""
-
-    def __init__(self, message: str):
-        print(f"train: error: {message}", file=sys.stderr)
-        super().__init__(2)
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str):  # one line, not argparse's usage block
-        raise ArgumentError(message)
 
 
 @dataclass(frozen=True)
@@ -103,7 +91,7 @@ def parse_params(items: list[str]) -> dict[str, Any]:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="python -m baselines.train", description=__doc__.splitlines()[0])
+    p = Parser(prog="python -m baselines.train", description=__doc__.splitlines()[0])
     p.add_argument("--algo", required=True, choices=list(ALGORITHMS))
     p.add_argument("--policy", choices=list(POLICIES), help="default: cpg, or drl for ppo")
     where = p.add_mutually_exclusive_group()

@@ -20,6 +20,7 @@ import zoo
 from modbot_gym.body import Body, BodySpecError, Module, brick, core, hinge
 from modbot_gym.env import ModBotEnv
 from modbot_gym.model import PHYSICS_PRESETS, Physics, build_model, build_spec
+from modbot_gym.suites import register_suite
 
 __all__ = [
     "PHYSICS_PRESETS",
@@ -35,6 +36,7 @@ __all__ = [
     "core",
     "env_id",
     "hinge",
+    "register_suite",
 ]
 __version__ = "0.1.0"
 
@@ -46,9 +48,9 @@ SUITE_SPECS: dict[str, str] = zoo.load_suite()
 SUITE: tuple[str, ...] = tuple(SUITE_SPECS)
 
 
-def env_id(name: str) -> str:
-    """The Gymnasium id of a suite robot: ``env_id("gecko") == "ModBot-Gecko-v0"``."""
-    return f"ModBot-{name.capitalize()}-v0"
+def env_id(name: str, prefix: str = "ModBot") -> str:
+    """The Gymnasium id of a suite body: ``env_id("gecko") == "ModBot-Gecko-v0"``."""
+    return f"{prefix}-{name.capitalize()}-v0"
 
 
 def _register_all() -> None:

@@ -177,7 +177,7 @@ def test_a_robot_flung_off_by_an_instability_counts_as_diverged():
     # leaves at far more than any gait's speed
     env = gym.make("ModBot-Linkin-v0", physics="revolve2")
     env.reset(seed=0)
-    _, reward, terminated, _, info = env.step(np.zeros(12, dtype=np.float32))
+    _, _, terminated, _, info = env.step(np.zeros(12, dtype=np.float32))
     assert terminated and info["diverged"]
     assert np.isfinite(env.unwrapped.data.qpos).all()  # finite, and still caught
     stable = gym.make("ModBot-Linkin-v0")  # the paper's 0.5 ms

@@ -1,0 +1,660 @@
+"""Generate a new test suite: evolve bodies for speed and novelty, keep the most spread out.
+
+    python -m zoo.generate --population 500 --generations 10 --select 15 --seed 0 --out DIR
+
+and then ``modbot_gym.register_suite("DIR")`` makes ``gym.make("Suite-Gen000-v0")`` work.
+
+The recipe of the paper's section "Test suite of robot morphologies": a population of
+500 bodies evolved for speed (viability) and novelty (diversity) with respect to the k
+nearest neighbours in the morphological space of Miras et al. (2018)
+(:mod:`zoo.descriptors`); after the last generation, 15 bodies picked to be far apart in
+that space. What the paper leaves open is fixed here as follows.
+
+====================  ======================================================================
+step                  what it does
+====================  ======================================================================
+initial population    ``--population`` distinct random bodies (:func:`zoo.variation.random_body`)
+speed                 the best of ``--random-cpgs`` K random CPG controllers
+                      (:class:`baselines.controllers.cpg.CpgController`, weights N(0, 1)) on
+                      one ``--speed-seconds`` episode each, in cm/s (xy displacement of the
+                      core / episode length). The K weight vectors come from a generator
+                      seeded by ``--seed`` alone, so a body's speed is a function of the
+                      body and the seed, and each distinct body is simulated once. All K
+                      episodes of a body are one :class:`baselines.evaluation.BatchEvaluator`
+                      call. A diverged episode scores 0, and so does one faster than
+                      ``--speed-limit`` (an exploding simulation can stay finite)
+novelty               mean Euclidean distance of a body's descriptor vector to its k =
+                      ``--neighbours`` nearest neighbours among the other bodies of the
+                      population (with the offspring, when choosing survivors) and the
+                      archive (:func:`novelty`)
+ranking               rank-sum: a body's rank by speed plus its rank by novelty (1 = best,
+                      ties share the mean rank); a lower sum is better, ties go to the faster
+                      (:func:`rank_sum`)
+offspring             ``--offspring`` distinct new bodies per generation: two parents by
+                      binary tournament on the rank-sum, with probability ``--crossover`` a
+                      :func:`zoo.variation.crossover` of the two, then always one
+                      :func:`zoo.variation.mutate`; a child already in the population is
+                      drawn again
+survivors             (mu + lambda): the ``--population`` best by rank-sum of the population
+                      and its offspring together
+archive               after each generation the ``--archive-add`` most novel offspring join
+                      the archive (descriptor vectors only), which keeps the newest
+                      ``--archive-size``
+final selection       greedy max-min in descriptor space (:func:`max_min_selection`) over
+                      the fastest ``--viable-fraction`` of the final population (default
+                      half; 1 is the paper's whole population): start from the fastest
+                      body, then add the body whose smallest distance to those already
+                      chosen is largest (ties: the faster); ``--select`` bodies, named
+                      ``gen000``, ``gen001``, ... in the order chosen
+====================  ======================================================================
+
+Outputs in ``--out`` (which must not already hold ``*.txt`` body specs):
+
+=================  ============================================================
+file               what it holds
+=================  ============================================================
+``<name>.txt``     the body's one-line spec (:func:`zoo.load_suite` reads them)
+``suite.csv``      per body: name, speed (cm/s), novelty, modules, hinges, the eight
+                   descriptors (:data:`zoo.descriptors.DESCRIPTOR_NAMES`), spec
+``evolution.csv``  per generation (0 = the initial population): distinct bodies
+                   simulated so far, best and mean speed (cm/s), mean novelty,
+                   archive size
+``suite.png``      the contact sheet of the suite (:func:`zoo.draw.contact_sheet`)
+=================  ============================================================
+
+The same ``--seed`` and flags give the same suite, file for file.
+
+**Why only the faster part.** Max-min favours the corners of descriptor space, and the
+smallest bodies sit there (a core and one hinge has limbs, coverage and symmetry 1):
+over a whole population of 50 after 2 generations, 7 of the 15 picks had at most 5
+modules and 5 moved under 0.12 cm/s. The paper asks for viable and diverse bodies.
+
+**Physics.** The default is ``"paper"`` (RK4, 0.5 ms), not the cheaper-looking
+``"revolve2"`` (RK4, 1 ms): at 1 ms a third of random bodies, and 5 of the paper's 20,
+blow up within a second of a random CPG while staying finite (cores at 10 to 700 m/s),
+and an evolution for speed selects exactly those. At 0.5 ms none did, and the paper
+preset was no slower on random bodies, as an exploding simulation is costly too.
+
+**Cost**, measured on 2 cores shared with other work (load about 3.5, so about one core
+free): ``--population 50 --generations 2 --offspring 25`` with the other defaults (K = 3
+CPGs, 5 s, paper physics) simulated 100 distinct bodies in 177 s, 1.8 s a body. So
+``--population 500 --generations 10`` (500 + 10 x 100 = 1500 bodies) takes about 45
+minutes there, and less on idle cores; more if evolution grows the bodies (up to 30
+modules). The cost is proportional to population + generations x offspring, to
+``--speed-seconds`` and (less than linearly on 2 cores: K = 2, 3, 4 took 1 : 1.2 : 1.5)
+to K; a faster physics preset cuts it in proportion.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import scipy.stats
+from tqdm import tqdm
+
+from baselines.controllers.cpg import CpgController
+from baselines.evaluation import BatchEvaluator
+from modbot_gym.body import Body
+from modbot_gym.cli import ArgumentError, Parser
+from modbot_gym.env import ModBotEnv
+from modbot_gym.model import PHYSICS_PRESETS
+from zoo.descriptors import DESCRIPTOR_NAMES, MAX_MODULES, descriptor_vector
+from zoo.variation import crossover, mutate, random_body
+
+__all__ = [
+    "DEFAULT_PHYSICS",
+    "EvolvedPopulation",
+    "GeneratorSettings",
+    "SettingsError",
+    "body_speed",
+    "evolve",
+    "main",
+    "max_min_selection",
+    "novelty",
+    "rank_sum",
+    "select_suite",
+    "write_suite",
+]
+
+#: The physics preset of the speed evaluation (see the module docstring).
+DEFAULT_PHYSICS = "paper"
+#: Control steps per simulated second: ModBotEnv's default, which the speed test uses.
+CONTROL_FREQUENCY = 5.0
+
+
+class SettingsError(ValueError):
+    """Settings that no run can satisfy (more distinct bodies than ``max_modules`` allow)."""
+
+
+@dataclass(frozen=True)
+class GeneratorSettings:
+    """Every setting of a generator run; the command line's flags, one to one.
+
+    Attributes:
+        population: bodies in the population (mu).
+        generations: generations after the initial population.
+        select: bodies of the suite, chosen from the final population.
+        seed: seeds the evolution and, separately, the random CPGs of the speed test.
+        offspring: new distinct bodies per generation (lambda).
+        max_modules: most modules of a body, core included; also the denominator of
+            the ``size`` descriptor.
+        physics: a preset of :data:`modbot_gym.model.PHYSICS_PRESETS`.
+        speed_seconds: length of the speed test's episode, s (whole control steps of 0.2 s).
+        random_cpgs: K, random CPG controllers per body; the speed is the best of them.
+        speed_limit: speeds above this, cm/s, count as a blown-up simulation (0).
+        viable_fraction: the fastest share of the final population the suite is chosen from.
+        neighbours: k of the k-nearest-neighbour novelty.
+        archive_add: most novel offspring added to the archive per generation.
+        archive_size: most descriptor vectors the archive keeps (the newest).
+        crossover: chance that a child is a crossover of two parents before its mutation.
+    """
+
+    population: int = 500
+    generations: int = 10
+    select: int = 15
+    seed: int = 0
+    offspring: int = 100
+    max_modules: int = MAX_MODULES
+    physics: str = DEFAULT_PHYSICS
+    speed_seconds: float = 5.0
+    random_cpgs: int = 3
+    speed_limit: float = 100.0
+    viable_fraction: float = 0.5
+    neighbours: int = 15
+    archive_add: int = 10
+    archive_size: int = 500
+    crossover: float = 0.5
+
+    @property
+    def speed_steps(self) -> int:
+        """Control steps of the speed test's episode."""
+        return round(self.speed_seconds * CONTROL_FREQUENCY)
+
+    @property
+    def viable(self) -> int:
+        """Bodies of the final population that the suite is chosen from (the fastest)."""
+        return math.ceil(self.viable_fraction * self.population)
+
+
+@dataclass(frozen=True)
+class EvolvedPopulation:
+    """The final population, fastest first.
+
+    Attributes:
+        bodies: the bodies, by speed, fastest first (ties: in population order).
+        speeds: (n,) speed of each body, cm/s.
+        descriptors: (n, 8) descriptor vectors, in :data:`DESCRIPTOR_NAMES` order.
+        novelty: (n,) novelty of each body among the population and the archive.
+        history: one row per generation, as written to ``evolution.csv``.
+    """
+
+    bodies: tuple[Body, ...]
+    speeds: np.ndarray
+    descriptors: np.ndarray
+    novelty: np.ndarray
+    history: tuple[dict[str, float], ...]
+
+
+# ----------------------------------------------------------------------------- measures
+def novelty(points: np.ndarray, archive: np.ndarray | None = None, k: int = 15) -> np.ndarray:
+    """Mean Euclidean distance of each point to its ``k`` nearest other points.
+
+    The neighbours are drawn from the other rows of ``points`` and all rows of
+    ``archive``; a point is never its own neighbour, but a duplicate of it is one (at
+    distance 0). With fewer than ``k`` others, the mean is over all of them.
+
+    Args:
+        points: (n, d) the points to score.
+        archive: (m, d) further points that are neighbours but are not scored.
+        k: the number of neighbours, at least 1.
+
+    Returns:
+        (n,) novelty of each point, in the units of the points.
+    """
+    if k < 1:
+        raise ValueError(f"k must be at least 1, not {k}")
+    points = np.atleast_2d(np.asarray(points, dtype=np.float64))
+    reference = points if archive is None or len(archive) == 0 else np.vstack([points, archive])
+    if len(reference) < 2:
+        return np.zeros(len(points))
+    distances = np.linalg.norm(points[:, None, :] - reference[None, :, :], axis=-1)
+    distances[np.arange(len(points)), np.arange(len(points))] = np.inf  # not its own neighbour
+    k = min(k, len(reference) - 1)
+    return np.sort(distances, axis=1)[:, :k].mean(axis=1)
+
+
+def rank_sum(speeds: np.ndarray, novelties: np.ndarray) -> np.ndarray:
+    """Rank by speed plus rank by novelty, 1 = fastest / most novel; lower is better.
+
+    Tied values share their mean rank (``scipy.stats.rankdata(method="average")``).
+    """
+    return scipy.stats.rankdata(-np.asarray(speeds)) + scipy.stats.rankdata(-np.asarray(novelties))
+
+
+def _best_first(scores: np.ndarray, speeds: np.ndarray) -> np.ndarray:
+    """Indices by rank-sum, ties by speed (fastest first), then by index."""
+    return np.lexsort((np.arange(len(scores)), -speeds, scores))
+
+
+def max_min_selection(points: np.ndarray, count: int, first: int = 0) -> list[int]:
+    """Greedy max-min (farthest-point) selection of ``count`` rows of ``points``.
+
+    Starts from row ``first``; each next row is the one whose smallest Euclidean distance
+    to the rows already chosen is largest, ties going to the lowest index (so order the
+    rows by preference). Returns the chosen indices in the order chosen.
+    """
+    points = np.atleast_2d(np.asarray(points, dtype=np.float64))
+    if not 1 <= count <= len(points):
+        raise ValueError(f"count must be in 1..{len(points)}, not {count}")
+    if not 0 <= first < len(points):
+        raise ValueError(f"first must be a row index of 0..{len(points) - 1}, not {first}")
+    chosen = [first]
+    nearest = np.linalg.norm(points - points[first], axis=1)
+    while len(chosen) < count:
+        nearest[chosen] = -np.inf
+        best = int(np.argmax(nearest))
+        chosen.append(best)
+        nearest = np.minimum(nearest, np.linalg.norm(points - points[best], axis=1))
+    return chosen
+
+
+def body_speed(
+    body: Body,
+    *,
+    seed: np.random.SeedSequence | int = 0,
+    random_cpgs: int = 3,
+    steps: int = 25,
+    physics: str = DEFAULT_PHYSICS,
+    speed_limit: float = 100.0,
+) -> float:
+    """The best speed, cm/s, of ``random_cpgs`` random CPGs on ``body`` over ``steps``.
+
+    The CPG weights are N(0, 1) (:meth:`CpgController.sample_initial_population`), drawn
+    by a generator made from ``seed`` afresh for every body; all episodes are one
+    :class:`BatchEvaluator` call on every core. A diverged episode scores 0 (the
+    evaluator's convention), and so does one faster than ``speed_limit``, cm/s.
+    """
+    env = ModBotEnv(body, physics=physics)
+    evaluator = BatchEvaluator(env, episode_steps=steps)
+    controller = CpgController.from_body(body, control_period=env.control_period)
+    params = controller.sample_initial_population(np.random.default_rng(seed), random_cpgs)
+    distance = evaluator.evaluate(controller, params).fitness
+    speeds = 100.0 * distance / (steps * env.control_period)
+    return float(np.where(speeds > speed_limit, 0.0, speeds).max())
+
+
+# ---------------------------------------------------------------------------- evolution
+class _Evaluator:
+    """Speeds of bodies, each distinct body simulated once."""
+
+    def __init__(self, settings: GeneratorSettings, seed: np.random.SeedSequence, progress: bool):
+        self.settings, self.seed, self.progress = settings, seed, progress
+        self.cache: dict[str, float] = {}
+
+    def __call__(self, bodies: Sequence[Body]) -> np.ndarray:
+        s = self.settings
+        todo = list(dict.fromkeys(str(b) for b in bodies if str(b) not in self.cache))
+        for spec in tqdm(todo, desc="speed", unit="body", leave=False, disable=not self.progress):
+            self.cache[spec] = body_speed(
+                Body.parse(spec),
+                seed=self.seed,
+                random_cpgs=s.random_cpgs,
+                steps=s.speed_steps,
+                physics=s.physics,
+                speed_limit=s.speed_limit,
+            )
+        return np.array([self.cache[str(b)] for b in bodies])
+
+
+def _initial_population(rng: np.random.Generator, settings: GeneratorSettings) -> list[Body]:
+    bodies: dict[str, Body] = {}
+    for _ in range(100 * settings.population):
+        body = random_body(rng, settings.max_modules)
+        bodies.setdefault(str(body), body)
+        if len(bodies) == settings.population:
+            return list(bodies.values())
+    raise SettingsError(
+        f"could not draw {settings.population} distinct random bodies of at most "
+        f"{settings.max_modules} modules; lower --population or raise --max-modules"
+    )
+
+
+def _offspring(
+    rng: np.random.Generator,
+    population: list[Body],
+    scores: np.ndarray,
+    speeds: np.ndarray,
+    settings: GeneratorSettings,
+) -> list[Body]:
+    preference = np.empty(len(population), dtype=np.int64)
+    preference[_best_first(scores, speeds)] = np.arange(len(population))
+
+    def tournament() -> Body:
+        a, b = rng.choice(len(population), size=2, replace=False)
+        return population[a if preference[a] < preference[b] else b]
+
+    taken = {str(b) for b in population}
+    children: list[Body] = []
+    for _ in range(10 * settings.offspring):
+        if len(children) == settings.offspring:
+            break
+        child = tournament()
+        if rng.random() < settings.crossover:
+            child = crossover(child, tournament(), rng, settings.max_modules)
+        child = mutate(child, rng, settings.max_modules)
+        if str(child) not in taken:
+            taken.add(str(child))
+            children.append(child)
+    return children
+
+
+def evolve(
+    settings: GeneratorSettings,
+    *,
+    progress: bool = True,
+    log: Callable[[dict[str, float]], None] | None = None,
+) -> EvolvedPopulation:
+    """Run the evolution of the module docstring; returns an :class:`EvolvedPopulation`.
+
+    ``log``, if given, is called with each row of the history as it is made.
+    """
+    evolution_seed, cpg_seed = np.random.SeedSequence(settings.seed).spawn(2)
+    rng = np.random.default_rng(evolution_seed)
+    speed_of = _Evaluator(settings, cpg_seed, progress)
+    k, max_modules = settings.neighbours, settings.max_modules
+
+    population = _initial_population(rng, settings)
+    speeds = speed_of(population)
+    descriptors = np.array([descriptor_vector(b, max_modules) for b in population])
+    archive = np.empty((0, len(DESCRIPTOR_NAMES)))
+    history: list[dict[str, float]] = []
+
+    def record(generation: int, novelties: np.ndarray) -> dict[str, float]:
+        row = {
+            "generation": generation,
+            "bodies_simulated": len(speed_of.cache),
+            "best_speed_cm_s": float(speeds.max()),
+            "mean_speed_cm_s": float(speeds.mean()),
+            "mean_novelty": float(novelties.mean()),
+            "archive_size": len(archive),
+        }
+        history.append(row)
+        if log is not None:
+            log(row)
+        return row
+
+    novelties = novelty(descriptors, archive, k)
+    record(0, novelties)
+    bar = tqdm(range(1, settings.generations + 1), desc="generation", disable=not progress)
+    for generation in bar:
+        children = _offspring(rng, population, rank_sum(speeds, novelties), speeds, settings)
+        pool = population + children
+        pool_speeds = np.concatenate([speeds, speed_of(children)])
+        pool_descriptors = np.vstack(
+            [descriptors, *(descriptor_vector(b, max_modules)[None] for b in children)]
+        )
+        pool_novelty = novelty(pool_descriptors, archive, k)
+        keep = _best_first(rank_sum(pool_speeds, pool_novelty), pool_speeds)
+        keep = np.sort(keep[: settings.population])  # population order stays pool order
+
+        newest = len(population) + np.argsort(-pool_novelty[len(population) :], kind="stable")
+        archive = np.vstack([archive, pool_descriptors[newest[: settings.archive_add]]])
+        archive = archive[max(0, len(archive) - settings.archive_size) :]
+
+        population = [pool[i] for i in keep]
+        speeds, descriptors = pool_speeds[keep], pool_descriptors[keep]
+        novelties = novelty(descriptors, archive, k)
+        row = record(generation, novelties)
+        bar.set_postfix(
+            best=f"{row['best_speed_cm_s']:.2f} cm/s", novelty=f"{row['mean_novelty']:.3f}"
+        )
+
+    order = np.argsort(-speeds, kind="stable")
+    return EvolvedPopulation(
+        bodies=tuple(population[i] for i in order),
+        speeds=speeds[order],
+        descriptors=descriptors[order],
+        novelty=novelties[order],
+        history=tuple(history),
+    )
+
+
+# ------------------------------------------------------------------------------ outputs
+def suite_names(count: int) -> list[str]:
+    """``gen000``, ``gen001``, ...: at least three digits, more if ``count`` needs them."""
+    width = max(3, len(str(count - 1)))
+    return [f"gen{i:0{width}d}" for i in range(count)]
+
+
+def select_suite(evolved: EvolvedPopulation, select: int, viable: int) -> list[int]:
+    """Indices of ``select`` bodies by max-min among the ``viable`` fastest, fastest first."""
+    return max_min_selection(evolved.descriptors[:viable], select, first=0)
+
+
+def write_suite(
+    out: str | Path, evolved: EvolvedPopulation, chosen: Sequence[int], *, sheet: bool = True
+) -> dict[str, str]:
+    """Write the bodies ``chosen`` (indices into ``evolved``) as a suite folder.
+
+    Writes ``<name>.txt``, ``suite.csv`` and (``sheet=True``) ``suite.png`` into ``out``;
+    returns name -> spec, in the order of ``chosen``.
+    """
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    specs = {
+        name: str(evolved.bodies[i])
+        for name, i in zip(suite_names(len(chosen)), chosen, strict=True)
+    }
+    for name, spec in specs.items():
+        (out / f"{name}.txt").write_text(spec + "\n")
+    with open(out / "suite.csv", "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(
+            ["name", "speed_cm_s", "novelty", "modules", "hinges", *DESCRIPTOR_NAMES, "spec"]
+        )
+        for name, i in zip(specs, chosen, strict=True):
+            body = evolved.bodies[i]
+            writer.writerow(
+                [
+                    name,
+                    f"{evolved.speeds[i]:.6f}",
+                    f"{evolved.novelty[i]:.6f}",
+                    len(body.modules),
+                    body.num_hinges,
+                    *(f"{v:.6f}" for v in evolved.descriptors[i]),
+                    str(body),
+                ]
+            )
+    if sheet:
+        from zoo.draw import contact_sheet  # renders with OpenGL: imported only when drawing
+
+        contact_sheet(specs, out / "suite.png")
+    return specs
+
+
+# ------------------------------------------------------------------------- command line
+def build_parser() -> argparse.ArgumentParser:
+    d = GeneratorSettings()
+    p = Parser(prog="python -m zoo.generate", description=__doc__.splitlines()[0])
+    p.add_argument("--out", required=True, help="folder to write the suite into")
+    p.add_argument(
+        "--population",
+        type=int,
+        default=d.population,
+        help="bodies in the population, mu (default %(default)s)",
+    )
+    p.add_argument(
+        "--generations",
+        type=int,
+        default=d.generations,
+        help="generations after the initial one (default %(default)s)",
+    )
+    p.add_argument(
+        "--select", type=int, default=d.select, help="bodies in the suite (default %(default)s)"
+    )
+    p.add_argument("--seed", type=int, default=d.seed)
+    p.add_argument(
+        "--offspring",
+        type=int,
+        default=d.offspring,
+        help="new bodies per generation, lambda (default %(default)s)",
+    )
+    p.add_argument(
+        "--max-modules",
+        type=int,
+        default=d.max_modules,
+        help="most modules a body has, core included (default %(default)s)",
+    )
+    p.add_argument(
+        "--physics",
+        default=d.physics,
+        help=f"speed-test physics, one of {', '.join(PHYSICS_PRESETS)} (default %(default)s)",
+    )
+    p.add_argument(
+        "--speed-seconds",
+        type=float,
+        default=d.speed_seconds,
+        help="speed-test episode, s (default %(default)s)",
+    )
+    p.add_argument(
+        "--random-cpgs",
+        type=int,
+        default=d.random_cpgs,
+        help="K: the speed is the best of K random CPGs (default %(default)s)",
+    )
+    p.add_argument(
+        "--speed-limit",
+        type=float,
+        default=d.speed_limit,
+        help="faster than this, cm/s, counts as blown up (default %(default)s)",
+    )
+    p.add_argument(
+        "--viable-fraction",
+        type=float,
+        default=d.viable_fraction,
+        help="choose the suite from this fastest share of the population (default %(default)s)",
+    )
+    p.add_argument(
+        "--neighbours",
+        type=int,
+        default=d.neighbours,
+        help="k of the novelty (default %(default)s)",
+    )
+    p.add_argument(
+        "--archive-add",
+        type=int,
+        default=d.archive_add,
+        help="most novel offspring archived per generation (default %(default)s)",
+    )
+    p.add_argument(
+        "--archive-size",
+        type=int,
+        default=d.archive_size,
+        help="most bodies the archive keeps (default %(default)s)",
+    )
+    p.add_argument(
+        "--crossover",
+        type=float,
+        default=d.crossover,
+        help="chance of a crossover before the mutation (default %(default)s)",
+    )
+    p.add_argument("--no-sheet", action="store_true", help="skip the contact sheet suite.png")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    return p
+
+
+def resolve(args: argparse.Namespace) -> GeneratorSettings:
+    """Check the command line as a whole and turn it into :class:`GeneratorSettings`."""
+    at_least = {
+        "population": 2,
+        "generations": 0,
+        "select": 1,
+        "offspring": 1,
+        "max_modules": 2,
+        "random_cpgs": 1,
+        "neighbours": 1,
+        "archive_add": 0,
+        "archive_size": 0,
+    }
+    for name, least in at_least.items():
+        if getattr(args, name) < least:
+            flag = "--" + name.replace("_", "-")
+            raise ArgumentError(f"{flag} must be >= {least}, got {getattr(args, name)}")
+    if args.select > args.population:
+        raise ArgumentError(f"--select {args.select} is larger than --population {args.population}")
+    if not 0.0 < args.viable_fraction <= 1.0:
+        raise ArgumentError(f"--viable-fraction must be in (0, 1], got {args.viable_fraction}")
+    viable = math.ceil(args.viable_fraction * args.population)
+    if args.select > viable:
+        raise ArgumentError(
+            f"--select {args.select} is more than the {viable} fastest bodies it is chosen "
+            f"from (--viable-fraction {args.viable_fraction} of --population {args.population})"
+        )
+    if args.physics not in PHYSICS_PRESETS:
+        raise ArgumentError(
+            f"unknown --physics {args.physics!r}; choose one of {', '.join(PHYSICS_PRESETS)}"
+        )
+    steps = args.speed_seconds * CONTROL_FREQUENCY
+    if not (steps >= 1 and abs(steps - round(steps)) < 1e-9):
+        raise ArgumentError(
+            f"--speed-seconds must be a positive multiple of {1 / CONTROL_FREQUENCY} s, "
+            f"got {args.speed_seconds}"
+        )
+    if not args.speed_limit > 0:
+        raise ArgumentError(f"--speed-limit must be > 0 cm/s, got {args.speed_limit}")
+    if not 0.0 <= args.crossover <= 1.0:
+        raise ArgumentError(f"--crossover must be in [0, 1], got {args.crossover}")
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise ArgumentError(f"--out {out} is a file, not a folder")
+    if out.is_dir() and any(out.glob("*.txt")):
+        raise ArgumentError(f"--out {out} already holds *.txt body specs; choose another folder")
+    fields = GeneratorSettings.__dataclass_fields__
+    return GeneratorSettings(**{name: getattr(args, name) for name in fields})
+
+
+def main(argv: list[str] | None = None) -> dict[str, str]:
+    """The command line; returns the suite (name -> spec) it wrote."""
+    args = build_parser().parse_args(argv)
+    settings = resolve(args)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / "evolution.csv", "w", newline="") as f:
+        writer = csv.DictWriter(
+            f,
+            [
+                "generation",
+                "bodies_simulated",
+                "best_speed_cm_s",
+                "mean_speed_cm_s",
+                "mean_novelty",
+                "archive_size",
+            ],
+        )
+        writer.writeheader()
+
+        def log(row: dict[str, float]) -> None:
+            writer.writerow(
+                {key: f"{v:.6f}" if isinstance(v, float) else v for key, v in row.items()}
+            )
+            f.flush()
+
+        try:
+            evolved = evolve(settings, progress=not args.quiet, log=log)
+        except SettingsError as exc:
+            raise ArgumentError(str(exc)) from None
+    chosen = select_suite(evolved, settings.select, settings.viable)
+    specs = write_suite(out, evolved, chosen, sheet=not args.no_sheet)
+    if not args.quiet:
+        print(f"wrote {len(specs)} bodies to {out}")
+    return specs
+
+
+if __name__ == "__main__":
+    main()
