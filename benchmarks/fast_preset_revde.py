@@ -7,8 +7,9 @@
 Runs CPG+RevDE (``--evaluations`` per run, seeds ``--seeds``) on ``--robots`` under one
 integrator/time-step setting and stores the final best speed of each run in
 ``--out`` (one JSON file for all settings, so the two halves can run at different
-times). The report re-evaluates nothing: it prints, per robot, the mean and standard
-deviation over seeds under each setting, and whether the candidate's mean lies within
+times; a run already stored there is not run again, so a killed invocation resumes).
+The report re-evaluates nothing: it prints, per robot, the mean and standard deviation
+over seeds under each setting, and whether the candidate's mean lies within
 the reference's run-to-run spread (mean +- 2 SD of the reference's seeds, and the range
 of its seeds).
 """
@@ -53,6 +54,8 @@ def main(argv: list[str] | None = None) -> None:
         key = f"{args.physics}/{args.evaluations}"
         for robot in args.robots:
             for seed in args.seeds:
+                if str(seed) in stored.get(key, {}).get(robot, {}):
+                    continue  # finished in an earlier invocation
                 start = time.perf_counter()
                 speed = run(robot, args.physics, seed, args.evaluations)
                 stored.setdefault(key, {}).setdefault(robot, {})[str(seed)] = speed
