@@ -27,15 +27,19 @@ CSV_COLUMNS = ("evaluation", "timestep", "fitness_m", "speed_cm_s")
 class FitnessLogger(BaseCallback):
     """Writes ``evaluations.csv`` and the per-evaluation TensorBoard scalars.
 
+    Every evaluation is also kept in :attr:`fitness` and :attr:`timesteps`.
+
     Args:
-        csv_path: the CSV file to create (evaluation index, timestep at the end of the
-            evaluation, fitness in m, speed in cm/s).
+        csv_path: the CSV file to append to (evaluation index, timestep at the end of the
+            evaluation, fitness in m, speed in cm/s), or None for none.
         episode_seconds: simulated seconds of one evaluation (30 s), for the speed.
     """
 
-    def __init__(self, csv_path: str | Path, episode_seconds: float, verbose: int = 0):
+    def __init__(self, csv_path: str | Path | None, episode_seconds: float, verbose: int = 0):
         super().__init__(verbose)
-        self.csv_path = Path(csv_path)
+        self.csv_path = None if csv_path is None else Path(csv_path)
+        self.fitness: list[float] = []
+        self.timesteps: list[int] = []
         self.episode_seconds = episode_seconds
         self.best_so_far = -np.inf
         self.count = 0
@@ -49,11 +53,12 @@ class FitnessLogger(BaseCallback):
         return 100.0 * fitness / self.episode_seconds
 
     def _on_training_start(self) -> None:
-        new = not self.csv_path.exists()
-        self._file = open(self.csv_path, "a", newline="")  # closed in _on_training_end
-        self._writer = csv.writer(self._file)
-        if new:
-            self._writer.writerow(CSV_COLUMNS)
+        if self.csv_path is not None:
+            new = not self.csv_path.exists()
+            self._file = open(self.csv_path, "a", newline="")  # closed in _on_training_end
+            self._writer = csv.writer(self._file)
+            if new:
+                self._writer.writerow(CSV_COLUMNS)
         self._tb = next(
             (
                 f.writer
@@ -67,9 +72,11 @@ class FitnessLogger(BaseCallback):
         self.count += 1
         if fitness > self.best_so_far:
             self.best_so_far = fitness
-        self._writer.writerow(
-            (self.count, timestep, f"{fitness:.9g}", f"{self.speed(fitness):.9g}")
-        )
+        self.fitness.append(fitness)
+        self.timesteps.append(timestep)
+        if self._writer is not None:
+            row = (self.count, timestep, f"{fitness:.9g}", f"{self.speed(fitness):.9g}")
+            self._writer.writerow(row)
         if self._tb is not None:
             for key, value in (("fitness", fitness), ("best_so_far", self.best_so_far)):
                 self._tb.add_scalar(f"fitness_by_evaluation/{key}", value, self.count)
@@ -93,7 +100,8 @@ class FitnessLogger(BaseCallback):
                         self.best_parameters = self.model.policy.parameters_to_vector()
                     self._write(fitness, self.num_timesteps)
                     self._pending.append(fitness)
-        self._file.flush()
+        if self._file is not None:
+            self._file.flush()
         return True
 
     def _on_rollout_end(self) -> None:

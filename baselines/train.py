@@ -40,6 +40,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.logger import HParam, configure
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
 import modbot_gym
 from baselines.black_box import BlackBoxAlgorithm
@@ -57,6 +58,8 @@ POLICIES = {"cpg": "CpgPolicy", "ann": "AnnPolicy", "mlp": "MlpPolicy", "drl": "
 #: The policies each algorithm can train, the first its default.
 VALID_POLICIES = {"revde": ("cpg", "ann", "mlp"), "cmaes": ("cpg", "ann", "mlp"), "ppo": ("drl",)}
 EPISODE_STEPS = modbot_gym.MAX_EPISODE_STEPS
+#: PPO's ``-params vec_env:...``: its environments in this process or one process each.
+VEC_ENVS = {"dummy": DummyVecEnv, "subproc": SubprocVecEnv}
 
 
 @dataclass(frozen=True)
@@ -201,6 +204,11 @@ def build_model(config: TrainConfig):
     try:
         if config.algo == "ppo":
             n_envs = int(params.pop("n_envs", PAPER_N_ENVS))
+            vec_env = params.pop("vec_env", None)
+            if vec_env is not None and vec_env not in VEC_ENVS:
+                raise ArgumentError(
+                    f"-params vec_env:{vec_env}; choose one of {', '.join(VEC_ENVS)}"
+                )
             # One episode per environment per update, two minibatches per epoch: the
             # paper's 150 and 750 at full-length episodes and 10 environments.
             params.setdefault("n_steps", config.max_episode_steps)
@@ -209,6 +217,7 @@ def build_model(config: TrainConfig):
                 Body.parse(config.body),
                 n_envs=n_envs,
                 seed=config.seed,
+                vec_env_cls=VEC_ENVS.get(vec_env),
                 env_kwargs={**config.env_kwargs, "max_episode_steps": config.max_episode_steps},
             )
             return make_paper_ppo(env, seed=config.seed, **params)
@@ -228,6 +237,15 @@ def hyperparameters(model: Any) -> dict[str, Any]:
     out = {k: getattr(model, k) for k in names if hasattr(model, k)}
     if hasattr(model, "clip_range"):
         out["clip_range"] = float(model.clip_range(1.0))
+    if hasattr(model, "lr_schedule") and not isinstance(model, BlackBoxAlgorithm):
+        out["learning_rate"] = float(model.lr_schedule(1.0))
+        for group in model.policy.optimizer.param_groups:
+            if "name" in group:
+                out[f"learning_rate_{group['name']}"] = float(model.lr_schedule(1.0)) * group.get(
+                    "lr_scale", 1.0
+                )
+    if isinstance(model, BlackBoxAlgorithm) and hasattr(model.optimiser, "popsize"):
+        out["popsize"] = int(model.optimiser.popsize)
     if hasattr(model, "policy"):
         out["num_params"] = int(sum(p.numel() for p in model.policy.parameters()))
     return {

@@ -1,0 +1,74 @@
+"""The comparison study: every framework on every robot, repeated, into one database.
+
+    python -m baselines.study run                       # the paper's study: 3 x 20 x 20 runs
+    python -m baselines.study run --workers 8 --db study.sqlite
+    python -m baselines.study run --backend ray --address auto   # on a Ray cluster
+    python -m baselines.study report --db study.sqlite --out report/
+
+``run`` makes one learning run per (framework, robot, repetition), each one ``learn()``
+of ``baselines.train``'s model of the framework, seeded by
+:func:`~baselines.study.runner.run_seed`, and writes the evaluations of each run, as it
+finishes, into the SQLite database (:mod:`baselines.study.database`). Running the same
+command again skips the done runs and redoes the others; a database made with other
+settings (evaluations, physics, episode length, hyperparameters) is refused. ``report``
+writes the paper's figures and tables and the KPIs (:mod:`baselines.study.report`).
+
+====================  =====================================================================
+option of ``run``     meaning
+====================  =====================================================================
+``--frameworks``      comma-separated: ``cpg-revde,ann-revde,drl-ppo`` (default), also
+                      ``cpg-cmaes``, ``ann-cmaes``
+``--robots``          comma-separated suite robots (default all 20 of ``modbot_gym.SUITE``)
+``--repetitions``     runs per framework and robot (default 20)
+``--evaluations``     30 s episodes per run (default 1000)
+``--physics``         a preset of ``modbot_gym.PHYSICS_PRESETS`` (default ``paper``)
+``--max-episode-steps``  control steps per evaluation (default 150; fewer for smoke tests)
+``--db``              the database (default ``study.sqlite``)
+``--workers``         runs at a time, one core each (default every core; Ray: every CPU)
+``--backend``         ``local`` worker processes (default) or ``ray`` tasks
+``--address``         the Ray cluster to join; without it a local Ray is started
+====================  =====================================================================
+
+Cost, measured on the project's 2-core machine while other work loaded it (load average
+4-8, so upper bounds): one evaluation takes 1.2-1.9 s of one core at the ``revolve2``
+physics (30 000 RK4 steps) and 3-4 s at ``paper`` (60 000), for each framework alike; a
+paper run of 1000 evaluations is about an hour of one core and the paper's 1200 runs about
+1200 core-hours: a cluster's work (``--backend ray``).
+
+A reduced study that fits a laptop: 3 robots, 4 repetitions, 40 evaluations (RevDE one
+generation of 10 and one of 30, PPO 4 updates of 10 episodes), the ``revolve2`` physics;
+3 x 3 x 4 x 40 = 1440 evaluations, estimated 20 minutes on 2 otherwise idle cores::
+
+    python -m baselines.study run --robots spider,gecko,snake --repetitions 4 \\
+        --evaluations 40 --physics revolve2 --db reduced.sqlite
+    python -m baselines.study report --db reduced.sqlite --out reduced-report/
+
+A budget that is not 10 + 30 k makes RevDE finish its last generation (the database keeps
+every evaluation; the report reads only the first ``--evaluations`` of each run).
+
+Exit status of ``run``: 0 when every run is done, 1 when some failed (run it again), 2 for
+a bad command line or a database with other settings.
+"""
+
+from baselines.study.database import Database, SettingsMismatch
+from baselines.study.report import write_report
+from baselines.study.runner import (
+    DEFAULT_FRAMEWORKS,
+    FRAMEWORKS,
+    StudySettings,
+    execute_run,
+    run_seed,
+    run_study,
+)
+
+__all__ = [
+    "DEFAULT_FRAMEWORKS",
+    "FRAMEWORKS",
+    "Database",
+    "SettingsMismatch",
+    "StudySettings",
+    "execute_run",
+    "run_seed",
+    "run_study",
+    "write_report",
+]

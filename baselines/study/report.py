@@ -1,0 +1,627 @@
+"""The study's report: the paper's figures and tables, and the KPIs, from the database.
+
+``write_report(db, out)`` writes into ``out``:
+
+===============================  ===========================================================
+file                             what it shows
+===============================  ===========================================================
+``best_so_far.png``              mean best-so-far speed against evaluations per framework,
+                                 over robots, ± 1 SD across robots; dotted: the
+                                 evaluations the best framework needs for each other's
+                                 final level (the paper's 370 and 730)
+``best_so_far_per_robot.png``    one panel per robot, mean over repetitions ± 1.96 SE
+``boxplots.png``, ``checkpoints``  best-so-far speed of every run at 200, 600 and 1000
+                                 evaluations (20%, 60%, 100% of a smaller budget); red dot
+                                 = mean
+``efficacy``                     per robot: each framework's mean best speed and its
+                                 controller parameters; best in bold, † significantly
+                                 better than every other framework on that robot
+``pairwise_tests``               the Mann–Whitney U tests behind the †, Holm-corrected
+                                 over the whole table
+``friedman``                     Friedman test over robots; mean ranks, Nemenyi critical
+                                 difference and the pairs it separates
+``iqm``, ``aggregate.png``       IQM of normalised scores, stratified bootstrap 95% interval
+``probability_of_improvement``   P(X > Y) averaged over robots, with its interval
+``efficiency``                   evaluations each framework's mean best-so-far curve needs
+                                 to reach another's final level, and 50/80/90% of the best
+                                 final level
+``robustness``                   per framework: mean efficacy over robots, its SD and CV,
+                                 and the mean and largest width of the robots' 95% intervals
+``interval_widths``              per robot and framework: the width of the 95% interval of
+                                 the mean best speed (2 × 1.96 SE)
+``params_vs_fitness.png``,       per framework: efficacy against controller parameters over
+``regression``                   robots, with the least-squares line (``linregress``)
+``report.md``                    all of the above
+===============================  ===========================================================
+
+A name without an extension is a table, written as ``.csv`` (full precision) and ``.md``.
+Speeds are cm/s. "Best speed" of a run is its best fitness within the budget as speed;
+efficacy is its mean over repetitions. Statistics across robots use the robots on which
+every framework has a done run. Methods: :mod:`baselines.study.stats`.
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.figure import Figure
+from scipy import stats as scipy_stats
+
+import modbot_gym
+from baselines.study import stats
+from baselines.study.database import Database
+from baselines.study.runner import FRAMEWORKS
+
+__all__ = ["StudyData", "checkpoints", "load", "write_report"]
+
+COLOURS = {
+    "cpg-revde": "tab:green",
+    "ann-revde": "tab:purple",
+    "drl-ppo": "tab:blue",
+    "cpg-cmaes": "tab:olive",
+    "ann-cmaes": "tab:pink",
+}
+ALPHA = 0.05
+Z95 = 1.96
+
+
+@dataclass(frozen=True)
+class StudyData:
+    """The done runs of a database as best-so-far speed curves (cm/s).
+
+    Attributes:
+        frameworks: those with done runs, in :data:`~baselines.study.runner.FRAMEWORKS` order.
+        robots: robots with a done run of every framework, in suite order.
+        left_out: robots with done runs of some frameworks only (per-robot figures only).
+        budget: evaluations per curve: the study's budget, or the shortest run if shorter.
+        curves: (framework, robot) -> (repetitions, budget) best-so-far speed, cm/s.
+        num_params: (framework, robot) -> controller parameters.
+        settings: the database's meta table.
+        versions: the distinct version sets of the runs.
+    """
+
+    frameworks: list[str]
+    robots: list[str]
+    left_out: list[str]
+    budget: int
+    curves: dict[tuple[str, str], np.ndarray]
+    num_params: dict[tuple[str, str], int]
+    settings: dict[str, Any]
+    versions: list[dict[str, str]]
+
+    def final(self, framework: str, robot: str) -> np.ndarray:
+        """Each repetition's best speed within the budget."""
+        return self.curves[framework, robot][:, -1]
+
+    def efficacy(self, framework: str, robot: str) -> float:
+        return float(self.final(framework, robot).mean())
+
+
+def load(db_path: str | Path) -> StudyData:
+    """Read the done runs of a study database."""
+    with Database(db_path) as db:
+        settings = db.settings()
+        runs = db.done_runs()
+        versions = db.versions()
+    if not runs:
+        raise ValueError(f"{db_path} holds no done runs")
+    budget = min([int(settings["evaluations"]), *(len(run.fitness) for run in runs)])
+    to_speed = 100.0 / float(settings["episode_seconds"])
+    grouped: dict[tuple[str, str], list] = {}
+    for run in runs:
+        grouped.setdefault((run.framework, run.robot), []).append(run)
+    frameworks = [name for name in FRAMEWORKS if any(key[0] == name for key in grouped)]
+    suite_order = {name: index for index, name in enumerate(modbot_gym.SUITE)}
+    all_robots = sorted({key[1] for key in grouped}, key=lambda r: (suite_order.get(r, 1e9), r))
+    robots = [r for r in all_robots if all((f, r) in grouped for f in frameworks)]
+    curves = {
+        key: stats.best_so_far(np.stack([run.fitness[:budget] for run in group])) * to_speed
+        for key, group in grouped.items()
+    }
+    num_params = {
+        key: int(np.median([run.num_params for run in group])) for key, group in grouped.items()
+    }
+    return StudyData(
+        frameworks=frameworks,
+        robots=robots,
+        left_out=[r for r in all_robots if r not in robots],
+        budget=budget,
+        curves=curves,
+        num_params=num_params,
+        settings=settings,
+        versions=versions,
+    )
+
+
+def checkpoints(budget: int) -> tuple[int, int, int]:
+    """The boxplots' evaluations: 200, 600, 1000, or 20%, 60%, 100% of a smaller budget."""
+    if budget >= 1000:
+        return 200, 600, 1000
+    return max(1, round(0.2 * budget)), max(1, round(0.6 * budget)), budget
+
+
+# ---------------------------------------------------------------------------- tables
+def _fmt(value: Any, digits: int = 2) -> str:
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "—"
+    if isinstance(value, float | np.floating):
+        return f"{value:.{digits}f}"
+    return str(value)
+
+
+def _fmt_p(p: float) -> str:
+    return "—" if math.isnan(p) else (f"{p:.2g}" if p >= 1e-3 else f"{p:.1e}")
+
+
+def _markdown(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(str(cell) for cell in row) + " |" for row in rows]
+    return "\n".join(lines) + "\n"
+
+
+class _Writer:
+    """Writes the tables and figures into the report folder and collects report.md."""
+
+    def __init__(self, out: Path):
+        self.out = out
+        self.sections: list[str] = []
+        out.mkdir(parents=True, exist_ok=True)
+
+    def table(
+        self,
+        name: str,
+        header: Sequence[str],
+        rows: Sequence[Sequence[Any]],
+        md_header: Sequence[str] | None = None,
+        md_rows: Sequence[Sequence[Any]] | None = None,
+    ) -> str:
+        """``name.csv`` (raw values) and ``name.md`` (formatted); returns the Markdown."""
+        with open(self.out / f"{name}.csv", "w", newline="") as f:
+            writer = csv.writer(f)
+            writer.writerow(header)
+            writer.writerows(["" if cell is None else cell for cell in row] for row in rows)
+        if md_rows is None:
+            md_rows = [[_fmt(cell) for cell in row] for row in rows]
+        text = _markdown(md_header or header, md_rows)
+        (self.out / f"{name}.md").write_text(text)
+        return text + f"\n([{name}.csv]({name}.csv))\n"
+
+    def figure(self, name: str, figure: Figure) -> str:
+        figure.savefig(self.out / f"{name}.png", dpi=120, bbox_inches="tight")
+        return f"![{name}]({name}.png)\n"
+
+    def section(self, title: str, *parts: str) -> None:
+        self.sections.append(f"## {title}\n\n" + "\n".join(parts))
+
+
+def _label(name: str) -> str:
+    return FRAMEWORKS[name].label
+
+
+def _sd(values: np.ndarray, axis: int = 0) -> np.ndarray:
+    values = np.asarray(values, float)
+    if values.shape[axis] < 2:
+        return np.zeros(np.delete(values.shape, axis)) if values.ndim > 1 else np.float64(0.0)
+    return values.std(axis=axis, ddof=1)
+
+
+def _se(values: np.ndarray, axis: int = 0) -> np.ndarray:
+    return _sd(values, axis) / np.sqrt(np.asarray(values).shape[axis])
+
+
+def _aggregate_curves(data: StudyData) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Framework -> (mean over robots of per-robot mean curves, SD across robots)."""
+    out = {}
+    for f in data.frameworks:
+        per_robot = np.stack([data.curves[f, r].mean(axis=0) for r in data.robots])
+        out[f] = per_robot.mean(axis=0), _sd(per_robot)
+    return out
+
+
+# ----------------------------------------------------------------------- sections
+def _curves_section(w: _Writer, data: StudyData, aggregate: dict) -> None:
+    x = np.arange(1, data.budget + 1)
+    fig = Figure(figsize=(7, 4.5), layout="constrained")
+    ax = fig.subplots()
+    for f in data.frameworks:
+        mean, sd = aggregate[f]
+        ax.plot(x, mean, color=COLOURS[f], label=_label(f))
+        ax.fill_between(x, mean - sd, mean + sd, color=COLOURS[f], alpha=0.2, linewidth=0)
+    best = max(data.frameworks, key=lambda f: aggregate[f][0][-1])
+    for other in data.frameworks:
+        level = aggregate[other][0][-1]
+        reach = stats.evaluations_to_reach(aggregate[best][0], level)
+        if other != best and reach is not None:
+            ax.plot([1, reach, reach], [level, level, 0], ":", color="black", linewidth=1)
+            ax.annotate(str(reach), (reach, 0), textcoords="offset points", xytext=(2, 4))
+    ax.set(xlabel="evaluations", ylabel="best speed so far (cm/s)", xlim=(1, data.budget))
+    ax.set_ylim(bottom=0)
+    ax.set_title(f"mean over {len(data.robots)} robots, ± 1 SD across robots")
+    ax.legend()
+    grid = len(data.robots) + len(data.left_out)
+    cols = min(5, grid)
+    rows = math.ceil(grid / cols)
+    per_robot = Figure(figsize=(3.2 * cols, 2.4 * rows), layout="constrained")
+    axes = np.atleast_1d(per_robot.subplots(rows, cols, sharex=True, squeeze=False)).ravel()
+    for ax_r, robot in zip(axes, data.robots + data.left_out):
+        for f in data.frameworks:
+            if (f, robot) not in data.curves:
+                continue
+            curves = data.curves[f, robot]
+            mean, half = curves.mean(axis=0), Z95 * _se(curves)
+            ax_r.plot(x, mean, color=COLOURS[f], label=_label(f))
+            ax_r.fill_between(x, mean - half, mean + half, color=COLOURS[f], alpha=0.2, lw=0)
+        ax_r.set_title(robot, fontsize=9)
+        ax_r.tick_params(labelsize=7)
+    for ax_r in axes[grid:]:
+        ax_r.set_visible(False)
+    axes[0].legend(fontsize=7)
+    per_robot.supxlabel("evaluations")
+    per_robot.supylabel("best speed so far (cm/s)")
+    per_robot.suptitle("mean over repetitions ± 1.96 SE")
+    w.section(
+        "Learning curves",
+        w.figure("best_so_far", fig),
+        "Mean best-so-far speed over robots (each robot the mean of its repetitions); "
+        "bands ± 1 SD across robots. Dotted: evaluations the best framework needs to reach "
+        "each other framework's final level.\n",
+        w.figure("best_so_far_per_robot", per_robot),
+    )
+
+
+def _checkpoint_section(w: _Writer, data: StudyData) -> None:
+    marks = checkpoints(data.budget)
+    fig = Figure(figsize=(3.5 * len(marks), 4), layout="constrained")
+    axes = fig.subplots(1, len(marks), sharey=True)
+    rows = []
+    for ax, mark in zip(axes, marks):
+        values = [
+            np.concatenate([data.curves[f, r][:, mark - 1] for r in data.robots])
+            for f in data.frameworks
+        ]
+        ax.boxplot(values)
+        ax.set_xticks(range(1, len(values) + 1), [_label(f) for f in data.frameworks])
+        ax.plot(range(1, len(values) + 1), [v.mean() for v in values], "o", color="red")
+        ax.set_title(f"{mark} evaluations")
+        ax.tick_params(axis="x", labelrotation=20, labelsize=8)
+        for f, v in zip(data.frameworks, values):
+            q1, median, q3 = np.percentile(v, [25, 50, 75])
+            rows.append([mark, f, len(v), float(v.mean()), float(_sd(v)), median, q1, q3])
+    axes[0].set_ylabel("best speed so far (cm/s)")
+    header = ["evaluation", "framework", "runs", "mean", "sd", "median", "q1", "q3"]
+    w.section(
+        "Best speed at three budgets",
+        w.figure("boxplots", fig),
+        "Every run of every robot; red dots: means.\n",
+        w.table(
+            "checkpoints",
+            header,
+            rows,
+            md_rows=[[m, _label(f), n, *(_fmt(v) for v in rest)] for m, f, n, *rest in rows],
+        ),
+    )
+
+
+def _efficacy_section(w: _Writer, data: StudyData) -> None:
+    pairs = list(itertools.combinations(data.frameworks, 2))
+    all_robots = data.robots + data.left_out
+    tests = []  # robot, a, b, U, p
+    for robot in all_robots:
+        for a, b in pairs:
+            if (a, robot) in data.curves and (b, robot) in data.curves:
+                tests.append(
+                    [robot, a, b, *stats.mann_whitney(data.final(a, robot), data.final(b, robot))]
+                )
+    adjusted = stats.holm([t[4] for t in tests]) if tests else []
+    significant = {(t[0], t[1], t[2]): p < ALPHA for t, p in zip(tests, adjusted)}
+
+    def beats(robot: str, f: str, g: str) -> bool:
+        return significant.get((robot, f, g), significant.get((robot, g, f), False))
+
+    csv_rows, md_rows = [], []
+    wins = dict.fromkeys(data.frameworks, 0)
+    for robot in all_robots:
+        present = [f for f in data.frameworks if (f, robot) in data.curves]
+        means = {f: data.efficacy(f, robot) for f in present}
+        best = max(present, key=means.get)
+        sig_best = len(present) > 1 and all(beats(robot, best, g) for g in present if g != best)
+        wins[best] += sig_best
+        md_row = [robot]
+        for f in data.frameworks:
+            if f not in means:
+                md_row += ["—", "—"]
+                continue
+            final = data.final(f, robot)
+            half = Z95 * float(_se(final))
+            is_best = f == best
+            cell = _fmt(means[f])
+            cell = f"**{cell}**" if is_best else cell
+            md_row += [cell + (" †" if is_best and sig_best else ""), data.num_params[f, robot]]
+            csv_rows.append(
+                [robot, f, len(final), means[f], float(_sd(final)), means[f] - half,
+                 means[f] + half, data.num_params[f, robot], is_best, is_best and sig_best]
+            )  # fmt: skip
+        md_rows.append(md_row)
+    overall = {f: np.mean([data.efficacy(f, r) for r in data.robots]) for f in data.frameworks}
+    best_overall = max(data.frameworks, key=overall.get)
+    last = ["**mean over robots**"]
+    for f in data.frameworks:
+        cell = _fmt(overall[f])
+        last += [f"**{cell}**" if f == best_overall else cell, f"wins {wins[f]}"]
+    md_rows.append(last)
+    header = ["robot", "framework", "repetitions", "mean_cm_s", "sd_cm_s", "ci95_low",
+              "ci95_high", "num_params", "best", "significantly_best"]  # fmt: skip
+    md_header = ["robot"] + [h for f in data.frameworks for h in (f"{_label(f)} (cm/s)", "Np")]
+    test_rows = [
+        [*t[:3], data.efficacy(t[1], t[0]), data.efficacy(t[2], t[0]), t[3], t[4], p, p < ALPHA]
+        for t, p in zip(tests, adjusted)
+    ]
+    test_md = [
+        [r[0], _label(r[1]), _label(r[2]), _fmt(r[3]), _fmt(r[4]), _fmt(r[5], 1), _fmt_p(r[6]),
+         _fmt_p(r[7]), "yes" if r[8] else ""]
+        for r in test_rows
+    ]  # fmt: skip
+    test_header = ["robot", "a", "b", "mean_a", "mean_b", "U", "p", "p_holm", "significant"]
+    w.section(
+        "Efficacy per robot",
+        "Mean best speed over repetitions (cm/s) and controller parameters Np (PPO: actor, "
+        "critic and log-std). Bold: the best on the robot; †: significantly better than "
+        f"every other framework (two-sided Mann–Whitney U, Holm-corrected over all "
+        f"{len(tests)} tests of the table, α = {ALPHA}). 'wins': robots where the framework "
+        "is significantly best.\n",
+        w.table("efficacy", header, csv_rows, md_header, md_rows),
+        "### The tests\n",
+        w.table("pairwise_tests", test_header, test_rows, test_header, test_md),
+    )
+
+
+def _friedman_section(w: _Writer, data: StudyData) -> None:
+    k, n = len(data.frameworks), len(data.robots)
+    scores = np.array([[data.efficacy(f, r) for f in data.frameworks] for r in data.robots])
+    ranks = stats.mean_ranks(scores)
+    if k >= 3 and n >= 2:
+        chi2, p = stats.friedman(scores)
+        note = f"Friedman χ² = {chi2:.3f}, p = {_fmt_p(p)} ({k} frameworks, {n} robots)."
+    else:
+        chi2 = p = float("nan")
+        note = f"The Friedman test needs 3 or more frameworks and 2 or more robots ({k}, {n})."
+    cd = stats.nemenyi_critical_difference(k, n) if k >= 2 else float("nan")
+    separated = [
+        f"{_label(a)} vs {_label(b)}"
+        for (i, a), (j, b) in itertools.combinations(enumerate(data.frameworks), 2)
+        if abs(ranks[i] - ranks[j]) > cd and p < ALPHA
+    ]
+    rows = [[f, ranks[i], chi2, p, cd] for i, f in enumerate(data.frameworks)]
+    md_rows = [[_label(f), _fmt(ranks[i])] for i, f in enumerate(data.frameworks)]
+    w.section(
+        "Ranking over robots",
+        f"{note} Post hoc: mean ranks over robots (1 = best efficacy) and the Nemenyi "
+        f"critical difference CD = {_fmt(cd, 3)} (α = {ALPHA}); two frameworks differ where "
+        "their mean ranks differ by more than CD and the Friedman test rejects. "
+        f"Separated: {', '.join(separated) or 'none'}.\n",
+        w.table(
+            "friedman",
+            ["framework", "mean_rank", "chi2", "p", "nemenyi_cd"],
+            rows,
+            ["framework", "mean rank"],
+            md_rows,
+        ),
+    )
+
+
+def _aggregate_section(w: _Writer, data: StudyData, n_boot: int, seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    final = {f: [data.final(f, r) for r in data.robots] for f in data.frameworks}
+    scores = stats.normalise(final)
+    iqm_rows = [[f, *stats.iqm_interval(scores[f], n_boot, rng)] for f in data.frameworks]
+    poi_rows = [
+        [a, b, *stats.probability_of_improvement(final[a], final[b], n_boot, rng)]
+        for a, b in itertools.permutations(data.frameworks, 2)
+    ]
+    fig = Figure(figsize=(10, 0.6 * len(poi_rows) + 1.5), layout="constrained")
+    ax_iqm, ax_poi = fig.subplots(1, 2, gridspec_kw={"width_ratios": (1, 1.4)})
+    for i, (f, point, low, high) in enumerate(iqm_rows):
+        ax_iqm.errorbar(point, i, xerr=[[point - low], [high - point]], fmt="o",
+                        color=COLOURS[f], capsize=4)  # fmt: skip
+    ax_iqm.set(yticks=range(len(iqm_rows)), yticklabels=[_label(r[0]) for r in iqm_rows])
+    ax_iqm.set(xlabel="IQM of normalised score", xlim=(0, 1))
+    for i, (a, _, point, low, high) in enumerate(poi_rows):
+        ax_poi.errorbar(point, i, xerr=[[point - low], [high - point]], fmt="o",
+                        color=COLOURS[a], capsize=4)  # fmt: skip
+    ax_poi.axvline(0.5, color="grey", linestyle="--", linewidth=1)
+    ax_poi.set(yticks=range(len(poi_rows)), xlim=(0, 1), xlabel="P(X > Y)")
+    ax_poi.set_yticklabels([f"{_label(a)} > {_label(b)}" for a, b, *_ in poi_rows])
+    ax_poi.yaxis.tick_right()
+    fig.suptitle("stratified bootstrap 95% intervals")
+    w.section(
+        "Aggregate performance",
+        w.figure("aggregate", fig),
+        f"Scores: each run's best speed, min-max normalised per robot over the runs of all "
+        f"frameworks. IQM: mean of the middle 50% of the {len(data.robots)} robots' scores "
+        f"pooled; probability of improvement: P(X > Y) per robot (Mann–Whitney, U / nm), "
+        f"averaged over robots. Intervals: {n_boot} stratified bootstrap resamples "
+        "(repetitions within each robot), 2.5 and 97.5 percentiles.\n",
+        w.table(
+            "iqm",
+            ["framework", "iqm", "ci95_low", "ci95_high"],
+            iqm_rows,
+            md_rows=[
+                [_label(f), _fmt(p, 3), _fmt(lo, 3), _fmt(hi, 3)] for f, p, lo, hi in iqm_rows
+            ],
+        ),
+        "### Probability of improvement\n",
+        w.table(
+            "probability_of_improvement",
+            ["x", "y", "p_x_better", "ci95_low", "ci95_high"],
+            poi_rows,
+            md_rows=[
+                [_label(a), _label(b), _fmt(p, 3), _fmt(lo, 3), _fmt(hi, 3)]
+                for a, b, p, lo, hi in poi_rows
+            ],
+        ),
+    )
+
+
+def _efficiency_section(w: _Writer, data: StudyData, aggregate: dict) -> None:
+    finals = {f: float(aggregate[f][0][-1]) for f in data.frameworks}
+    best_final = max(finals.values())
+    # (csv target, Markdown target, level): the others' final levels, then fractions
+    targets = [(f"final:{g}", f"final level of {_label(g)}", finals[g]) for g in data.frameworks]
+    targets += [
+        (f"fraction:{q}", f"{round(100 * q)}% of the best final level", q * best_final)
+        for q in (0.5, 0.8, 0.9)
+    ]
+    rows, md_rows = [], []
+    for f in data.frameworks:
+        for target, md_target, level in targets:
+            if target == f"final:{f}":
+                continue
+            reach = stats.evaluations_to_reach(aggregate[f][0], level)
+            rows.append([f, target, level, reach])
+            md_rows.append([_label(f), md_target, _fmt(level), _fmt(reach)])
+    w.section(
+        "Efficiency",
+        "Evaluations each framework's mean best-so-far curve (over robots) needs to reach a "
+        f"level; — : not within the {data.budget} evaluations.\n",
+        w.table(
+            "efficiency",
+            ["framework", "target", "level_cm_s", "evaluations"],
+            rows,
+            ["framework", "target", "level (cm/s)", "evaluations"],
+            md_rows,
+        ),
+    )
+
+
+def _robustness_section(w: _Writer, data: StudyData) -> None:
+    widths = {
+        (f, r): 2 * Z95 * float(_se(data.final(f, r))) for f in data.frameworks for r in data.robots
+    }
+    rows = []
+    for f in data.frameworks:
+        efficacy = np.array([data.efficacy(f, r) for r in data.robots])
+        w_f = np.array([widths[f, r] for r in data.robots])
+        sd = float(_sd(efficacy))
+        cv = sd / efficacy.mean() if efficacy.mean() else float("nan")
+        rows.append([f, efficacy.mean(), sd, cv, w_f.mean(), w_f.max()])
+    width_rows = [[r, *(widths[f, r] for f in data.frameworks)] for r in data.robots]
+    w.section(
+        "Robustness",
+        "Spread of the per-robot efficacy across robots (SD, and CV = SD / mean) and the "
+        "width of each robot's 95% interval of the mean best speed (2 × 1.96 SE).\n",
+        w.table(
+            "robustness",
+            [
+                "framework",
+                "mean_efficacy_cm_s",
+                "sd_across_robots",
+                "cv",
+                "mean_ci95_width",
+                "max_ci95_width",
+            ],
+            rows,
+            [
+                "framework",
+                "mean efficacy (cm/s)",
+                "SD across robots",
+                "CV",
+                "mean 95% width",
+                "largest 95% width",
+            ],
+            [[_label(r[0]), *(_fmt(v) for v in r[1:])] for r in rows],
+        ),
+        "### 95% interval widths per robot (cm/s)\n",
+        w.table(
+            "interval_widths",
+            ["robot", *data.frameworks],
+            width_rows,
+            ["robot", *map(_label, data.frameworks)],
+        ),
+    )
+
+
+def _parameters_section(w: _Writer, data: StudyData) -> None:
+    fig = Figure(figsize=(3.6 * len(data.frameworks), 3.4), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(1, len(data.frameworks)))
+    rows = []
+    for ax, f in zip(axes, data.frameworks):
+        x = np.array([data.num_params[f, r] for r in data.robots], float)
+        y = np.array([data.efficacy(f, r) for r in data.robots])
+        ax.scatter(x, y, color=COLOURS[f], s=16)
+        if len(np.unique(x)) >= 2:
+            fit = scipy_stats.linregress(x, y)
+            line = np.array([x.min(), x.max()])
+            ax.plot(line, fit.intercept + fit.slope * line, color="red")
+            p = fit.pvalue if len(x) >= 3 else float("nan")  # a line through two points
+            rows.append([f, len(x), fit.slope, fit.intercept, fit.rvalue, p])
+        else:
+            rows.append([f, len(x), *([float("nan")] * 4)])
+        ax.set(title=_label(f), xlabel="controller parameters")
+    axes[0].set_ylabel("efficacy (cm/s)")
+    md_rows = [
+        [_label(f), n, _fmt(slope, 5), _fmt(intercept), _fmt(r), _fmt_p(p)]
+        for f, n, slope, intercept, r, p in rows
+    ]
+    header = ["framework", "robots", "slope_cm_s_per_param", "intercept_cm_s", "r", "p"]
+    w.section(
+        "Parameters against fitness",
+        w.figure("params_vs_fitness", fig),
+        "One dot per robot; red: least-squares line (scipy.stats.linregress).\n",
+        w.table(
+            "regression",
+            header,
+            rows,
+            ["framework", "robots", "slope (cm/s per parameter)", "intercept (cm/s)", "r", "p"],
+            md_rows,
+        ),
+    )
+
+
+def write_report(
+    db_path: str | Path, out: str | Path, *, n_boot: int = 2000, seed: int = 0
+) -> Path:
+    """Write the figures, the tables and ``report.md`` of a study; returns report.md.
+
+    Args:
+        db_path: the study database.
+        out: the report folder (created).
+        n_boot: bootstrap resamples for the IQM and probability-of-improvement intervals.
+        seed: the bootstrap's random seed.
+    """
+    data = load(db_path)
+    if not data.robots:
+        raise ValueError(f"{db_path}: no robot has done runs of every framework")
+    w = _Writer(Path(out))
+    aggregate = _aggregate_curves(data)
+    _curves_section(w, data, aggregate)
+    _checkpoint_section(w, data)
+    _efficacy_section(w, data)
+    _friedman_section(w, data)
+    _aggregate_section(w, data, n_boot, seed)
+    _efficiency_section(w, data, aggregate)
+    _robustness_section(w, data)
+    _parameters_section(w, data)
+    s = data.settings
+    counts = {f: sum(len(c) for k, c in data.curves.items() if k[0] == f) for f in data.frameworks}
+    header = [
+        "# Controller comparison study\n",
+        f"Database `{Path(db_path).name}`: {s['evaluations']} evaluations per run "
+        f"({data.budget} in the curves), physics `{s['physics']}`, "
+        f"{s['max_episode_steps']} control steps per evaluation ({s['episode_seconds']:g} s).",
+        "Done runs: " + ", ".join(f"{_label(f)} {n}" for f, n in counts.items()) + ".",
+        f"Robots with every framework ({len(data.robots)}): {', '.join(data.robots) or 'none'}."
+        + (f" With some only: {', '.join(data.left_out)}." if data.left_out else ""),
+        "Versions: "
+        + "; ".join(", ".join(f"{k} {v}" for k, v in sorted(v.items())) for v in data.versions)
+        + ".\n",
+    ]
+    report = w.out / "report.md"
+    report.write_text("\n".join(header) + "\n" + "\n\n".join(w.sections))
+    return report

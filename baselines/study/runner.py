@@ -1,0 +1,433 @@
+"""The study runner: every (framework, robot, repetition) learning run, resumable.
+
+The driver plans the runs into the database, redoes the ones that are not done, hands at
+most one run per worker slot out at a time (marked ``running``), and writes each run's
+evaluations together with its ``done`` status when the worker returns them. Workers
+never touch the database. A run is one ``learn()`` of the framework as
+:func:`baselines.train.build_model` builds it from a :class:`~baselines.train.TrainConfig`
+made by :func:`baselines.train.resolve`, exactly as ``python -m baselines.train`` would.
+
+Seeds: ``run_seed(framework, robot, repetition)`` is the first four bytes of
+``sha256(f"{framework}/{robot}/{repetition}")``, big-endian, with the top bit cleared
+(0 <= seed < 2**31): the same on every machine and Python process, unlike ``hash()``.
+
+One core per run: black-box evaluation runs MuJoCo's batch on one thread
+(``nthread=1``), PPO steps its 10 environments in the worker's own process
+(``DummyVecEnv``, not ``SubprocVecEnv``), torch runs on one thread, and the BLAS
+libraries are held to one thread through ``OMP_NUM_THREADS`` and friends. Results do not
+depend on where a run ran: the same seed gives the same fitness locally and on Ray.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import json
+import multiprocessing
+import os
+import platform
+import socket
+import sqlite3
+import sys
+import threading
+import time
+import traceback
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from contextlib import contextmanager
+from dataclasses import asdict, dataclass
+from hashlib import sha256
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from tqdm.auto import tqdm
+
+import modbot_gym
+from baselines import train
+from baselines.callbacks import FitnessLogger
+from baselines.study.database import Database
+
+__all__ = [
+    "DEFAULT_FRAMEWORKS",
+    "FRAMEWORKS",
+    "Framework",
+    "RunResult",
+    "RunSpec",
+    "StudySettings",
+    "StudySummary",
+    "execute_run",
+    "plan_runs",
+    "run_seed",
+    "run_study",
+    "study_settings",
+]
+
+
+@dataclass(frozen=True)
+class Framework:
+    """A controller and its learner: ``cpg-revde`` is the CPG policy trained by RevDE."""
+
+    name: str
+    algo: str
+    policy: str
+    label: str
+
+
+FRAMEWORKS: dict[str, Framework] = {
+    f.name: f
+    for f in (
+        Framework("cpg-revde", "revde", "cpg", "CPG+RevDE"),
+        Framework("ann-revde", "revde", "ann", "ANN+RevDE"),
+        Framework("drl-ppo", "ppo", "drl", "DRL+PPO"),
+        Framework("cpg-cmaes", "cmaes", "cpg", "CPG+CMA-ES"),
+        Framework("ann-cmaes", "cmaes", "ann", "ANN+CMA-ES"),
+    )
+}
+#: The paper's three frameworks.
+DEFAULT_FRAMEWORKS: tuple[str, ...] = ("cpg-revde", "ann-revde", "drl-ppo")
+
+#: Environment of every worker: the BLAS libraries and OpenMP on one thread.
+SINGLE_THREAD_ENV = {
+    "OMP_NUM_THREADS": "1",
+    "OPENBLAS_NUM_THREADS": "1",
+    "MKL_NUM_THREADS": "1",
+}
+#: The packages whose versions each run records.
+VERSIONED = ("modbot-gym", "mujoco", "stable-baselines3", "torch", "numpy", "gymnasium")
+
+
+@dataclass(frozen=True)
+class StudySettings:
+    """What every run of a study shares; a database holds one study's settings only.
+
+    Attributes:
+        evaluations: episodes per run (the paper's 1000).
+        physics: a preset of :data:`modbot_gym.PHYSICS_PRESETS`.
+        max_episode_steps: control steps per episode (150 = 30 s; fewer for smoke tests).
+    """
+
+    evaluations: int = 1000
+    physics: str = "paper"
+    max_episode_steps: int = train.EPISODE_STEPS
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One learning run as a worker receives it."""
+
+    framework: str
+    robot: str
+    repetition: int
+    config: train.TrainConfig
+
+    @property
+    def key(self) -> tuple[str, str, int]:
+        return self.framework, self.robot, self.repetition
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """What a worker returns: every evaluation's fitness (m) and the run's particulars."""
+
+    fitness: np.ndarray
+    timesteps: np.ndarray
+    num_params: int
+    hyperparameters: dict[str, Any]
+    versions: dict[str, str]
+    host: str
+    started_at: float
+    finished_at: float
+
+
+def run_seed(framework: str, robot: str, repetition: int) -> int:
+    """The seed of a run: 31 bits of ``sha256(f"{framework}/{robot}/{repetition}")``."""
+    digest = sha256(f"{framework}/{robot}/{repetition}".encode()).digest()
+    return int.from_bytes(digest[:4], "big") & 0x7FFF_FFFF
+
+
+def train_config(
+    framework: str, robot: str, seed: int, settings: StudySettings
+) -> train.TrainConfig:
+    """The :class:`~baselines.train.TrainConfig` of a run, through ``baselines.train``'s CLI."""
+    fw = FRAMEWORKS[framework]
+    argv = [
+        "--algo", fw.algo, "--policy", fw.policy, "--robot", robot,
+        "--evaluations", str(settings.evaluations), "--seed", str(seed),
+        "--physics", settings.physics, "--max-episode-steps", str(settings.max_episode_steps),
+    ]  # fmt: skip
+    # one MuJoCo thread per black-box run, PPO's environments in the worker's process
+    argv += ["-params", "nthread:1" if fw.algo != "ppo" else "vec_env:dummy"]
+    return train.resolve(train.build_parser().parse_args(argv))
+
+
+def plan_runs(
+    frameworks: Sequence[str], robots: Sequence[str], repetitions: int, settings: StudySettings
+) -> list[RunSpec]:
+    """Every run of a study, repetition by repetition so that early results cover all."""
+    return [
+        RunSpec(f, r, k, train_config(f, r, run_seed(f, r, k), settings))
+        for k in range(repetitions)
+        for r in robots
+        for f in frameworks
+    ]
+
+
+@contextmanager
+def single_threaded() -> Iterator[None]:
+    """torch on one thread, restored afterwards."""
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(threads)
+
+
+def _versions() -> dict[str, str]:
+    out = {"python": platform.python_version()}
+    for name in VERSIONED:
+        try:
+            out[name] = importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
+            out[name] = "not installed"
+    return out
+
+
+def _episode_seconds(model: Any, config: train.TrainConfig) -> float:
+    return config.max_episode_steps * model.get_env().get_attr("control_period")[0]
+
+
+def execute_run(spec: RunSpec) -> RunResult:
+    """One learning run, start to end, on one core; what a worker executes."""
+    started = time.time()
+    with single_threaded():
+        model = train.build_model(spec.config)
+        recorder = FitnessLogger(None, _episode_seconds(model, spec.config))
+        model.learn(spec.config.total_timesteps, callback=recorder)
+        hyperparameters = train.hyperparameters(model)
+        model.get_env().close()
+    return RunResult(
+        fitness=np.array(recorder.fitness),
+        timesteps=np.array(recorder.timesteps, dtype=np.int64),
+        num_params=hyperparameters.pop("num_params"),
+        hyperparameters=hyperparameters,
+        versions=_versions(),
+        host=socket.gethostname(),
+        started_at=started,
+        finished_at=time.time(),
+    )
+
+
+def study_settings(frameworks: Sequence[str], robot: str, settings: StudySettings) -> dict:
+    """The meta entries of a study: its settings and each framework's hyperparameters.
+
+    The hyperparameters are those of a model built on ``robot``, less ``num_params``
+    (the only one that depends on the robot).
+    """
+    out: dict[str, Any] = {
+        "evaluations": settings.evaluations,
+        "physics": settings.physics,
+        "max_episode_steps": settings.max_episode_steps,
+    }
+    with single_threaded():
+        for name in frameworks:
+            config = train_config(name, robot, 0, settings)
+            model = train.build_model(config)
+            hyperparameters = train.hyperparameters(model)
+            hyperparameters.pop("num_params", None)
+            out[f"hyperparameters/{name}"] = hyperparameters
+            out["episode_seconds"] = _episode_seconds(model, config)
+            model.get_env().close()
+    return out
+
+
+# --------------------------------------------------------------------------- backends
+def _end_with(driver: int) -> None:
+    """Worker initializer: exit once the driver is gone (after a SIGKILL nobody says so)."""
+
+    def watch() -> None:
+        while True:
+            time.sleep(2.0)
+            try:
+                os.kill(driver, 0)
+            except ProcessLookupError:
+                os._exit(1)
+
+    threading.Thread(target=watch, daemon=True).start()
+
+
+class _LocalPool:
+    """Worker processes on this machine (forkserver, or spawn where there is none)."""
+
+    def __init__(self, workers: int):
+        os.environ.update(SINGLE_THREAD_ENV)  # inherited by the workers as they start
+        methods = multiprocessing.get_all_start_methods()
+        context = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
+        if context.get_start_method() == "forkserver":
+            # Imported once in the fork server, so each worker starts without importing torch.
+            context.set_forkserver_preload([__name__])
+        self.slots = workers
+        self.pool = ProcessPoolExecutor(
+            workers, mp_context=context, initializer=_end_with, initargs=(os.getpid(),)
+        )
+
+    def submit(self, spec: RunSpec) -> Future:
+        return self.pool.submit(execute_run, spec)
+
+    def wait(self, handles: Iterable[Future]) -> list[Future]:
+        return list(wait(list(handles), return_when=FIRST_COMPLETED).done)
+
+    def result(self, handle: Future) -> RunResult:
+        return handle.result()
+
+    def close(self) -> None:
+        self.pool.shutdown(wait=False, cancel_futures=True)
+
+
+class _RayPool:
+    """Ray tasks of one CPU each, on the cluster at ``address`` or on a local Ray."""
+
+    def __init__(self, workers: int | None, address: str | None):
+        import ray
+
+        self.ray = ray
+        ray.init(
+            address=address,
+            num_cpus=workers if address is None else None,
+            include_dashboard=False,
+            runtime_env={"env_vars": SINGLE_THREAD_ENV},
+            logging_level="WARNING",
+        )
+        self.slots = workers or int(ray.cluster_resources().get("CPU", 1))
+        self.task = ray.remote(num_cpus=1, max_retries=0)(execute_run)
+
+    def submit(self, spec: RunSpec) -> Any:
+        return self.task.remote(spec)
+
+    def wait(self, handles: Iterable[Any]) -> list[Any]:
+        ready, _ = self.ray.wait(list(handles), num_returns=1)
+        return ready
+
+    def result(self, handle: Any) -> RunResult:
+        return self.ray.get(handle)
+
+    def close(self) -> None:
+        self.ray.shutdown()
+
+
+def _completed(
+    pool: _LocalPool | _RayPool, specs: Sequence[RunSpec], on_submit: Callable[[RunSpec], None]
+) -> Iterator[tuple[RunSpec, RunResult | None, str | None]]:
+    """(spec, result, None) or (spec, None, traceback) of each run as it finishes."""
+    queue = iter(specs)
+    in_flight: dict[Any, RunSpec] = {}
+
+    def fill() -> None:
+        while len(in_flight) < pool.slots:
+            spec = next(queue, None)
+            if spec is None:
+                return
+            on_submit(spec)
+            in_flight[pool.submit(spec)] = spec
+
+    fill()
+    while in_flight:
+        for handle in pool.wait(in_flight):
+            spec = in_flight.pop(handle)
+            try:
+                yield spec, pool.result(handle), None
+            except Exception:  # the run failed in its worker: record it, go on with the rest
+                yield spec, None, traceback.format_exc()
+        fill()
+
+
+@dataclass(frozen=True)
+class StudySummary:
+    """What one ``run_study`` did: runs of the plan, done before, done now, failed now."""
+
+    planned: int
+    done_before: int
+    done_now: int
+    failed: int
+
+
+def default_workers() -> int:
+    """The cores this process may use."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
+
+
+def run_study(
+    db_path: str | Path,
+    frameworks: Sequence[str] = DEFAULT_FRAMEWORKS,
+    robots: Sequence[str] = modbot_gym.SUITE,
+    repetitions: int = 20,
+    settings: StudySettings = StudySettings(),
+    *,
+    workers: int | None = None,
+    backend: str = "local",
+    address: str | None = None,
+    progress: bool = True,
+) -> StudySummary:
+    """Run every run of the study that the database at ``db_path`` does not hold yet.
+
+    Args:
+        db_path: the SQLite file (created if missing).
+        frameworks: names of :data:`FRAMEWORKS`.
+        robots: names of :data:`modbot_gym.SUITE`.
+        repetitions: runs per framework and robot.
+        settings: the study's settings.
+        workers: runs at a time; default every core (local) or every CPU of the Ray cluster.
+        backend: ``"local"`` (worker processes) or ``"ray"``.
+        address: the Ray cluster (``"auto"``, ``"ray://host:10001"``); None starts a local Ray.
+        progress: a tqdm bar over the runs on stderr.
+
+    A script that calls this with the local backend needs the ``if __name__ ==
+    "__main__":`` guard: the workers start by forkserver (or spawn) and import it.
+
+    Raises:
+        SettingsMismatch: the database holds a study with other settings.
+    """
+    specs = plan_runs(frameworks, robots, repetitions, settings)
+    with Database(db_path) as db:
+        db.check_settings(study_settings(frameworks, robots[0], settings))
+        db.plan(
+            (s.framework, s.robot, s.repetition, s.config.seed, json.dumps(asdict(s.config)))
+            for s in specs
+        )
+        todo_keys = set(db.restart_unfinished(s.key for s in specs))
+        todo = [s for s in specs if s.key in todo_keys]
+        summary = {"done_before": len(specs) - len(todo), "done_now": 0, "failed": 0}
+        if todo:
+            if backend == "ray":
+                pool: _LocalPool | _RayPool = _RayPool(workers, address)
+            else:
+                pool = _LocalPool(workers or default_workers())
+            bar = tqdm(
+                total=len(specs),
+                initial=summary["done_before"],
+                unit="run",
+                disable=not progress,
+                file=sys.stderr,
+            )
+            try:
+                for spec, result, error in _completed(pool, todo, lambda s: db.mark_running(s.key)):
+                    if result is not None:
+                        try:
+                            db.record_done(spec.key, **vars(result))
+                            summary["done_now"] += 1
+                        except sqlite3.IntegrityError as exc:  # e.g. a NaN fitness
+                            result, error = None, f"{type(exc).__name__}: cannot store: {exc}"
+                    if result is None:
+                        db.record_failed(spec.key, error)
+                        summary["failed"] += 1
+                        name = "/".join(map(str, spec.key))
+                        bar.write(f"{name} failed: {error.splitlines()[-1]}")
+                    bar.update()
+                    bar.set_postfix(failed=summary["failed"], refresh=False)
+            finally:
+                bar.close()
+                pool.close()
+    return StudySummary(planned=len(specs), **summary)

@@ -1,0 +1,192 @@
+"""The study: a killed run resumes without duplicates, the report matches the database,
+Ray gives the local fitness, a database with other settings is refused."""
+
+import csv
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+from scipy import stats as scipy_stats
+
+from baselines.study import __main__ as cli
+from baselines.study import stats
+from baselines.study.database import Database
+from baselines.study.runner import StudySettings, run_seed, run_study, study_settings
+
+TINY = ["--evaluations", "10", "--max-episode-steps", "5", "--physics", "revolve2"]
+TINY_SETTINGS = StudySettings(evaluations=10, physics="revolve2", max_episode_steps=5)
+
+
+def query(db, sql, *args):
+    with sqlite3.connect(db) as conn:
+        return conn.execute(sql, args).fetchall()
+
+
+def test_run_seeds_are_a_stable_hash_of_framework_robot_and_repetition():
+    assert run_seed("cpg-revde", "spider", 0) == 1697464585  # sha256, not the salted hash()
+    seeds = {run_seed(f, r, k) for f in ("cpg-revde", "drl-ppo") for r in "ab" for k in range(3)}
+    assert len(seeds) == 12 and all(0 <= s < 2**31 for s in seeds)
+
+
+def test_a_killed_study_resumes_with_every_run_done_exactly_once(tmp_path):
+    db = tmp_path / "study.sqlite"
+    argv = [sys.executable, "-m", "baselines.study", "run", "--frameworks", "cpg-revde",
+            "--robots", "spider,gecko", "--repetitions", "2", "--workers", "1", "--db", str(db),
+            "--quiet", *TINY]  # fmt: skip
+    first = subprocess.Popen(argv, start_new_session=True, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 120
+    done = 0
+    while first.poll() is None and time.monotonic() < deadline:
+        if db.exists():
+            try:
+                done = query(db, "SELECT COUNT(*) FROM runs WHERE status = 'done'")[0][0]
+            except sqlite3.OperationalError:  # the schema is being made
+                done = 0
+            if done >= 1:
+                os.killpg(first.pid, signal.SIGKILL)  # the driver and its workers
+                break
+        time.sleep(0.02)
+    first.wait()
+    assert first.returncode == -signal.SIGKILL, first.stderr.read().decode()
+    statuses = dict(query(db, "SELECT status, COUNT(*) FROM runs GROUP BY status"))
+    assert 1 <= statuses["done"] < 4 and sum(statuses.values()) == 4
+    kept = query(db, "SELECT e.* FROM evaluations e JOIN runs r ON r.id = e.run_id ORDER BY 1, 2")
+    unfinished_rows = query(
+        db, "SELECT COUNT(*) FROM evaluations e JOIN runs r ON r.id = e.run_id "
+        "WHERE r.status != 'done'"
+    )  # fmt: skip
+    assert unfinished_rows == [(0,)]  # evaluations land only with the 'done' status
+
+    second = subprocess.run(argv, capture_output=True, text=True, timeout=120)
+    assert second.returncode == 0, second.stderr
+    assert "4 of 4 runs done" in second.stdout
+    runs = query(db, "SELECT framework, robot, repetition, status, seed FROM runs ORDER BY 2, 3")
+    assert [r[1:4] for r in runs] == [
+        ("gecko", 0, "done"), ("gecko", 1, "done"), ("spider", 0, "done"), ("spider", 1, "done")
+    ]  # fmt: skip
+    assert all(seed == run_seed(f, r, k) for f, r, k, _, seed in runs)
+    counts = query(
+        db, "SELECT COUNT(*), COUNT(DISTINCT evaluation), MIN(evaluation), MAX(evaluation) "
+        "FROM evaluations GROUP BY run_id"
+    )  # fmt: skip
+    assert counts == [(10, 10, 1, 10)] * 4  # RevDE: one generation of 10
+    after = query(db, "SELECT e.* FROM evaluations e JOIN runs r ON r.id = e.run_id ORDER BY 1, 2")
+    assert set(kept) <= set(after)  # the runs done before the kill were kept, not redone
+
+
+def make_database(path, budget=30):
+    """3 frameworks x 3 robots x 4 repetitions of invented fitness; one run overshoots the
+    budget, one failed run has none."""
+    rng = np.random.default_rng(1)
+    with Database(path) as db:
+        db.check_settings(
+            {"evaluations": budget, "physics": "revolve2", "max_episode_steps": 5,
+             "episode_seconds": 1.0}
+        )  # fmt: skip
+        frameworks = {"cpg-revde": 0.05, "ann-revde": 0.15, "drl-ppo": 0.1}
+        robots = ["gecko", "snake", "spider"]
+        db.plan(
+            (f, r, k, run_seed(f, r, k), "{}") for f in frameworks for r in robots for k in range(5)
+        )
+        for f, scale in frameworks.items():
+            for i, r in enumerate(robots):
+                for k in range(4):
+                    n = budget + (10 if (f, r, k) == ("ann-revde", "snake", 0) else 0)
+                    db.record_done(
+                        (f, r, k), fitness=rng.gamma(2.0, scale * (1 + i), n),
+                        timesteps=5 * np.arange(1, n + 1), num_params=100 * (i + 1) * len(f),
+                        hyperparameters={}, versions={"numpy": np.__version__}, host="test",
+                        started_at=0.0, finished_at=1.0,
+                    )  # fmt: skip
+                db.record_failed((f, r, 4), "RuntimeError: invented")
+    return path
+
+
+REPORT_FILES = [
+    "report.md", "best_so_far.png", "best_so_far_per_robot.png", "boxplots.png",
+    "aggregate.png", "params_vs_fitness.png",
+    *(f"{name}.{ext}" for ext in ("csv", "md") for name in (
+        "checkpoints", "efficacy", "pairwise_tests", "friedman", "iqm",
+        "probability_of_improvement", "efficiency", "robustness", "interval_widths",
+        "regression",
+    )),
+]  # fmt: skip
+
+
+def test_the_report_writes_every_file_and_its_efficacy_is_the_sql_mean_best(tmp_path):
+    db = make_database(tmp_path / "study.sqlite")
+    out = tmp_path / "report"
+    assert cli.main(["report", "--db", str(db), "--out", str(out), "--bootstrap", "200"]) == 0
+    for name in REPORT_FILES:
+        assert (out / name).is_file() and (out / name).stat().st_size > 0, name
+    report = (out / "report.md").read_text()
+    for name in REPORT_FILES:
+        if name.endswith((".png", ".csv")):
+            assert f"({name})" in report, name
+
+    with open(out / "efficacy.csv") as f:
+        table = {(row["framework"], row["robot"]): row for row in csv.DictReader(f)}
+    expected = query(
+        db, "SELECT r.framework, r.robot, COUNT(*), AVG(best), MAX(r.num_params) FROM runs r "
+        "JOIN (SELECT run_id, 100.0 * MAX(fitness) / 1.0 AS best FROM evaluations "
+        "WHERE evaluation <= 30 GROUP BY run_id) b ON b.run_id = r.id "
+        "WHERE r.status = 'done' GROUP BY r.framework, r.robot"
+    )  # fmt: skip
+    assert len(table) == len(expected) == 9
+    for framework, robot, n, mean, num_params in expected:
+        row = table[framework, robot]
+        assert int(row["repetitions"]) == n == 4
+        assert float(row["mean_cm_s"]) == pytest.approx(mean, rel=1e-12)
+        assert int(row["num_params"]) == num_params
+        means = {f: float(table[f, r]["mean_cm_s"]) for f, r in table if r == robot}
+        assert (row["best"] == "True") == (framework == max(means, key=means.get))
+    with open(out / "iqm.csv") as f:
+        for row in csv.DictReader(f):
+            assert 0 <= float(row["ci95_low"]) <= float(row["iqm"]) <= float(row["ci95_high"]) <= 1
+
+
+def test_statistics_agree_with_their_textbook_definitions():
+    np.testing.assert_allclose(stats.holm([0.01, 0.04, 0.03]), [0.03, 0.06, 0.06])
+    x, y = np.array([3.0, 1.0, 4.0, 1.5]), np.array([1.0, 2.0, 0.5])
+    u = scipy_stats.mannwhitneyu(x, y).statistic
+    assert stats.mann_whitney(x, y)[0] == u and stats.mann_whitney(x[:1], x[:1]) == (0.5, 1.0)
+    point, low, high = stats.probability_of_improvement([x, x], [y, y], n_boot=100)
+    assert point == pytest.approx(u / (len(x) * len(y))) and low <= point <= high
+    assert stats.iqm(np.arange(8.0)) == pytest.approx(3.5)  # the mean of 2, 3, 4, 5
+    assert stats.nemenyi_critical_difference(3, 20) == pytest.approx(
+        2.343 * np.sqrt(12 / 120), 1e-3
+    )
+    assert stats.evaluations_to_reach(np.array([1.0, 2.0, 3.0]), 2.0) == 2
+
+
+def test_ray_gives_the_same_fitness_as_local_worker_processes(tmp_path):
+    pytest.importorskip("ray")
+    args = (["cpg-revde", "drl-ppo"], ["spider"], 1, StudySettings(20, "revolve2", 5))
+    local, ray = tmp_path / "local.sqlite", tmp_path / "ray.sqlite"
+    run_study(local, *args, workers=1, progress=False)
+    run_study(ray, *args, workers=2, backend="ray", progress=False)
+    sql = ("SELECT r.framework, r.robot, r.repetition, r.seed, e.evaluation, e.fitness "
+           "FROM evaluations e JOIN runs r ON r.id = e.run_id ORDER BY 1, 2, 3, 5")  # fmt: skip
+    rows = query(local, sql)
+    assert {r[0] for r in rows} == {"cpg-revde", "drl-ppo"} and len(rows) == 40 + 20
+    assert query(ray, sql) == rows
+
+
+def test_a_database_with_other_settings_is_refused_in_one_line_with_status_2(tmp_path, capsys):
+    db = tmp_path / "study.sqlite"
+    with Database(db) as made:
+        made.check_settings(study_settings(["cpg-revde"], "spider", TINY_SETTINGS))
+    other = ["--evaluations", "20", "--max-episode-steps", "5", "--physics", "revolve2"]
+    with pytest.raises(SystemExit) as exit_info:
+        cli.main(
+            ["run", "--frameworks", "cpg-revde", "--robots", "spider", "--db", str(db), *other]
+        )
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "other settings" in err and "evaluations" in err
+    assert query(db, "SELECT COUNT(*) FROM runs") == [(0,)]  # refused before planning
