@@ -51,7 +51,7 @@ from baselines.revde import RevDE
 from baselines.video import replay, tensorboard_video, write_video
 from modbot_gym.body import Body, BodySpecError
 from modbot_gym.cli import ArgumentError, Parser
-from modbot_gym.model import PHYSICS_PRESETS
+from modbot_gym.model import PHYSICS_PRESETS, resolve_physics
 
 ALGORITHMS: dict[str, type] = {"revde": RevDE, "cmaes": CMAES, "ppo": PaperPPO}
 POLICIES = {"cpg": "CpgPolicy", "ann": "AnnPolicy", "mlp": "MlpPolicy", "drl": "DrlPolicy"}
@@ -105,6 +105,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--evaluations", type=int, default=1000, help="30 s episodes (default 1000)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--physics", default="paper", help=f"one of {', '.join(PHYSICS_PRESETS)}")
+    p.add_argument("--timestep", type=float, help="override the preset's time step, s")
+    p.add_argument("--integrator", help="override the preset's integrator (euler, rk4, ...)")
     p.add_argument("--log-dir", default="logs")
     p.add_argument(
         "--max-episode-steps",
@@ -143,6 +145,14 @@ def resolve(args: argparse.Namespace) -> TrainConfig:
         raise ArgumentError(
             f"unknown --physics {args.physics!r}; choose one of {', '.join(PHYSICS_PRESETS)}"
         )
+    env_kwargs: dict[str, Any] = {"physics": args.physics}
+    for flag in ("timestep", "integrator"):
+        if getattr(args, flag) is not None:
+            env_kwargs[flag] = getattr(args, flag)
+    try:
+        resolve_physics(**env_kwargs)
+    except ValueError as exc:
+        raise ArgumentError(str(exc)) from None
     if args.evaluations < 1:
         raise ArgumentError(f"--evaluations must be >= 1, got {args.evaluations}")
     if args.max_episode_steps < 1:
@@ -158,7 +168,7 @@ def resolve(args: argparse.Namespace) -> TrainConfig:
         max_episode_steps=args.max_episode_steps,
         total_timesteps=args.evaluations * args.max_episode_steps,
         params=parse_params(args.params),
-        env_kwargs={"physics": args.physics},
+        env_kwargs=env_kwargs,
     )
 
 

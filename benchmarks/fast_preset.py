@@ -49,13 +49,25 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--reference", default="rk4:0.0005")
     parser.add_argument("--candidates", nargs="+", default=CANDIDATES)
     parser.add_argument("--out", default="benchmarks/results/fast_preset.json")
+    parser.add_argument(
+        "--reuse",
+        action="store_true",
+        help="take the reference fitness, and earlier candidates, from --out instead of rerunning",
+    )
     args = parser.parse_args(argv)
+    earlier = json.loads(Path(args.out).read_text()) if args.reuse else None
+    if earlier is not None and earlier["reference"] != args.reference:
+        parser.error(f"--reuse: {args.out} has reference {earlier['reference']}")
 
     def split(item: str) -> tuple[str, float]:
         integrator, _, step = item.partition(":")
         return integrator, float(step)
 
     results: dict = {"reference": args.reference, "robots": {}}
+    if earlier is not None:  # keep the earlier candidates in the file and the table
+        args.candidates = list(
+            dict.fromkeys([*next(iter(earlier["robots"].values()))["candidates"], *args.candidates])
+        )
     seconds = {c: 0.0 for c in [args.reference, *args.candidates]}
     for index, name in enumerate(args.robots):
         spec = SUITE_SPECS[name]
@@ -63,14 +75,24 @@ def main(argv: list[str] | None = None) -> dict:
         params = controller.sample_initial_population(
             np.random.default_rng(index), args.controllers
         )
-        reference, took = evaluate(spec, params, *split(args.reference))
-        seconds[args.reference] += took
-        row = {"reference": reference.fitness.tolist(), "candidates": {}}
+        old = earlier["robots"].get(name) if earlier else None
+        if old is not None and len(old["reference"]) == args.controllers:
+            reference = np.array(old["reference"])
+            seconds[args.reference] += earlier["seconds"][args.reference] / len(earlier["robots"])
+        else:
+            result, took = evaluate(spec, params, *split(args.reference))
+            reference = result.fitness
+            seconds[args.reference] += took
+        row = {"reference": reference.tolist(), "candidates": {}}
         for candidate in args.candidates:
+            if old is not None and candidate in old["candidates"]:
+                row["candidates"][candidate] = old["candidates"][candidate]
+                seconds[candidate] += earlier["seconds"][candidate] / len(earlier["robots"])
+                continue
             result, took = evaluate(spec, params, *split(candidate))
             seconds[candidate] += took
-            rho = float(spearmanr(result.fitness, reference.fitness).statistic)
-            relative = np.abs(result.fitness - reference.fitness) / reference.fitness
+            rho = float(spearmanr(result.fitness, reference).statistic)
+            relative = np.abs(result.fitness - reference) / reference
             row["candidates"][candidate] = {
                 "fitness": result.fitness.tolist(),
                 "spearman": rho,

@@ -72,6 +72,15 @@ def test_each_framework_writes_every_artefact(tmp_path, capsys, algo, policy, ev
     assert "best speed" in capsys.readouterr().out.splitlines()[-1]
 
 
+def test_physics_overrides_reach_the_environment(tmp_path):
+    argv = ["--algo", "revde", "--evaluations", "10", "--log-dir", str(tmp_path), *TINY]
+    run = train.main([*argv, "--integrator", "euler", "--timestep", "0.002"])
+    config = json.loads((run / "config.json").read_text())["config"]
+    assert config["env_kwargs"] == {"physics": "revolve2", "integrator": "euler", "timestep": 0.002}
+    env = train.make_env(train.TrainConfig(**config)).unwrapped
+    assert env.model.opt.timestep == 0.002 and env.frame_skip == 100
+
+
 def test_reruns_never_overwrite(tmp_path):
     argv = ["--algo", "revde", "--evaluations", "10", "--log-dir", str(tmp_path), *TINY]
     first, second = train.main(argv), train.main(argv)
@@ -126,6 +135,8 @@ def test_hparams_reach_tensorboard(tmp_path):
         (["--algo", "revde", "--body", "C[F:H0-X]"], "--body: expected a module letter"),
         (["--algo", "revde", "--physics", "warp"], "unknown --physics 'warp'; choose one of paper"),
         (["--algo", "revde", "--evaluations", "0"], "--evaluations must be >= 1"),
+        (["--algo", "revde", "--integrator", "verlet"], "unknown integrator 'verlet'"),
+        (["--algo", "revde", "--timestep", "-1"], "timestep must be in"),
         (["--algo", "revde", "-params", "population_size"], "-params wants key:value"),
         (["--algo", "revde", "-params", "popsize:3"], "unexpected keyword argument 'popsize'"),
     ],
