@@ -1,7 +1,7 @@
 """CPG+RevDE under a fast physics preset against the paper's: is the best fitness the same?
 
     python -m benchmarks.fast_preset_revde --physics paper      # the reference runs
-    python -m benchmarks.fast_preset_revde --physics fast       # the candidate's runs
+    python -m benchmarks.fast_preset_revde --physics euler:0.001 # the candidate's runs
     python -m benchmarks.fast_preset_revde --report             # compare both
 
 Runs CPG+RevDE (``--evaluations`` per run, seeds ``--seeds``) on ``--robots`` under one
@@ -30,15 +30,26 @@ from baselines import RevDE
 ROBOTS = ["gecko", "spider", "snake"]
 
 
+def physics_kwargs(setting: str) -> dict:
+    """A preset name (``paper``) or ``integrator:timestep`` (``euler:0.001``) as env kwargs."""
+    if ":" in setting:
+        integrator, _, timestep = setting.partition(":")
+        return {"integrator": integrator, "timestep": float(timestep)}
+    return {"physics": setting}
+
+
 def run(robot: str, physics: str, seed: int, evaluations: int) -> float:
-    model = RevDE("CpgPolicy", gym.make(modbot_gym.env_id(robot), physics=physics), seed=seed)
+    env = gym.make(modbot_gym.env_id(robot), **physics_kwargs(physics))
+    model = RevDE("CpgPolicy", env, seed=seed)
     model.learn(evaluations * modbot_gym.MAX_EPISODE_STEPS)
     return float(model.speed_cm_s(model.best_fitness))
 
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--physics", help="the preset to run (omit with --report)")
+    parser.add_argument(
+        "--physics", help="a preset, or integrator:timestep, to run (omit with --report)"
+    )
     parser.add_argument("--robots", nargs="+", default=ROBOTS)
     parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
     parser.add_argument("--evaluations", type=int, default=100)
