@@ -43,6 +43,7 @@ from stable_baselines3.common.logger import HParam, configure
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
 import modbot_gym
+import zoo
 from baselines.black_box import BlackBoxAlgorithm
 from baselines.callbacks import FitnessLogger
 from baselines.cmaes import CMAES
@@ -102,6 +103,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--robot", help=f"a suite robot (default spider): {', '.join(modbot_gym.SUITE)}"
     )
     where.add_argument("--body", help="a body in the one-line notation instead of a suite robot")
+    p.add_argument(
+        "--suite", help="a folder of body specs (zoo.generate's output): --robot names one of them"
+    )
     p.add_argument("--evaluations", type=int, default=1000, help="30 s episodes (default 1000)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--physics", default="paper", help=f"one of {', '.join(PHYSICS_PRESETS)}")
@@ -135,12 +139,17 @@ def resolve(args: argparse.Namespace) -> TrainConfig:
             raise ArgumentError(f"--body: {exc}") from None
         robot = None
     else:
-        robot = args.robot or "spider"
-        if robot not in modbot_gym.SUITE:
-            raise ArgumentError(
-                f"unknown robot {robot!r}; choose one of {', '.join(modbot_gym.SUITE)}"
-            )
-        body = modbot_gym.SUITE_SPECS[robot]
+        try:
+            specs = zoo.load_suite(args.suite) if args.suite else modbot_gym.SUITE_SPECS
+        except (FileNotFoundError, BodySpecError) as exc:
+            raise ArgumentError(f"--suite: {exc}") from None
+        robot = args.robot or ("spider" if not args.suite else next(iter(specs)))
+        if robot not in specs:
+            raise ArgumentError(f"unknown robot {robot!r}; choose one of {', '.join(specs)}")
+        try:
+            body = str(Body.parse(specs[robot]))
+        except BodySpecError as exc:
+            raise ArgumentError(f"--suite {args.suite}, {robot}: {exc}") from None
     if args.physics not in PHYSICS_PRESETS:
         raise ArgumentError(
             f"unknown --physics {args.physics!r}; choose one of {', '.join(PHYSICS_PRESETS)}"

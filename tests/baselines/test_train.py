@@ -81,6 +81,20 @@ def test_physics_overrides_reach_the_environment(tmp_path):
     assert env.model.opt.timestep == 0.002 and env.frame_skip == 100
 
 
+def test_a_generated_suite_can_be_trained_on(tmp_path):
+    suite = tmp_path / "suite"
+    suite.mkdir()
+    (suite / "tripod.txt").write_text("C[F:H0-B0,L:H90-B0,R:H90-B0]\n")
+    argv = ["--algo", "revde", "--evaluations", "10", "--log-dir", str(tmp_path / "logs"), *TINY]
+    run = train.main([*argv, "--suite", str(suite), "--robot", "tripod"])
+    assert run.name == "Tripod_1"
+    config = json.loads((run / "config.json").read_text())["config"]
+    assert config["body"] == "C[F:H0-B0,R:H90-B0,L:H90-B0]"
+    with pytest.raises(SystemExit) as caught:
+        train.main([*argv, "--suite", str(suite), "--robot", "spider"])
+    assert caught.value.code == 2
+
+
 def test_reruns_never_overwrite(tmp_path):
     argv = ["--algo", "revde", "--evaluations", "10", "--log-dir", str(tmp_path), *TINY]
     first, second = train.main(argv), train.main(argv)
