@@ -35,13 +35,14 @@ physics (30 000 RK4 steps) and 3-4 s at ``paper`` (60 000), for each framework a
 paper run of 1000 evaluations is about an hour of one core and the paper's 1200 runs about
 1200 core-hours: a cluster's work (``--backend ray``).
 
-A reduced study that fits a laptop: 3 robots, 4 repetitions, 40 evaluations (RevDE one
-generation of 10 and one of 30, PPO 4 updates of 10 episodes), the ``revolve2`` physics;
-3 x 3 x 4 x 40 = 1440 evaluations, estimated 20 minutes on 2 otherwise idle cores::
+A reduced study that fits a laptop: 3 robots, 2 repetitions, 20 evaluations (RevDE
+completes its second generation, so 40; PPO 2 updates of 10 episodes), the ``revolve2``
+physics, 18 runs; its report is in ``docs/study/`` (``docs/study/report.md`` says how
+long it took)::
 
-    python -m baselines.study run --robots spider,gecko,snake --repetitions 4 \\
-        --evaluations 40 --physics revolve2 --db reduced.sqlite
-    python -m baselines.study report --db reduced.sqlite --out reduced-report/
+    python -m baselines.study run --robots spider,gecko,snake --repetitions 2 \
+        --evaluations 20 --physics revolve2 --db reduced.sqlite
+    python -m baselines.study report --db reduced.sqlite --out docs/study/
 
 A budget that is not 10 + 30 k makes RevDE finish its last generation (the database keeps
 every evaluation; the report reads only the first ``--evaluations`` of each run).
