@@ -26,7 +26,8 @@ def sine_gait(num_hinges: int, steps: int = EPISODE_STEPS) -> np.ndarray:
     return np.sin(2 * np.pi * 0.8 * t + np.arange(num_hinges)[None, :])
 
 
-def time_episode(env: ModBotEnv, actions: np.ndarray) -> float:
+def time_episode(env, actions: np.ndarray) -> float:
+    """Seconds of one episode of ``env`` (a ModBotEnv or any wrapper of it) under ``actions``."""
     env.reset(seed=0)
     start = time.perf_counter()
     for action in actions:

@@ -20,7 +20,7 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 
-from benchmarks.cost_table import sine_gait
+from benchmarks.cost_table import sine_gait, time_episode
 from modbot_gym import SUITE, env_id
 
 
@@ -31,14 +31,6 @@ def bare_episode(model: mujoco.MjModel, data: mujoco.MjData, frame_skip: int, ac
     for action in actions:
         data.ctrl[:] = action
         mujoco.mj_step(model, data, nstep=frame_skip)
-    return time.perf_counter() - start
-
-
-def env_episode(env: gym.Env, actions) -> float:
-    env.reset(seed=0)
-    start = time.perf_counter()
-    for action in actions:
-        env.step(action)
     return time.perf_counter() - start
 
 
@@ -56,8 +48,8 @@ def main(argv: list[str] | None = None) -> None:
     times: dict[str, list[float]] = {"bare mj_step": [], "ModBotEnv.step": [], "gym.make env": []}
     for _ in range(args.repeats):
         times["bare mj_step"].append(bare_episode(env.model, data, env.frame_skip, actions))
-        times["ModBotEnv.step"].append(env_episode(env, actions))
-        times["gym.make env"].append(env_episode(wrapped, actions))
+        times["ModBotEnv.step"].append(time_episode(env, actions))
+        times["gym.make env"].append(time_episode(wrapped, actions))
     print(
         f"{args.robot}, physics={args.physics}: 150 control steps x {env.frame_skip} MuJoCo steps"
     )
