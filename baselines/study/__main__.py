@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 import modbot_gym
+import zoo
 from baselines import study
 from baselines.study.database import SettingsMismatch
 from baselines.study.report import write_report
@@ -56,6 +57,9 @@ def build_parser() -> argparse.ArgumentParser:
         default="all",
         help="comma-separated suite robots, or all (default: all 20)",
     )
+    run.add_argument(
+        "--suite", help="a folder of body specs (zoo.generate's output) instead of the paper's 20"
+    )
     run.add_argument("--repetitions", type=int, default=20, help="per framework and robot (20)")
     run.add_argument("--evaluations", type=int, default=1000, help="episodes per run (1000)")
     run.add_argument("--physics", default="paper", help=f"one of {', '.join(PHYSICS_PRESETS)}")
@@ -82,9 +86,18 @@ def _check_run(args: argparse.Namespace) -> None:
     unknown = [f for f in args.frameworks if f not in FRAMEWORKS]
     if unknown or not args.frameworks:
         raise StudyError(f"unknown --frameworks {unknown}; choose from {', '.join(FRAMEWORKS)}")
-    unknown = [r for r in args.robots if r not in modbot_gym.SUITE]
+    names = list(modbot_gym.SUITE)
+    if args.suite is not None:
+        try:
+            names = list(zoo.load_suite(args.suite))
+        except FileNotFoundError as exc:
+            raise StudyError(f"--suite: {exc}") from None
+        args.suite = str(Path(args.suite).resolve())
+        if args.robots == list(modbot_gym.SUITE):  # "all": every body of the suite
+            args.robots = names
+    unknown = [r for r in args.robots if r not in names]
     if unknown or not args.robots:
-        raise StudyError(f"unknown --robots {unknown}; choose from {', '.join(modbot_gym.SUITE)}")
+        raise StudyError(f"unknown --robots {unknown}; choose from {', '.join(names)}")
     if len(set(args.frameworks)) < len(args.frameworks) or len(set(args.robots)) < len(args.robots):
         raise StudyError("--frameworks and --robots must not repeat a name")
     if args.physics not in PHYSICS_PRESETS:
@@ -112,7 +125,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"report: {report}")
         return 0
     _check_run(args)
-    settings = StudySettings(args.evaluations, args.physics, args.max_episode_steps)
+    settings = StudySettings(args.evaluations, args.physics, args.max_episode_steps, args.suite)
     try:
         summary = run_study(
             args.db,

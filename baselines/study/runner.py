@@ -105,11 +105,15 @@ class StudySettings:
         evaluations: episodes per run (the paper's 1000).
         physics: a preset of :data:`modbot_gym.PHYSICS_PRESETS`.
         max_episode_steps: control steps per episode (150 = 30 s; fewer for smoke tests).
+        suite: a folder of body specs (``zoo.generate``'s output) whose bodies the robot
+            names refer to, or None for the paper's 20. Every worker reads it, so on a
+            cluster it must be at the same path on every node.
     """
 
     evaluations: int = 1000
     physics: str = "paper"
     max_episode_steps: int = train.EPISODE_STEPS
+    suite: str | None = None
 
 
 @dataclass(frozen=True)
@@ -156,6 +160,8 @@ def train_config(
         "--evaluations", str(settings.evaluations), "--seed", str(seed),
         "--physics", settings.physics, "--max-episode-steps", str(settings.max_episode_steps),
     ]  # fmt: skip
+    if settings.suite is not None:
+        argv += ["--suite", settings.suite]
     # one MuJoCo thread per black-box run, PPO's environments in the worker's process
     argv += ["-params", "nthread:1" if fw.algo != "ppo" else "vec_env:dummy"]
     return train.resolve(train.build_parser().parse_args(argv))
@@ -229,6 +235,7 @@ def study_settings(frameworks: Sequence[str], robot: str, settings: StudySetting
         "evaluations": settings.evaluations,
         "physics": settings.physics,
         "max_episode_steps": settings.max_episode_steps,
+        "suite": settings.suite,
     }
     with single_threaded():
         for name in frameworks:

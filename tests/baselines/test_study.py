@@ -190,3 +190,23 @@ def test_a_database_with_other_settings_is_refused_in_one_line_with_status_2(tmp
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "other settings" in err and "evaluations" in err
     assert query(db, "SELECT COUNT(*) FROM runs") == [(0,)]  # refused before planning
+
+
+def test_a_study_runs_on_a_generated_suite_folder(tmp_path, capsys):
+    from baselines.study.__main__ import main
+
+    suite = tmp_path / "suite"
+    suite.mkdir()
+    (suite / "tripod.txt").write_text("C[F:H0-B0,L:H90-B0,R:H90-B0]\n")
+    db = tmp_path / "suite.sqlite"
+    argv = ["run", "--frameworks", "cpg-revde", "--suite", str(suite), "--repetitions", "1",
+            "--evaluations", "10", "--max-episode-steps", "5", "--physics", "revolve2",
+            "--workers", "1", "--quiet", "--db", str(db)]  # fmt: skip
+    assert main(argv) == 0
+    rows = query(db, "SELECT robot, status FROM runs")
+    assert rows == [("tripod", "done")]
+    assert query(db, "SELECT COUNT(*) FROM evaluations")[0][0] >= 10
+    with pytest.raises(SystemExit) as caught:
+        main([*argv[:-2], "--robots", "spider", "--db", str(tmp_path / "other.sqlite")])
+    assert caught.value.code == 2
+    assert "unknown --robots ['spider']; choose from tripod" in capsys.readouterr().err
