@@ -52,7 +52,7 @@ from baselines.revde import RevDE
 from baselines.video import replay, tensorboard_video, write_video
 from modbot_gym.body import Body, BodySpecError
 from modbot_gym.cli import ArgumentError, Parser
-from modbot_gym.model import PHYSICS_PRESETS, resolve_physics
+from modbot_gym.model import DEFAULT_PHYSICS, PHYSICS_PRESETS, resolve_physics
 
 ALGORITHMS: dict[str, type] = {"revde": RevDE, "cmaes": CMAES, "ppo": PaperPPO}
 POLICIES = {"cpg": "CpgPolicy", "ann": "AnnPolicy", "mlp": "MlpPolicy", "drl": "DrlPolicy"}
@@ -108,7 +108,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--evaluations", type=int, default=1000, help="30 s episodes (default 1000)")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--physics", default="paper", help=f"one of {', '.join(PHYSICS_PRESETS)}")
+    p.add_argument(
+        "--physics", default=DEFAULT_PHYSICS, help=f"one of {', '.join(PHYSICS_PRESETS)}"
+    )
     p.add_argument("--timestep", type=float, help="override the preset's time step, s")
     p.add_argument("--integrator", help="override the preset's integrator (euler, rk4, ...)")
     p.add_argument("--log-dir", default="logs")

@@ -10,7 +10,7 @@ import numpy as np
 from gymnasium import spaces
 
 from modbot_gym.body import Body
-from modbot_gym.model import Physics, build_model, diverged, resolve_physics
+from modbot_gym.model import DEFAULT_PHYSICS, Physics, build_model, diverged, resolve_physics
 
 __all__ = ["UNSTABLE_WARNINGS", "ModBotEnv"]
 
@@ -80,15 +80,15 @@ class ModBotEnv(gym.Env):
     argument                default     meaning
     ======================  ==========  ===========================================
     ``body``                (required)  a :class:`~modbot_gym.body.Body` or its one-line spec
-    ``physics``             ``"paper"`` a preset of :data:`~modbot_gym.model.PHYSICS_PRESETS`
+    ``physics``             ``"fast"``  a preset of :data:`~modbot_gym.model.PHYSICS_PRESETS`
     ``timestep``            preset      MuJoCo time step, s
     ``integrator``          preset      ``"rk4"``, ``"euler"``, ``"implicit"``, ``"implicitfast"``
     ``control_frequency``   5.0         control steps per simulated second, Hz
     ``kp``                  5.0         servo position gain, N·m/rad
     ``kv``                  0.05        servo velocity gain, N·m·s/rad
     ``damping``             0.05        hinge damping, N·m·s/rad
-    ``armature``            0.0         hinge armature, kg·m²
-    ``torque_limit``        None        servo torque limit, N·m (real servo: 0.948)
+    ``armature``            preset      hinge armature, kg·m²
+    ``torque_limit``        preset      servo torque limit, N·m (``math.inf``: none)
     ``self_collision``      True        whether robot parts collide with each other
     ``reset_noise_scale``   0.0         uniform noise on the start hinge angles, rad
     ``render_mode``         None        ``"rgb_array"`` (headless) or ``"human"``
@@ -108,14 +108,14 @@ class ModBotEnv(gym.Env):
         self,
         body: Body | str,
         *,
-        physics: str | Physics = "paper",
+        physics: str | Physics = DEFAULT_PHYSICS,
         timestep: float | None = None,
         integrator: str | None = None,
         control_frequency: float = 5.0,
         kp: float = 5.0,
         kv: float = 0.05,
         damping: float = 0.05,
-        armature: float = 0.0,
+        armature: float | None = None,
         torque_limit: float | None = None,
         self_collision: bool = True,
         reset_noise_scale: float = 0.0,
@@ -124,7 +124,13 @@ class ModBotEnv(gym.Env):
         height: int = 480,
     ):
         self.body = body if isinstance(body, Body) else Body.parse(body)
-        self.physics = resolve_physics(physics, timestep=timestep, integrator=integrator)
+        self.physics = resolve_physics(
+            physics,
+            timestep=timestep,
+            integrator=integrator,
+            armature=armature,
+            torque_limit=torque_limit,
+        )
         if not control_frequency > 0:
             raise ValueError(f"control_frequency must be > 0 Hz, got {control_frequency!r}")
         period = 1.0 / control_frequency
@@ -150,8 +156,6 @@ class ModBotEnv(gym.Env):
             kp=kp,
             kv=kv,
             damping=damping,
-            armature=armature,
-            torque_limit=torque_limit,
             self_collision=self_collision,
         )
         self.data = mujoco.MjData(self.model)

@@ -1,9 +1,10 @@
 """MuJoCo models of body trees, built in code with :class:`mujoco.MjSpec`.
 
-The numbers are the v1 modules of ``modules.md`` (lengths in m, masses in kg, angles in
-rad). Each rigid part of the robot is one MuJoCo body: the core with everything fixed
-to it (bricks, the frames of the hinges that hang on it), and one body per hinge
-holding its two servo boxes and whatever is fixed beyond it. MuJoCo body ``hinge{i}``,
+The numbers are the v1 modules of Revolve2, the framework the paper's experiments ran
+in (lengths in m, masses in kg, angles in rad). Each rigid part of the robot is one
+MuJoCo body: the core with everything fixed to it (bricks, the frames of the hinges
+that hang on it), and one body per hinge holding its two servo boxes and whatever is
+fixed beyond it. MuJoCo body ``hinge{i}``,
 joint ``hinge{i}`` and actuator ``hinge{i}`` belong to ``body.hinges[i]``.
 
 Two artefacts of the paper's runs are deliberately *not* copied (the README says how
@@ -16,7 +17,8 @@ and the hinges have the damping of the ANN and PPO runs, 0.05.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, replace
 
 import mujoco
 import numpy as np
@@ -24,13 +26,15 @@ import numpy as np
 from modbot_gym.body import FACE_YAW, Body, Module
 
 __all__ = [
+    "DEFAULT_PHYSICS",
     "PHYSICS_PRESETS",
+    "SERVO_ARMATURE",
+    "SERVO_RATED_TORQUE",
     "Physics",
     "build_model",
     "build_spec",
     "diverged",
     "resolve_physics",
-    "start_height",
 ]
 
 # ---------------------------------------------------------------- module geometry (m, kg)
@@ -61,43 +65,95 @@ _INTEGRATORS = {
 }
 
 
+#: The real servo's rated torque, N·m (the v1 hinge's servo).
+SERVO_RATED_TORQUE = 0.948013269
+#: Rotor inertia a v1 servo's gearbox reflects onto its hinge, kg·m² (Revolve2 1.2.4).
+SERVO_ARMATURE = 0.002
+
+
 @dataclass(frozen=True)
 class Physics:
-    """Integrator and time step of a simulation.
+    """A physics preset: the servo model and how it is integrated.
+
+    The servo model (``armature``, ``torque_limit``) is part of the robot; the
+    integration (``integrator``, ``timestep``) is how MuJoCo advances it. Overriding the
+    integration (:meth:`with_integration`, or ``timestep=``/``integrator=`` of the
+    environment) never changes the model.
 
     Attributes:
         integrator: one of ``"euler"``, ``"rk4"``, ``"implicit"``, ``"implicitfast"``.
         timestep: the MuJoCo time step, s.
+        armature: rotor inertia added to each hinge, kg·m².
+        torque_limit: each servo's torque limit, N·m; ``math.inf`` for none.
     """
 
     integrator: str
     timestep: float
+    armature: float = 0.0
+    torque_limit: float = math.inf
 
     def __post_init__(self) -> None:
-        if self.integrator.lower() not in _INTEGRATORS:
+        if not isinstance(self.integrator, str) or self.integrator.lower() not in _INTEGRATORS:
             raise ValueError(
                 f"unknown integrator {self.integrator!r}; choose one of {', '.join(_INTEGRATORS)}"
             )
         object.__setattr__(self, "integrator", self.integrator.lower())
-        if not (isinstance(self.timestep, int | float) and 0 < self.timestep <= 0.2):
-            raise ValueError(f"timestep must be in (0, 0.2] s, got {self.timestep!r}")
+        if not (
+            isinstance(self.timestep, int | float)
+            and not isinstance(self.timestep, bool)
+            and 1e-6 <= self.timestep <= 0.2
+        ):
+            raise ValueError(f"timestep must be in [1e-6, 0.2] s, got {self.timestep!r}")
+        if not (isinstance(self.armature, int | float) and 0 <= self.armature < math.inf):
+            raise ValueError(f"armature must be a finite number >= 0 kg·m², got {self.armature!r}")
+        if not (isinstance(self.torque_limit, int | float) and self.torque_limit > 0):
+            raise ValueError(
+                f"torque_limit must be > 0 N·m (math.inf for none), got {self.torque_limit!r}"
+            )
+
+    def with_integration(
+        self, *, integrator: str | None = None, timestep: float | None = None
+    ) -> Physics:
+        """The same servo model under another integrator or time step."""
+        return replace(
+            self,
+            integrator=self.integrator if integrator is None else integrator,
+            timestep=self.timestep if timestep is None else timestep,
+        )
 
 
-#: Named physics presets: ``"paper"`` is what the paper's runs used, ``"revolve2"`` the
-#: standard of the framework it ran in.
+#: Named physics presets.
+#:
+#: - ``"fast"`` (the default): the real servo (the armature its gearbox reflects and its
+#:   rated torque as a limit), integrated by the cheapest integrator and step that
+#:   converge on all 20 robots (``python -m benchmarks.convergence``).
+#: - ``"paper"``: what the paper's runs simulated: no armature, no torque limit, RK4 at
+#:   0.5 ms.
+#: - ``"revolve2"``: the standard model of Revolve2 1.2.4 (the framework the paper ran
+#:   in): armature, no torque limit, RK4 at 1 ms.
 PHYSICS_PRESETS: dict[str, Physics] = {
+    "fast": Physics("euler", 0.002, armature=SERVO_ARMATURE, torque_limit=SERVO_RATED_TORQUE),
     "paper": Physics("rk4", 0.0005),
-    "revolve2": Physics("rk4", 0.001),
+    "revolve2": Physics("rk4", 0.001, armature=SERVO_ARMATURE),
 }
+#: The preset of ``gym.make``, ``baselines.train``, ``baselines.study`` and ``zoo.generate``.
+DEFAULT_PHYSICS = "fast"
 
 
 def resolve_physics(
-    physics: str | Physics = "paper",
+    physics: str | Physics = DEFAULT_PHYSICS,
     *,
     timestep: float | None = None,
     integrator: str | None = None,
+    armature: float | None = None,
+    torque_limit: float | None = None,
 ) -> Physics:
-    """A preset by name (or a :class:`Physics`), with explicit overrides applied."""
+    """A preset by name (or a :class:`Physics`), with explicit overrides applied.
+
+    ``None`` keeps the preset's value. ``armature`` and ``torque_limit`` change the
+    servo model (``torque_limit=math.inf`` removes the limit); ``timestep`` and
+    ``integrator`` only the integration.
+    """
     if isinstance(physics, str):
         if physics not in PHYSICS_PRESETS:
             raise ValueError(
@@ -106,10 +162,12 @@ def resolve_physics(
         physics = PHYSICS_PRESETS[physics]
     elif not isinstance(physics, Physics):
         raise TypeError(f"physics must be a preset name or a Physics, not {type(physics).__name__}")
-    return Physics(
-        integrator if integrator is not None else physics.integrator,
-        timestep if timestep is not None else physics.timestep,
-    )
+    model = {
+        key: value
+        for key, value in (("armature", armature), ("torque_limit", torque_limit))
+        if value is not None
+    }
+    return replace(physics, **model).with_integration(integrator=integrator, timestep=timestep)
 
 
 # ------------------------------------------------------------------ rigid transforms
@@ -226,7 +284,7 @@ class _Builder:
         actuator.set_to_position(kp=self.hinge_args["kp"], kv=self.hinge_args["kv"])
         actuator.ctrlrange = [-JOINT_RANGE, JOINT_RANGE]
         actuator.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
-        if self.hinge_args["torque_limit"] is not None:
+        if self.hinge_args["torque_limit"] < math.inf:
             limit = self.hinge_args["torque_limit"]
             actuator.forcerange = [-limit, limit]
             actuator.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
@@ -244,7 +302,7 @@ def _add_robot(
     kv: float,
     damping: float,
     armature: float,
-    torque_limit: float | None,
+    torque_limit: float,
     self_collision: bool,
 ) -> float:
     core = spec.worldbody.add_body()
@@ -274,32 +332,16 @@ def _add_robot(
     return height
 
 
-def start_height(body: Body) -> float:
-    """Height of the core's centre, m, that puts the body's lowest point on the floor."""
-    spec = mujoco.MjSpec()
-    spec.compiler.degree = False
-    return _add_robot(
-        spec,
-        body,
-        kp=5.0,
-        kv=0.05,
-        damping=0.05,
-        armature=0.0,
-        torque_limit=None,
-        self_collision=True,
-    )
-
-
 def build_spec(
     body: Body | str,
     *,
-    physics: str | Physics = "paper",
+    physics: str | Physics = DEFAULT_PHYSICS,
     timestep: float | None = None,
     integrator: str | None = None,
     kp: float = 5.0,
     kv: float = 0.05,
     damping: float = 0.05,
-    armature: float = 0.0,
+    armature: float | None = None,
     torque_limit: float | None = None,
     self_collision: bool = True,
 ) -> mujoco.MjSpec:
@@ -313,15 +355,21 @@ def build_spec(
         kp: position gain of each hinge servo, N·m/rad.
         kv: velocity gain of each servo, N·m·s/rad (its target velocity is always 0).
         damping: passive damping of each hinge, N·m·s/rad.
-        armature: rotor inertia added to each hinge, kg·m^2.
-        torque_limit: servo torque limit, N·m; None (the paper's runs) for none. The
-            real servo is rated 0.948013269 N·m.
+        armature: rotor inertia added to each hinge, kg·m²; None for the preset's.
+        torque_limit: servo torque limit, N·m; None for the preset's, ``math.inf`` for
+            none (the paper's runs). The real servo is rated 0.948013269 N·m.
         self_collision: whether parts of the robot collide with each other (MuJoCo
             never collides a body with its parent); if False, only with the floor.
     """
     if isinstance(body, str):
         body = Body.parse(body)
-    setting = resolve_physics(physics, timestep=timestep, integrator=integrator)
+    setting = resolve_physics(
+        physics,
+        timestep=timestep,
+        integrator=integrator,
+        armature=armature,
+        torque_limit=torque_limit,
+    )
     spec = mujoco.MjSpec()
     spec.modelname = "modbot"
     spec.compiler.degree = False  # every angle here is in rad
@@ -358,8 +406,8 @@ def build_spec(
         kp=kp,
         kv=kv,
         damping=damping,
-        armature=armature,
-        torque_limit=torque_limit,
+        armature=setting.armature,
+        torque_limit=setting.torque_limit,
         self_collision=self_collision,
     )
     return spec

@@ -103,7 +103,7 @@ from baselines.evaluation import BatchEvaluator
 from modbot_gym.body import Body
 from modbot_gym.cli import ArgumentError, Parser
 from modbot_gym.env import ModBotEnv
-from modbot_gym.model import PHYSICS_PRESETS
+from modbot_gym.model import DEFAULT_PHYSICS, PHYSICS_PRESETS
 from zoo.descriptors import DESCRIPTOR_NAMES, MAX_MODULES, descriptor_vector
 from zoo.variation import crossover, mutate, random_body
 
@@ -123,7 +123,7 @@ __all__ = [
 ]
 
 #: The physics preset of the speed evaluation (see the module docstring).
-DEFAULT_PHYSICS = "paper"
+
 #: Control steps per simulated second: ModBotEnv's default, which the speed test uses.
 CONTROL_FREQUENCY = 5.0
 

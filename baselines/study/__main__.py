@@ -18,7 +18,7 @@ from baselines.study.runner import (
     StudySettings,
     run_study,
 )
-from modbot_gym.model import PHYSICS_PRESETS
+from modbot_gym.model import DEFAULT_PHYSICS, PHYSICS_PRESETS
 
 
 class StudyError(SystemExit):
@@ -62,7 +62,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--repetitions", type=int, default=20, help="per framework and robot (20)")
     run.add_argument("--evaluations", type=int, default=1000, help="episodes per run (1000)")
-    run.add_argument("--physics", default="paper", help=f"one of {', '.join(PHYSICS_PRESETS)}")
+    run.add_argument(
+        "--physics", default=DEFAULT_PHYSICS, help=f"one of {', '.join(PHYSICS_PRESETS)}"
+    )
     run.add_argument(
         "--max-episode-steps",
         type=int,

@@ -47,6 +47,7 @@ import modbot_gym
 from baselines import train
 from baselines.callbacks import FitnessLogger
 from baselines.study.database import Database
+from modbot_gym.model import DEFAULT_PHYSICS, resolve_physics
 
 __all__ = [
     "DEFAULT_FRAMEWORKS",
@@ -111,7 +112,7 @@ class StudySettings:
     """
 
     evaluations: int = 1000
-    physics: str = "paper"
+    physics: str = DEFAULT_PHYSICS
     max_episode_steps: int = train.EPISODE_STEPS
     suite: str | None = None
 
@@ -234,6 +235,8 @@ def study_settings(frameworks: Sequence[str], robot: str, settings: StudySetting
     out: dict[str, Any] = {
         "evaluations": settings.evaluations,
         "physics": settings.physics,
+        # the preset's model and integration, so that a preset redefined later is noticed
+        "physics_settings": asdict(resolve_physics(settings.physics)),
         "max_episode_steps": settings.max_episode_steps,
         "suite": settings.suite,
     }

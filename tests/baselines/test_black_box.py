@@ -1,6 +1,7 @@
 """RevDE and CMA-ES as SB3 algorithms: budgets, batched evaluation, save/load, logging."""
 
 import csv
+import math
 
 import gymnasium as gym
 import numpy as np
@@ -16,12 +17,12 @@ from baselines.policies import AnnPolicy, CpgPolicy
 
 
 def short_spider(steps: int = 10, **kwargs):
-    return gym.make("ModBot-Spider-v0", physics="revolve2", max_episode_steps=steps, **kwargs)
+    return gym.make("ModBot-Spider-v0", physics="fast", max_episode_steps=steps, **kwargs)
 
 
 def tiny_body(steps: int = 1):
     # one hinge and one-step episodes: a whole RevDE budget in a second or two
-    return gym.make("ModBot-v0", body="C[F:H0-B0]", physics="revolve2", max_episode_steps=steps)
+    return gym.make("ModBot-v0", body="C[F:H0-B0]", physics="fast", max_episode_steps=steps)
 
 
 class CountGenerations(BaseCallback):
@@ -76,7 +77,7 @@ def test_batched_fitness_equals_stepping_the_environment(policy):
 
 
 def test_diverged_candidates_score_zero_in_both_paths():
-    kwargs = {"kp": 1e6, "timestep": 0.01, "integrator": "euler"}
+    kwargs = {"kp": 1e6, "timestep": 0.01, "integrator": "euler", "torque_limit": math.inf}
     batched = RevDE("CpgPolicy", short_spider(steps=5, **kwargs), seed=0)
     sequential = RevDE("CpgPolicy", short_spider(steps=5, **kwargs), seed=0, batched=False)
     candidates = batched.policy.sample_initial_population(np.random.default_rng(0), 3)

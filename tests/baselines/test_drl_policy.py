@@ -27,7 +27,7 @@ from modbot_gym.body import Body
 
 SUITE = {name: Body.parse(spec) for name, spec in zoo.load_suite().items()}
 SPIDER_HINGES = 8
-FAST = {"physics": "revolve2"}
+FAST = {"physics": "fast"}
 
 
 def drl_policy(num_hinges: int = SPIDER_HINGES, **kwargs) -> DrlPolicy:

@@ -18,8 +18,8 @@ from baselines.study import stats
 from baselines.study.database import Database
 from baselines.study.runner import StudySettings, run_seed, run_study, study_settings
 
-TINY = ["--evaluations", "10", "--max-episode-steps", "5", "--physics", "revolve2"]
-TINY_SETTINGS = StudySettings(evaluations=10, physics="revolve2", max_episode_steps=5)
+TINY = ["--evaluations", "10", "--max-episode-steps", "5", "--physics", "fast"]
+TINY_SETTINGS = StudySettings(evaluations=10, physics="fast", max_episode_steps=5)
 
 
 def query(db, sql, *args):
@@ -85,7 +85,7 @@ def make_database(path, budget=30):
     rng = np.random.default_rng(1)
     with Database(path) as db:
         db.check_settings(
-            {"evaluations": budget, "physics": "revolve2", "max_episode_steps": 5,
+            {"evaluations": budget, "physics": "fast", "max_episode_steps": 5,
              "episode_seconds": 1.0}
         )  # fmt: skip
         frameworks = {"cpg-revde": 0.05, "ann-revde": 0.15, "drl-ppo": 0.1}
@@ -166,7 +166,7 @@ def test_statistics_agree_with_their_textbook_definitions():
 
 def test_ray_gives_the_same_fitness_as_local_worker_processes(tmp_path):
     pytest.importorskip("ray")
-    args = (["cpg-revde", "drl-ppo"], ["spider"], 1, StudySettings(20, "revolve2", 5))
+    args = (["cpg-revde", "drl-ppo"], ["spider"], 1, StudySettings(20, "fast", 5))
     local, ray = tmp_path / "local.sqlite", tmp_path / "ray.sqlite"
     run_study(local, *args, workers=1, progress=False)
     run_study(ray, *args, workers=2, backend="ray", progress=False)
@@ -181,7 +181,7 @@ def test_a_database_with_other_settings_is_refused_in_one_line_with_status_2(tmp
     db = tmp_path / "study.sqlite"
     with Database(db) as made:
         made.check_settings(study_settings(["cpg-revde"], "spider", TINY_SETTINGS))
-    other = ["--evaluations", "20", "--max-episode-steps", "5", "--physics", "revolve2"]
+    other = ["--evaluations", "20", "--max-episode-steps", "5", "--physics", "fast"]
     with pytest.raises(SystemExit) as exit_info:
         cli.main(
             ["run", "--frameworks", "cpg-revde", "--robots", "spider", "--db", str(db), *other]
@@ -200,7 +200,7 @@ def test_a_study_runs_on_a_generated_suite_folder(tmp_path, capsys):
     (suite / "tripod.txt").write_text("C[F:H0-B0,L:H90-B0,R:H90-B0]\n")
     db = tmp_path / "suite.sqlite"
     argv = ["run", "--frameworks", "cpg-revde", "--suite", str(suite), "--repetitions", "1",
-            "--evaluations", "10", "--max-episode-steps", "5", "--physics", "revolve2",
+            "--evaluations", "10", "--max-episode-steps", "5", "--physics", "fast",
             "--workers", "1", "--quiet", "--db", str(db)]  # fmt: skip
     assert main(argv) == 0
     rows = query(db, "SELECT robot, status FROM runs")

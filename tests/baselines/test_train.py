@@ -9,7 +9,7 @@ from tensorboard.backend.event_processing.event_accumulator import EventAccumula
 
 from baselines import enjoy, train
 
-TINY = ["--physics", "revolve2", "--max-episode-steps", "8"]
+TINY = ["--physics", "fast", "--max-episode-steps", "8"]
 FILES = ["config.json", "model.zip", "best_params.npy", "evaluations.csv", "progress.csv"]
 
 
@@ -76,7 +76,7 @@ def test_physics_overrides_reach_the_environment(tmp_path):
     argv = ["--algo", "revde", "--evaluations", "10", "--log-dir", str(tmp_path), *TINY]
     run = train.main([*argv, "--integrator", "euler", "--timestep", "0.002"])
     config = json.loads((run / "config.json").read_text())["config"]
-    assert config["env_kwargs"] == {"physics": "revolve2", "integrator": "euler", "timestep": 0.002}
+    assert config["env_kwargs"] == {"physics": "fast", "integrator": "euler", "timestep": 0.002}
     env = train.make_env(train.TrainConfig(**config)).unwrapped
     assert env.model.opt.timestep == 0.002 and env.frame_skip == 100
 
@@ -147,7 +147,10 @@ def test_hparams_reach_tensorboard(tmp_path):
         (["--algo", "revde", "--robot", "dog"], "unknown robot 'dog'; choose one of babya"),
         (["--algo", "sac"], "invalid choice: 'sac'"),
         (["--algo", "revde", "--body", "C[F:H0-X]"], "--body: expected a module letter"),
-        (["--algo", "revde", "--physics", "warp"], "unknown --physics 'warp'; choose one of paper"),
+        (
+            ["--algo", "revde", "--physics", "warp"],
+            "unknown --physics 'warp'; choose one of fast",
+        ),
         (["--algo", "revde", "--evaluations", "0"], "--evaluations must be >= 1"),
         (["--algo", "revde", "--integrator", "verlet"], "unknown integrator 'verlet'"),
         (["--algo", "revde", "--timestep", "-1"], "timestep must be in"),

@@ -1,3 +1,4 @@
+import math
 import warnings
 
 import gymnasium as gym
@@ -58,11 +59,11 @@ def test_unwrapped_exposes_mujoco_model_and_data():
     env = gym.make("ModBot-Gecko-v0")
     assert isinstance(env.unwrapped.model, mujoco.MjModel)
     assert isinstance(env.unwrapped.data, mujoco.MjData)
-    assert env.unwrapped.frame_skip == 400  # 0.2 s of 0.0005 s steps
+    assert env.unwrapped.frame_skip == round(0.2 / env.unwrapped.physics.timestep)
 
 
 def test_observation_layout_at_reset_and_after_steps():
-    env = ModBotEnv(modbot_gym.SUITE_SPECS["gecko"], physics="revolve2")
+    env = ModBotEnv(modbot_gym.SUITE_SPECS["gecko"], physics="fast")
     obs, info = env.reset(seed=0)
     n = env.num_hinges
     assert set(info) >= INFO_KEYS
@@ -103,7 +104,7 @@ def test_return_equals_final_displacement_over_a_paper_episode():
 
 def test_same_seed_and_actions_give_the_same_observations():
     def rollout():
-        env = gym.make("ModBot-Spider-v0", physics="revolve2", reset_noise_scale=0.1)
+        env = gym.make("ModBot-Spider-v0", physics="fast", reset_noise_scale=0.1)
         obs, _ = env.reset(seed=123)
         out = [obs]
         for a in sine_actions(8, 20):
@@ -112,14 +113,14 @@ def test_same_seed_and_actions_give_the_same_observations():
 
     first, second = rollout(), rollout()
     np.testing.assert_array_equal(first, second)
-    env = gym.make("ModBot-Spider-v0", physics="revolve2", reset_noise_scale=0.1)
+    env = gym.make("ModBot-Spider-v0", physics="fast", reset_noise_scale=0.1)
     other, _ = env.reset(seed=124)
     assert not np.array_equal(other, first[0])
 
 
 def test_divergence_terminates_without_nan():
-    # A stiff servo at a coarse explicit time step blows up at once.
-    env = gym.make("ModBot-Gecko-v0", kp=1e6, timestep=0.01, integrator="euler")
+    # A stiff servo without a torque limit at a coarse explicit time step blows up at once.
+    env = gym.make("ModBot-Gecko-v0", physics="paper", kp=1e6, timestep=0.01, integrator="euler")
     env.reset(seed=0)
     obs, reward, terminated, truncated, info = env.step(np.ones(6, dtype=np.float32))
     assert terminated and not truncated
@@ -130,7 +131,7 @@ def test_divergence_terminates_without_nan():
 
 
 def test_a_diverged_episode_scores_zero():
-    env = ModBotEnv("C[F:H0-B0,Bk:H0-B0]", physics="revolve2")
+    env = ModBotEnv("C[F:H0-B0,Bk:H0-B0]", physics="fast", torque_limit=math.inf)
     env.reset(seed=0)
     total = 0.0
     for a in sine_actions(2, 10):
@@ -145,7 +146,7 @@ def test_a_diverged_episode_scores_zero():
 
 
 def test_actions_outside_the_box_are_clipped():
-    env = ModBotEnv(modbot_gym.SUITE_SPECS["spider"], physics="revolve2")
+    env = ModBotEnv(modbot_gym.SUITE_SPECS["spider"], physics="fast")
     env.reset(seed=0)
     env.step(np.full(8, 5.0))
     np.testing.assert_allclose(env.data.ctrl, 1.0)
@@ -173,13 +174,13 @@ def test_headless_rgb_render_is_not_blank():
 
 
 def test_a_robot_flung_off_by_an_instability_counts_as_diverged():
-    # linkin's hinge chains blow up under RK4 at 1 ms with every number finite: the core
-    # leaves at far more than any gait's speed
-    env = gym.make("ModBot-Linkin-v0", physics="revolve2")
+    # linkin's hinge chains blow up under RK4 at 1 ms without the servo's armature, with
+    # every number finite: the core leaves at far more than any gait's speed
+    env = gym.make("ModBot-Linkin-v0", physics="paper", timestep=0.001)
     env.reset(seed=0)
     _, _, terminated, _, info = env.step(np.zeros(12, dtype=np.float32))
     assert terminated and info["diverged"]
     assert np.isfinite(env.unwrapped.data.qpos).all()  # finite, and still caught
-    stable = gym.make("ModBot-Linkin-v0")  # the paper's 0.5 ms
+    stable = gym.make("ModBot-Linkin-v0", physics="paper")  # the paper's 0.5 ms
     stable.reset(seed=0)
     assert not stable.step(np.zeros(12, dtype=np.float32))[4]["diverged"]

@@ -1,3 +1,5 @@
+import math
+
 import mujoco
 import numpy as np
 import pytest
@@ -6,7 +8,10 @@ from modbot_gym.body import Body
 from modbot_gym.model import (
     BRICK_MASS,
     CORE_MASS,
+    DEFAULT_PHYSICS,
     PHYSICS_PRESETS,
+    SERVO_ARMATURE,
+    SERVO_RATED_TORQUE,
     Physics,
     build_model,
     resolve_physics,
@@ -73,16 +78,39 @@ def test_servo_and_hinge_constants():
     assert not model.jnt_stiffness.any()
 
 
-def test_physics_presets_and_overrides():
-    assert PHYSICS_PRESETS["paper"] == Physics("rk4", 0.0005)
-    assert PHYSICS_PRESETS["revolve2"] == Physics("rk4", 0.001)
+def test_presets_name_the_servo_model_and_the_integration():
+    assert PHYSICS_PRESETS["paper"] == Physics("rk4", 0.0005, armature=0.0, torque_limit=math.inf)
+    assert PHYSICS_PRESETS["revolve2"] == Physics("rk4", 0.001, armature=0.002)
+    fast = PHYSICS_PRESETS["fast"]
+    assert (fast.armature, fast.torque_limit) == (SERVO_ARMATURE, SERVO_RATED_TORQUE)
+    assert PHYSICS_PRESETS[DEFAULT_PHYSICS] == fast
     model = build_model(SUITE["gecko"], physics="revolve2")
     assert model.opt.timestep == 0.001
     assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
-    model = build_model(SUITE["gecko"], physics="paper", timestep=0.002, integrator="euler")
-    assert model.opt.timestep == 0.002
-    assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_EULER
-    assert resolve_physics("paper", integrator="implicitfast") == Physics("implicitfast", 0.0005)
+    np.testing.assert_allclose(model.dof_armature[6:], 0.002)
+    assert not model.actuator_forcelimited.any()
+    model = build_model(SUITE["gecko"])  # the default preset: the real servo
+    np.testing.assert_allclose(model.dof_armature[6:], SERVO_ARMATURE)
+    np.testing.assert_allclose(
+        model.actuator_forcerange, [[-SERVO_RATED_TORQUE, SERVO_RATED_TORQUE]] * 6
+    )
+
+
+def test_integration_overrides_never_change_the_model():
+    model = build_model(SUITE["gecko"], physics="fast", timestep=0.0005, integrator="rk4")
+    assert model.opt.timestep == 0.0005
+    assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
+    np.testing.assert_allclose(model.dof_armature[6:], SERVO_ARMATURE)
+    assert model.actuator_forcelimited.all()
+    paper = resolve_physics("paper", integrator="implicitfast")
+    assert paper == Physics("implicitfast", 0.0005)
+    assert PHYSICS_PRESETS["fast"].with_integration(timestep=0.001).armature == SERVO_ARMATURE
+
+
+def test_servo_model_overrides():
+    unlimited = build_model(SUITE["gecko"], physics="fast", torque_limit=math.inf)
+    assert not unlimited.actuator_forcelimited.any()
+    assert resolve_physics("paper", armature=0.001).armature == 0.001
 
 
 @pytest.mark.parametrize(
@@ -99,6 +127,6 @@ def test_bad_physics_names_the_setting(kwargs, message):
 
 
 def test_torque_limit_is_optional():
-    assert not build_model(SUITE["gecko"]).actuator_forcelimited.any()
-    limited = build_model(SUITE["gecko"], torque_limit=0.948013269)
+    assert not build_model(SUITE["gecko"], physics="paper").actuator_forcelimited.any()
+    limited = build_model(SUITE["gecko"], physics="paper", torque_limit=0.948013269)
     np.testing.assert_allclose(limited.actuator_forcerange[:, 1], 0.948013269)

@@ -1,0 +1,318 @@
+"""Which integrator and time step converge: every candidate against a finer step of the same model.
+
+    python -m benchmarks.convergence                          # the fast preset's model, 20 robots
+    python -m benchmarks.convergence --model paper --robots linkin zappa
+    python -m benchmarks.convergence --report                 # the table from the stored results
+
+A physics preset is a servo model (armature, torque limit) plus an integration
+(integrator, time step). For one model (``--model``, a preset whose servo model is kept)
+and every robot, ``--controllers`` random CPGs (N(0, 1) weights) and as many random ANNs
+(U(-1, 1) weights, the paper's initial populations) are evaluated for 30 s under:
+
+- the **reference**: RK4 at half the paper's step (0.25 ms) of the same model;
+- the **paper step**: RK4 at 0.5 ms, the step the paper ran, against the reference (the
+  discretisation error the paper's own runs carried);
+- the **chaos floor** of every candidate: the same integration with the core's mass
+  changed by 1e-6 (relative), against it unchanged: how far two runs of one gait drift
+  apart by chaos alone;
+- each **candidate** ``integrator:timestep``, optionally with MuJoCo options that change
+  the per-step cost (``implicitfast:0.004:iterations=20,cone=elliptic``).
+
+Agreement is the Spearman rank correlation of the displacements and the median relative
+difference |d - d_ref| / max(d_ref, 1 cm), for the CPGs and the ANNs separately (the ANN's
+closed loop is where a coarse step shows first). A candidate passes a robot when, for both
+kinds, no evaluation diverges, the displacements are not distinguishable from the
+reference's as a distribution (two-sided Mann-Whitney U, p >= 0.05), and the candidate
+either reaches rho >= 0.9 with a median difference <= 10%, or is at least as close to the
+reference (rho no lower, median difference no higher) as the paper step is, or as its own
+chaos floor is. The last two say that where a gait is chaotic (random ANNs are: a 1e-6
+change of one mass decorrelates their outcomes), no step can agree gait by gait, and
+the question becomes whether the candidate errs more than the paper's own step or than
+chaos does. All controllers of one kind and one
+setting are one batched call on every core; the seconds per evaluation of each setting are
+measured in the same run. Results are stored per robot as they finish (``--out``), so an
+interrupted run resumes where it stopped, and new candidates reuse the stored references.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from scipy.stats import mannwhitneyu, spearmanr
+
+from baselines.controllers import AnnController, CpgController
+from baselines.evaluation import BatchEvaluator
+from modbot_gym import PHYSICS_PRESETS, SUITE, SUITE_SPECS, ModBotEnv
+
+CANDIDATES = [
+    "euler:0.002",
+    "euler:0.004",
+    "implicitfast:0.004",
+    "implicitfast:0.005",
+    "implicitfast:0.01",
+]
+MIN_SPEARMAN = 0.9
+MAX_MEDIAN_RELATIVE_DIFFERENCE = 0.10
+MIN_MANN_WHITNEY_P = 0.05
+#: Displacements below this (m) count as this in a relative difference.
+MIN_DISTANCE = 0.01
+PAPER_STEP = PHYSICS_PRESETS["paper"].timestep
+REFERENCE = f"rk4:{PAPER_STEP / 2}"
+PAPER = f"rk4:{PAPER_STEP}"
+#: The chaos floor's perturbation: a 1e-6 relative change of the core's mass.
+CHAOS = "core_mass=1.000001"
+KINDS = {"cpg": CpgController, "ann": AnnController}
+
+_CONES = {"pyramidal": 0, "elliptic": 1}
+_SOLVERS = {"pgs": 0, "cg": 1, "newton": 2}
+
+
+def parse_setting(setting: str) -> tuple[str, float, dict[str, str]]:
+    """``integrator:timestep[:key=value,...]`` as its three parts."""
+    parts = setting.split(":")
+    if len(parts) not in (2, 3):
+        raise argparse.ArgumentTypeError(
+            f"{setting!r}: write integrator:timestep or integrator:timestep:key=value,..."
+        )
+    try:
+        timestep = float(parts[1])
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{setting!r}: time step {parts[1]!r} is no number"
+        ) from None
+    options = dict(item.split("=", 1) for item in parts[2].split(",")) if len(parts) == 3 else {}
+    return parts[0], timestep, options
+
+
+def apply_options(env: ModBotEnv, options: dict[str, str]) -> None:
+    """Set MuJoCo options (or the chaos floor's mass change) on ``env.model``."""
+    opt = env.model.opt
+    for key, value in options.items():
+        if key == "core_mass":
+            env.model.body_mass[env.model.body("core").id] *= float(value)
+        elif key in ("iterations", "ls_iterations"):
+            setattr(opt, key, int(value))
+        elif key in ("tolerance", "ls_tolerance"):
+            setattr(opt, key, float(value))
+        elif key == "cone":
+            opt.cone = _CONES[value]
+        elif key == "solver":
+            opt.solver = _SOLVERS[value]
+        elif key == "disable":
+            for flag in value.split("+"):
+                opt.disableflags |= int(getattr(mujoco.mjtDisableBit, f"mjDSBL_{flag.upper()}"))
+        else:
+            raise ValueError(f"unknown option {key!r} in a candidate")
+
+
+def evaluate(spec: str, model: str, kind: str, params: np.ndarray, setting: str):
+    """Displacements (m), divergences and seconds of one core per evaluation."""
+    integrator, timestep, options = parse_setting(setting)
+    env = ModBotEnv(spec, physics=model, integrator=integrator, timestep=timestep)
+    apply_options(env, options)
+    controller = KINDS[kind].from_body(env.body)
+    evaluator = BatchEvaluator(env)
+    start = time.perf_counter()
+    result = evaluator.evaluate(controller, params)
+    # Core-seconds: the batch keeps every core busy.
+    seconds = (time.perf_counter() - start) * os.cpu_count() / len(params)
+    return result.fitness, result.diverged, seconds
+
+
+def agreement(fitness, reference, diverged) -> dict:
+    fitness, reference = np.asarray(fitness), np.asarray(reference)
+    relative = np.abs(fitness - reference) / np.maximum(reference, MIN_DISTANCE)
+    return {
+        "spearman": float(spearmanr(fitness, reference).statistic),
+        "median_relative_difference": float(np.median(relative)),
+        "mean_ratio": float(fitness.mean() / max(reference.mean(), MIN_DISTANCE)),
+        "mann_whitney_p": float(mannwhitneyu(fitness, reference).pvalue),
+        "diverged": int(np.sum(diverged)),
+    }
+
+
+def passes(candidate: dict, paper: dict, chaos: dict) -> bool:
+    """Whether a candidate's agreement (one kind, one robot) passes, see the module doc."""
+    if candidate["diverged"] or candidate["mann_whitney_p"] < MIN_MANN_WHITNEY_P:
+        return False
+
+    def as_close_as(floor: dict) -> bool:
+        return (
+            candidate["spearman"] >= floor["spearman"]
+            and candidate["median_relative_difference"] <= floor["median_relative_difference"]
+        )
+
+    good = (
+        candidate["spearman"] >= MIN_SPEARMAN
+        and candidate["median_relative_difference"] <= MAX_MEDIAN_RELATIVE_DIFFERENCE
+    )
+    return good or as_close_as(paper) or as_close_as(chaos)
+
+
+def run_robot(name: str, index: int, args, row: dict, save) -> dict:
+    """Fill ``row`` (the stored results of one robot) with what is missing."""
+    spec = SUITE_SPECS[name]
+    body = ModBotEnv(spec, physics=args.model).body
+    for kind, controller_class in KINDS.items():
+        controller = controller_class.from_body(body)
+        params = controller.sample_initial_population(
+            np.random.default_rng(index), args.controllers
+        )
+        results = row.setdefault(kind, {})
+        chaos = [f"{setting}:{CHAOS}" for setting in args.chaos]
+        settings = [REFERENCE, PAPER, *args.candidates, *args.chaos, *chaos]
+        for setting in settings:
+            if setting in results:
+                continue
+            fitness, diverged, seconds = evaluate(spec, args.model, kind, params, setting)
+            results[setting] = {
+                "fitness": fitness.tolist(),
+                "diverged": diverged.tolist(),
+                "seconds": seconds,
+            }
+            print(f"  {name} {kind} {setting}: {seconds:.2f} s per evaluation", flush=True)
+            save()
+    return row
+
+
+def summarise(
+    results: dict, names: list[str], candidates: list[str], chaos: list[str]
+) -> list[str]:
+    """The report's lines: floors per robot, then each candidate's pass count and cost.
+
+    Only robots of ``names`` whose reference and paper step are stored are summarised.
+    """
+    lines = []
+    robots = {
+        name: results["robots"][name]
+        for name in names
+        if all(
+            setting in results["robots"].get(name, {}).get(kind, {})
+            for kind in KINDS
+            for setting in (REFERENCE, PAPER)
+        )
+    }
+
+    def score(name: str, kind: str, setting: str, against: str = REFERENCE) -> dict:
+        runs = results["robots"][name][kind]
+        return agreement(
+            runs[setting]["fitness"], runs[against]["fitness"], runs[setting]["diverged"]
+        )
+
+    def cost(setting: str) -> float:
+        return float(np.mean([robots[n][k][setting]["seconds"] for n in robots for k in KINDS]))
+
+    lines.append(
+        f"model {results['model']!r}, {results['controllers']} CPGs + "
+        f"{results['controllers']} ANNs per robot, reference {REFERENCE}"
+    )
+    lines.append("")
+    lines.append("floors: rho / median difference, CPG | ANN")
+    pairs = [(PAPER, REFERENCE), *((f"{c}:{CHAOS}", c) for c in chaos)]
+    header = "".join(f"{'chaos at ' + c:>30}" for c in chaos)
+    lines.append(f"{'robot':<11}{'paper step vs reference':>30}{header}")
+    for name in robots:
+        cells = []
+        for setting, against in pairs:
+            parts = [score(name, k, setting, against) for k in KINDS]
+            cells.append(
+                " | ".join(
+                    f"{p['spearman']:.2f}/{100 * p['median_relative_difference']:.0f}%"
+                    for p in parts
+                )
+            )
+        lines.append(f"{name:<11}" + "".join(f"{cell:>30}" for cell in cells))
+    reference_cost = cost(REFERENCE)
+    lines.append("")
+    lines.append(f"{'candidate':<40}{'s/eval':>8}{'vs paper':>10}{'passes':>8}  fails on")
+    for setting in candidates:
+        needs = (setting, f"{setting}:{CHAOS}")
+        if not all(s in robots[n][k] for n in robots for k in KINDS for s in needs):
+            continue
+        failed = []
+        for name in robots:
+            ok = all(
+                passes(
+                    score(name, k, setting),
+                    score(name, k, PAPER),
+                    score(name, k, f"{setting}:{CHAOS}", against=setting),
+                )
+                for k in KINDS
+            )
+            if not ok:
+                worst = [score(name, k, setting) for k in KINDS]
+                detail = ",".join(
+                    f"{w['spearman']:.2f}/{100 * w['median_relative_difference']:.0f}%"
+                    + (f"/{w['diverged']}div" if w["diverged"] else "")
+                    for w in worst
+                )
+                failed.append(f"{name}({detail})")
+        speedup = cost(PAPER) / cost(setting)
+        lines.append(
+            f"{setting:<40}{cost(setting):8.3f}{speedup:9.1f}x"
+            f"{len(robots) - len(failed):>5}/{len(robots)}  {' '.join(failed)}"
+        )
+    lines.append(f"(reference {REFERENCE}: {reference_cost:.3f} s per evaluation)")
+    return lines
+
+
+def save(out: Path, results: dict) -> None:
+    """Write the results whole, replacing the file only once written (a kill loses none)."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    partial = out.with_suffix(".partial")
+    partial.write_text(json.dumps(results))
+    partial.replace(out)
+
+
+def main(argv: list[str] | None = None) -> dict:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--model",
+        default="fast",
+        choices=list(PHYSICS_PRESETS),
+        help="the preset whose servo model is tested (default %(default)s)",
+    )
+    parser.add_argument("--robots", nargs="+", default=list(SUITE), choices=SUITE)
+    parser.add_argument("--controllers", type=int, default=15, help="per kind (CPG, ANN)")
+    parser.add_argument("--candidates", nargs="+", default=CANDIDATES)
+    parser.add_argument(
+        "--chaos",
+        nargs="+",
+        help="integrations at which to measure the chaos floor (default: every candidate)",
+    )
+    parser.add_argument("--out", help="default benchmarks/results/convergence_<model>.json")
+    parser.add_argument("--report", action="store_true", help="print the stored results only")
+    args = parser.parse_args(argv)
+    args.chaos = args.candidates if args.chaos is None else args.chaos
+    for candidate in [*args.candidates, *args.chaos]:
+        try:
+            parse_setting(candidate)
+        except argparse.ArgumentTypeError as error:
+            parser.error(f"--candidates: {error}")
+    out = Path(args.out or f"benchmarks/results/convergence_{args.model}.json")
+    results = json.loads(out.read_text()) if out.exists() else None
+    if results is None:
+        results = {"model": args.model, "controllers": args.controllers, "robots": {}}
+    elif (results["model"], results["controllers"]) != (args.model, args.controllers):
+        parser.error(
+            f"{out} holds model {results['model']!r} with {results['controllers']} "
+            "controllers per kind: pass the same, or another --out"
+        )
+    if not args.report:
+        for name in args.robots:
+            print(f"{name}:", flush=True)
+            row = results["robots"].setdefault(name, {})
+            run_robot(name, SUITE.index(name), args, row, save=lambda: save(out, results))
+    lines = summarise(results, args.robots, args.candidates, args.chaos)
+    print("\n".join(lines))
+    return results
+
+
+if __name__ == "__main__":
+    main()
