@@ -69,11 +69,13 @@ smallest bodies sit there (a core and one hinge has limbs, coverage and symmetry
 over a whole population of 50 after 2 generations, 7 of the 15 picks had at most 5
 modules and 5 moved under 0.12 cm/s. The paper asks for viable and diverse bodies.
 
-**Physics.** The default is ``"paper"`` (RK4, 0.5 ms), not the cheaper-looking
-``"revolve2"`` (RK4, 1 ms): at 1 ms a third of random bodies, and 5 of the paper's 20,
-blow up within a second of a random CPG while staying finite (cores at 10 to 700 m/s),
-and an evolution for speed selects exactly those. At 0.5 ms none did, and the paper
-preset was no slower on random bodies, as an exploding simulation is costly too.
+**Physics.** The default is the package's default preset (``"fast"``, the real servo).
+An evolution for speed selects any body whose simulation blows up while staying finite,
+so the speed test needs a physics under which random bodies do not: the paper's model
+(no armature, no torque limit) at RK4 1 ms flung a third of random bodies, and 5 of the
+paper's 20, off within a second (cores at 10 to 700 m/s); the real servo's armature and
+torque limit remove that stiffness, and no episode of random CPGs on random bodies
+diverges under it (``tests/zoo/test_generate.py`` checks 60 episodes on 20 bodies).
 
 **Cost**, measured on 2 cores shared with other work (load about 3.5, so about one core
 free): ``--population 50 --generations 2 --offspring 25`` with the other defaults (K = 3

@@ -5,9 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from baselines.controllers import CpgController
+from baselines.evaluation import BatchEvaluator
+from modbot_gym import ModBotEnv
 from modbot_gym.body import Body
 from zoo import load_suite
 from zoo.generate import body_speed, main, max_min_selection, novelty, rank_sum
+from zoo.variation import random_body
 
 MAX_MODULES = 10
 SMALL_RUN = [
@@ -103,3 +107,15 @@ def test_an_out_folder_that_holds_specs_is_refused(tmp_path, capsys):
         main(["--out", str(tmp_path)])
     assert exit_info.value.code == 2
     assert "already holds *.txt body specs" in capsys.readouterr().err
+
+
+def test_random_bodies_do_not_blow_up_under_the_default_physics():
+    # The speed test selects for speed: a body flung off by an instability would win.
+    rng = np.random.default_rng(0)
+    bodies = [b for b in (random_body(rng) for _ in range(30)) if b.num_hinges][:20]
+    assert len(bodies) == 20
+    for index, body in enumerate(bodies):
+        controller = CpgController.from_body(body)
+        params = controller.sample_initial_population(np.random.default_rng(index), 3)
+        result = BatchEvaluator(ModBotEnv(body), episode_steps=25).evaluate(controller, params)
+        assert not result.diverged.any(), str(body)
