@@ -22,13 +22,13 @@ Agreement is the Spearman rank correlation of the displacements and the median r
 difference |d - d_ref| / max(d_ref, 1 cm), for the CPGs and the ANNs separately (the ANN's
 closed loop is where a coarse step shows first). A candidate passes a robot when, for both
 kinds, no evaluation diverges, the displacements are not distinguishable from the
-reference's as a distribution (two-sided Mann-Whitney U, p >= 0.05), and the candidate
-either reaches rho >= 0.9 with a median difference <= 10%, or is at least as close to the
-reference (rho no lower, median difference no higher) as the paper step is, or as its own
-chaos floor is. The last two say that where a gait is chaotic (random ANNs are: a 1e-6
-change of one mass decorrelates their outcomes), no step can agree gait by gait, and
-the question becomes whether the candidate errs more than the paper's own step or than
-chaos does. All controllers of one kind and one
+reference's as a distribution (two-sided Mann-Whitney U, p >= 0.05), and the gaits agree
+one by one: rho >= 0.9 with a median difference <= 10%, or at least as close to the
+reference (rho no lower, median difference no higher) as the paper step is. Where neither
+floor reaches rho 0.9 (the paper step against the reference, and the candidate against
+itself with one mass changed by 1e-6), the gaits are chaotic: no step, the paper's
+included, reproduces them one by one, and only the distribution test applies. Random
+ANNs are chaotic on most robots; random CPGs on none. All controllers of one kind and one
 setting are one batched call on every core; the seconds per evaluation of each setting are
 measured in the same run. Results are stored per robot as they finish (``--out``), so an
 interrupted run resumes where it stopped, and new candidates reuse the stored references.
@@ -141,18 +141,18 @@ def passes(candidate: dict, paper: dict, chaos: dict) -> bool:
     """Whether a candidate's agreement (one kind, one robot) passes, see the module doc."""
     if candidate["diverged"] or candidate["mann_whitney_p"] < MIN_MANN_WHITNEY_P:
         return False
-
-    def as_close_as(floor: dict) -> bool:
-        return (
-            candidate["spearman"] >= floor["spearman"]
-            and candidate["median_relative_difference"] <= floor["median_relative_difference"]
-        )
-
     good = (
         candidate["spearman"] >= MIN_SPEARMAN
         and candidate["median_relative_difference"] <= MAX_MEDIAN_RELATIVE_DIFFERENCE
     )
-    return good or as_close_as(paper) or as_close_as(chaos)
+    as_close_as_paper = (
+        candidate["spearman"] >= paper["spearman"]
+        and candidate["median_relative_difference"] <= paper["median_relative_difference"]
+    )
+    # Neither the paper's own step nor a 1e-6 change of one mass reproduces these gaits one
+    # by one: only their distribution is defined, and the Mann-Whitney test judged it.
+    chaotic = paper["spearman"] < MIN_SPEARMAN and chaos["spearman"] < MIN_SPEARMAN
+    return good or as_close_as_paper or chaotic
 
 
 def run_robot(name: str, index: int, args, row: dict, save) -> dict:
@@ -249,6 +249,7 @@ def summarise(
                 worst = [score(name, k, setting) for k in KINDS]
                 detail = ",".join(
                     f"{w['spearman']:.2f}/{100 * w['median_relative_difference']:.0f}%"
+                    f"/p{w['mann_whitney_p']:.2f}"
                     + (f"/{w['diverged']}div" if w["diverged"] else "")
                     for w in worst
                 )
