@@ -1,6 +1,6 @@
 """PPO as the paper ran it: SB3 PPO with the DRL policy and two learning rates.
 
-The paper's "DRL+PPO" framework (``shared/specs/paper-settings.md``, section "PPO").
+The paper's "DRL+PPO" framework (its section "PPO").
 One evaluation is one episode of 150 control steps (30 s at 5 Hz), and PPO collects
 one episode from each of 10 parallel environments per update::
 

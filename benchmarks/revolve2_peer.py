@@ -338,7 +338,7 @@ def mass_check(info: dict) -> None:
         print(
             f"  revolve2's loader gives the core's rigid body {root:.4f} kg, its geoms at density "
             f"1000 kg/m^3 (the core box {info['core_box_mass_at_density_1000']:.4f} kg instead of "
-            f"{info['stated_core_mass']:.3f}): the density-1000 artefact of modules.md"
+            f"{info['stated_core_mass']:.3f}): the density-1000 artefact of the paper's runs"
         )
     print()
 

@@ -1,6 +1,6 @@
 """Body trees of modular robots: plain data, no MuJoCo.
 
-A body is a tree of three kinds of module (``modules.md`` of the reference specs):
+A body is a tree of three kinds of module (the v1 modules of Revolve2):
 
 ========  =======  ===================  ==========================================
 module    letter   faces                rotation (degrees about its outward axis)
@@ -14,7 +14,7 @@ Core faces point front = +x, right = -y, back = -x, left = +y; a brick's faces a
 front (straight on), right and left, its back being where it hangs; a hinge has one
 slot straight ahead, called ``F`` here.
 
-The one-line notation (``zoo.md``)::
+The one-line notation (that of ``zoo/bodies/*.txt``)::
 
     module   := "C" children? | "B" rotation children? | "H" rotation ("-" module)?
     children := "[" face ":" module ("," face ":" module)* "]"

@@ -1,6 +1,6 @@
 """Feed-forward ANN controller: observation -> one target angle per hinge.
 
-The paper's "ANN controller" (``shared/specs/paper-settings.md``). With ``N`` hinges
+The paper's "ANN controller" (section "ANN controller"). With ``N`` hinges
 and the observation ``obs = (q_t, q_{t-1}, q_{t-2}, quat)``: the hinge angles (rad) now
 and one and two control steps ago (``N`` values each, newest first), then the core's
 orientation quaternion ``(w, x, y, z)``, ``3N + 4`` values::

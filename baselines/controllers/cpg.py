@@ -1,6 +1,6 @@
 """Central pattern generator (CPG): one linear oscillator per hinge, open loop.
 
-The paper's "CPG controller" (``shared/specs/paper-settings.md``). Hinge ``i`` has two
+The paper's "CPG controller" (its section of that name). Hinge ``i`` has two
 neurons ``x_i`` and ``y_i``; hinges at tree distance <= 2 are coupled through their
 ``x`` neurons with antisymmetric weights::
 

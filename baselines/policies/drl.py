@@ -1,6 +1,6 @@
 """The paper's DRL policy: a Gaussian actor and a critic, each with its own ANN encoder.
 
-The paper's "DRL-Policy controller" (``shared/specs/paper-settings.md``) as a
+The paper's "DRL-Policy controller" (its section of that name) as a
 Stable-Baselines3 :class:`~stable_baselines3.common.policies.ActorCriticPolicy`. With
 ``N`` hinges and the observation ``obs = (q_t, q_{t-1}, q_{t-2}, quat)`` (``3N`` hinge
 angles in rad, newest first, then the core's quaternion ``(w, x, y, z)``)::

@@ -7,7 +7,7 @@ from modbot_gym.body import Body, BodySpecError, brick, core, hinge
 from zoo import load_suite
 
 SUITE = load_suite()
-# Hinge counts of the table in zoo.md.
+# Hinge counts of the paper's 20 robots.
 HINGES = {
     "babya": 8, "babyb": 10, "blokky": 5, "garrix": 10, "gecko": 6, "insect": 9,
     "linkin": 12, "longleg": 12, "penguin": 12, "pentapod": 10, "queen": 9,
