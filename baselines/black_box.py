@@ -11,10 +11,12 @@
   VecEnv (any Gymnasium environment with a Box action space).
 
 One generation is one ``ask``, the evaluation of every candidate, one ``tell``. The
-budget ``total_timesteps`` counts environment steps, 150 per 30 s ModBot evaluation, so
-RevDE's 1000 evaluations (10 + 33 generations of 30) are exactly 150 000 steps. After
-each generation the policy holds the best parameters found so far, and so ``predict``
-uses them after learning.
+budget ``total_timesteps`` is charged one whole episode per evaluation, 150 steps per
+30 s ModBot evaluation, so ``learn(150_000)`` is exactly RevDE's 1000 evaluations (10 +
+33 generations of 30), even where candidates diverge early; the last generation is cut
+short where the budget ends. SB3 callbacks see one ``on_step`` per environment step, as
+with sb3-contrib's ARS (:meth:`BlackBoxAlgorithm.learn`). The policy always holds the
+best parameters found so far, and so ``predict`` uses them after learning.
 
 Logged each generation (SB3 logger: stdout, CSV, TensorBoard alike):
 
@@ -35,6 +37,8 @@ key                        value
 
 from __future__ import annotations
 
+import copy
+import math
 import time
 from typing import Any, ClassVar, TypeVar
 
@@ -42,7 +46,6 @@ import numpy as np
 from gymnasium import spaces
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import DummyVecEnv
-from tqdm.auto import tqdm
 
 from baselines.evaluation import BatchEvaluator, Evaluation
 from baselines.optimisers import Optimiser
@@ -119,6 +122,7 @@ class BlackBoxAlgorithm(BaseAlgorithm):
         self.best_params: np.ndarray | None = None
         self.num_evaluations = 0
         self.num_generations = 0
+        self._scratch_policy: BlackBoxPolicy | None = None
         if _init_setup_model:
             self._setup_model()
 
@@ -150,6 +154,7 @@ class BlackBoxAlgorithm(BaseAlgorithm):
         self.policy = self.policy.to(self.device)
         self.episode_seconds = None
         self.evaluator = None
+        self._scratch_policy = None
         if modbot is not None:
             steps = self._episode_steps()
             self.episode_seconds = steps * modbot.control_period
@@ -161,32 +166,148 @@ class BlackBoxAlgorithm(BaseAlgorithm):
             self.policy.set_vector(self.best_params)
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "evaluator"]
+        return [*super()._excluded_save_params(), "evaluator", "_scratch_policy"]
 
     # --------------------------------------------------------------- evaluation
+    @property
+    def evaluation_timesteps(self) -> int:
+        """Environment steps one evaluation is charged against a budget of timesteps.
+
+        A whole episode (``n_eval_episodes`` of them on the episode-by-episode path),
+        also for a candidate whose simulation diverged early: a budget counts
+        evaluations, so candidates that diverge cannot make it run away.
+        """
+        episodes = 1 if self.evaluator is not None else self.n_eval_episodes
+        return self._episode_steps() * episodes
+
     def evaluate_population(self, candidates: np.ndarray) -> Evaluation:
         """Fitness of every row of ``candidates`` (episode returns), without learning."""
+        return self._evaluate(candidates, None)[0]
+
+    def _evaluate(self, candidates: np.ndarray, callback: Any) -> tuple[Evaluation, int]:
+        """Evaluate ``candidates``, calling ``callback.on_step()`` once per environment step.
+
+        Returns the evaluation and how many candidates (the first ones) finished before a
+        callback returned False; with ``callback=None`` nothing is called, and all do.
+        """
         if self.evaluator is not None:
-            return self.evaluator.evaluate(self.policy.batch_controller, candidates)
+            evaluation = self.evaluator.evaluate(
+                self.policy.batch_controller, candidates, record=callback is not None
+            )
+            if callback is None:
+                return evaluation, len(candidates)
+            return evaluation, self._replay_batch(candidates, evaluation, callback)
         if self.env is None:
             raise ValueError("this model has no environment: pass env= to load() to evaluate")
+        if self._scratch_policy is None:  # rolls out candidates; self.policy stays the best
+            self._scratch_policy = copy.deepcopy(self.policy)
         fitness, steps = [], []
-        keep = self.policy.get_vector()
-        for candidate in candidates:
-            self.policy.set_vector(candidate)
-            returns, lengths = self._run_episodes(self.n_eval_episodes)
-            fitness.append(float(np.mean(returns)))
+        finished = 0
+        for index, candidate in enumerate(candidates):
+            self._scratch_policy.set_vector(candidate)
+            returns, lengths, keep_going = self._run_episodes(
+                self.n_eval_episodes, callback, candidates, index
+            )
+            fitness.append(float(np.mean(returns)) if returns else 0.0)
             steps.append(int(np.sum(lengths)))
-        self.policy.set_vector(keep)
+            finished += len(returns) == self.n_eval_episodes
+            if not keep_going:
+                break
         fitness = np.asarray(fitness)
-        return Evaluation(fitness, np.asarray(steps), ~np.isfinite(fitness))
+        return Evaluation(fitness, np.asarray(steps), ~np.isfinite(fitness)), finished
 
-    def _run_episodes(self, n: int) -> tuple[list[float], list[int]]:
-        """Returns and lengths of ``n`` deterministic episodes on the VecEnv.
+    def _step_callback(self, callback: Any, n_envs: int, **step_locals: Any) -> bool:
+        """One environment step's worth of SB3 callback: ``num_timesteps`` and ``locals``."""
+        self.num_timesteps += n_envs
+        callback.update_locals(step_locals)
+        return bool(callback.on_step())
+
+    def _finish_candidate(self, candidate: np.ndarray, fitness: float) -> None:
+        """Count one evaluated candidate; the policy keeps holding the best so far."""
+        self.num_evaluations += 1
+        if fitness > self.best_fitness:
+            self.best_fitness = float(fitness)
+            self.best_params = np.array(candidate, dtype=np.float64)
+            self.policy.set_vector(self.best_params)
+
+    def _replay_batch(self, candidates: np.ndarray, evaluation: Evaluation, callback: Any) -> int:
+        """The SB3 callback calls of a batched evaluation, after the batch has run.
+
+        MuJoCo steps the whole population at once; SB3's callbacks expect one
+        environment stepped at a time. So, after the batch, the recorded positions and
+        targets are replayed candidate by candidate and, within a candidate, control
+        step by control step: one ``on_step`` per step, ``num_timesteps`` one more each
+        time, and ``locals`` holding what a 1-environment VecEnv would have returned
+        (``new_obs``, ``actions``, ``rewards``, ``dones``, ``infos``: the observation,
+        reward and info of :class:`~modbot_gym.ModBotEnv`; at an episode's last step the
+        reset observation, with ``terminal_observation`` and Monitor's ``episode`` in the
+        info), and ``candidate_fitness``, the candidate's
+        fitness at its last step and None before. A callback that returns False stops
+        the replay there; the candidates before it count as evaluated.
+        """
+        env = self._modbot_env()
+        hinges, period = env._hinge_qpos, env.control_period
+        for index, candidate in enumerate(candidates):
+            steps = int(evaluation.steps[index])
+            qpos = evaluation.qpos[index, : steps + 1]
+            xy = qpos[:, :2]
+            distance = np.linalg.norm(xy - xy[0], axis=1)
+            angles = qpos[:, hinges]
+            padded = np.concatenate([np.zeros((2, len(hinges))), angles])
+            # obs after step k: angles at k, k-1, k-2 (zeros before the start), quaternion
+            obs = np.concatenate([padded[2:], padded[1:-1], padded[:-2], qpos[:, 3:7]], axis=1)
+            rewards = np.diff(distance)
+            diverged = bool(evaluation.diverged[index])
+            fitness = float(evaluation.fitness[index])
+            for t in range(steps):
+                last = t == steps - 1
+                blew_up = diverged and last  # the env keeps its last finite state, scores 0
+                k = t if blew_up else t + 1
+                velocity = np.zeros(2) if blew_up else (xy[k] - xy[k - 1]) / period
+                info = {
+                    "x_position": float(xy[k, 0]),
+                    "y_position": float(xy[k, 1]),
+                    "x_velocity": float(velocity[0]),
+                    "y_velocity": float(velocity[1]),
+                    "distance_from_origin": 0.0 if blew_up else float(distance[k]),
+                    "speed_cm_s": 0.0 if blew_up else 100.0 * float(distance[k]) / (k * period),
+                    "diverged": blew_up,
+                }
+                reward = -float(distance[t]) if blew_up else float(rewards[t])
+                if last:
+                    info["episode"] = {"r": fitness, "l": steps, "t": 0.0}
+                    info["TimeLimit.truncated"] = not diverged
+                    info["terminal_observation"] = obs[k].copy()
+                    self._finish_candidate(candidate, fitness)
+                if not self._step_callback(
+                    callback,
+                    1,
+                    # as a VecEnv: at the end the next episode's first observation
+                    new_obs=obs[0 if last else k][None],
+                    actions=evaluation.ctrl[index, t][None].astype(np.float32),
+                    rewards=np.array([reward], dtype=np.float32),
+                    dones=np.array([last]),
+                    infos=[info],
+                    candidates=candidates,
+                    candidate=index,
+                    candidate_fitness=fitness if last else None,
+                ):
+                    return index + 1 if last else index
+        return len(candidates)
+
+    def _run_episodes(
+        self, n: int, callback: Any = None, candidates: np.ndarray | None = None, index: int = 0
+    ) -> tuple[list[float], list[int], bool]:
+        """Returns and lengths of ``n`` deterministic episodes of the scratch policy.
 
         Like SB3's ``evaluate_policy``, each of the VecEnv's environments runs its share
         of the episodes; unlike it, the returns are summed here rather than read from
-        the Monitor wrapper, which rounds them to 6 decimals.
+        the Monitor wrapper, which rounds them to 6 decimals. With a callback,
+        ``on_step`` runs after every ``env.step`` (``num_timesteps`` advancing by the
+        number of environments, as in SB3), with the VecEnv's ``new_obs``, ``actions``,
+        ``rewards``, ``dones`` and ``infos`` in its locals, and ``candidate_fitness`` at
+        the step that finishes the candidate's evaluation; the last value says whether
+        learning goes on (False: a callback returned False).
         """
         env = self.env
         targets = np.array([(n + i) // env.num_envs for i in range(env.num_envs)])
@@ -198,8 +319,8 @@ class BlackBoxAlgorithm(BaseAlgorithm):
         obs, state = env.reset(), None
         starts = np.ones(env.num_envs, dtype=bool)
         while (done_counts < targets).any():
-            actions, state = self.policy.predict(obs, state, starts, deterministic=True)
-            obs, rewards, dones, _ = env.step(actions)
+            actions, state = self._scratch_policy.predict(obs, state, starts, deterministic=True)
+            obs, rewards, dones, infos = env.step(actions)
             running += rewards
             length += 1
             for i in np.flatnonzero(dones):
@@ -209,7 +330,26 @@ class BlackBoxAlgorithm(BaseAlgorithm):
                     done_counts[i] += 1
                 running[i], length[i] = 0.0, 0
             starts = dones
-        return returns, lengths
+            if callback is None:
+                continue
+            fitness = None
+            if (done_counts >= targets).all():
+                fitness = float(np.mean(returns))
+                self._finish_candidate(candidates[index], fitness)
+            if not self._step_callback(
+                callback,
+                env.num_envs,
+                new_obs=obs,
+                actions=actions,
+                rewards=rewards,
+                dones=dones,
+                infos=infos,
+                candidates=candidates,
+                candidate=index,
+                candidate_fitness=fitness,
+            ):
+                return returns, lengths, False
+        return returns, lengths, True
 
     # ------------------------------------------------------------------ learning
     def learn(
@@ -221,52 +361,61 @@ class BlackBoxAlgorithm(BaseAlgorithm):
         reset_num_timesteps: bool = True,
         progress_bar: bool = False,
     ) -> SelfBlackBox:
-        """Run generations until ``total_timesteps`` environment steps have been spent.
+        """Evaluate ``ceil(total_timesteps / evaluation_timesteps)`` more candidates.
 
-        ``log_interval`` is in generations. ``callback.on_step()`` is called once per
-        generation, with the generation's ``candidates`` and ``evaluation`` in its
-        locals; returning False stops learning.
+        The budget counts evaluations: each candidate is charged a whole episode
+        (:attr:`evaluation_timesteps`), so ``learn(150_000)`` on a 150-step ModBot
+        environment evaluates exactly 1000 candidates, whether or not some diverge. The
+        last generation is cut short where the budget ends, and the optimiser is told
+        only the candidates evaluated. ``num_timesteps`` counts the environment steps
+        actually simulated.
+
+        Callbacks follow SB3's contract as sb3-contrib's ARS does: ``on_step()`` once
+        per environment step of the evaluations (see :meth:`_replay_batch` for how a
+        batched generation maps onto steps), with ``new_obs``, ``actions``,
+        ``rewards``, ``dones`` and ``infos`` in ``locals``; so ``EvalCallback``,
+        ``CheckpointCallback``, ``StopTrainingOnMaxEpisodes`` and
+        ``progress_bar=True`` (SB3's ``ProgressBarCallback``) work, and a callback that
+        returns False stops learning at that step (the optimiser is told the candidates
+        finished by then). ``on_rollout_start``/``on_rollout_end`` frame a generation,
+        the latter with its ``candidates`` and ``evaluation`` in ``locals``.
+        ``log_interval`` is in generations.
         """
+        budget = max(1, math.ceil(total_timesteps / self.evaluation_timesteps))
+        target = self.num_evaluations + budget
         total_timesteps, callback = self._setup_learn(
             total_timesteps,
             callback,
             reset_num_timesteps,
             tb_log_name or type(self).__name__,
-            progress_bar=False,  # SB3's bar counts env.step calls; ours counts timesteps
-        )
-        bar = tqdm(
-            total=total_timesteps, initial=self.num_timesteps, unit="step", disable=not progress_bar
+            progress_bar,
         )
         callback.on_training_start(locals(), globals())
         start_steps, start = self.num_timesteps, time.time_ns()
-        while self.num_timesteps < total_timesteps:
+        while self.num_evaluations < target:
             callback.on_rollout_start()
-            candidates = self.optimiser.ask()
-            evaluation = self.evaluate_population(candidates)
+            asked = self.optimiser.ask()
+            candidates = asked[: target - self.num_evaluations]
+            evaluation, finished = self._evaluate(candidates, callback)
+            stopped = finished < len(candidates)
+            candidates = candidates[:finished]
+            evaluation = Evaluation(
+                evaluation.fitness[:finished],
+                evaluation.steps[:finished],
+                evaluation.diverged[:finished],
+            )
             self.optimiser.tell(candidates, evaluation.fitness)
-            self._record(candidates, evaluation)
-            bar.update(int(evaluation.steps.sum()))
-            bar.set_postfix(best=f"{self.best_fitness:.4g}")
-            callback.update_locals(locals())
-            if not callback.on_step():
-                break
+            self.num_generations += 1
+            callback.update_locals({"candidates": candidates, "evaluation": evaluation})
             callback.on_rollout_end()
-            self._log_generation(evaluation, start_steps, start)
-            if log_interval and self.num_generations % log_interval == 0:
-                self.logger.dump(step=self.num_timesteps)
-        bar.close()
+            if finished:
+                self._log_generation(evaluation, start_steps, start)
+                if log_interval and self.num_generations % log_interval == 0:
+                    self.logger.dump(step=self.num_timesteps)
+            if stopped:
+                break
         callback.on_training_end()
         return self
-
-    def _record(self, candidates: np.ndarray, evaluation: Evaluation) -> None:
-        self.num_timesteps += int(evaluation.steps.sum())
-        self.num_evaluations += len(candidates)
-        self.num_generations += 1
-        best = int(np.argmax(evaluation.fitness))
-        if evaluation.fitness[best] > self.best_fitness:
-            self.best_fitness = float(evaluation.fitness[best])
-            self.best_params = np.array(candidates[best], dtype=np.float64)
-        self.policy.set_vector(self.best_params)
 
     def speed_cm_s(self, fitness: float | np.ndarray) -> float | np.ndarray:
         """A ModBot fitness (displacement, m) as the paper's speed, cm/s."""

@@ -86,10 +86,11 @@ class FitnessLogger(BaseCallback):
 
     def _on_step(self) -> bool:
         if isinstance(self.model, BlackBoxAlgorithm):
-            evaluation = self.locals["evaluation"]
-            ends = self.model.num_timesteps - evaluation.steps.sum() + np.cumsum(evaluation.steps)
-            for fitness, timestep in zip(evaluation.fitness, ends):
-                self._write(float(fitness), int(timestep))
+            # the step that ends a candidate's evaluation carries its fitness
+            fitness = self.locals["candidate_fitness"]
+            if fitness is None:
+                return True
+            self._write(float(fitness), self.num_timesteps)
         else:  # an on-policy algorithm: every finished episode is an evaluation
             for done, info in zip(self.locals["dones"], self.locals["infos"]):
                 if done:

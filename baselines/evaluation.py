@@ -55,11 +55,16 @@ class Evaluation:
         fitness: (B,) episode returns: xy displacement after the episode, m (0 if diverged).
         steps: (B,) control steps each episode ran (its length, or up to divergence).
         diverged: (B,) whether the simulation blew up.
+        qpos: with ``record=True``, (B, T + 1, nq) the positions at the start and after
+            each control step (rows past a candidate's ``steps`` are unspecified); else None.
+        ctrl: with ``record=True``, (B, T, N) the targets of each control step; else None.
     """
 
     fitness: np.ndarray
     steps: np.ndarray
     diverged: np.ndarray
+    qpos: np.ndarray | None = None
+    ctrl: np.ndarray | None = None
 
 
 class BatchEvaluator:
@@ -91,8 +96,14 @@ class BatchEvaluator:
             self._batch = mujoco.batch.Batch(self.model, nsim=size, nthread=self.nthread)
         return self._batch
 
-    def evaluate(self, controller: BatchController, params: np.ndarray) -> Evaluation:
-        """One episode for each row of ``params`` (B, P) under ``controller``."""
+    def evaluate(
+        self, controller: BatchController, params: np.ndarray, *, record: bool = False
+    ) -> Evaluation:
+        """One episode for each row of ``params`` (B, P) under ``controller``.
+
+        ``record`` keeps every control step's positions and targets in the result, from
+        which a caller rebuilds each candidate's observations, rewards and infos.
+        """
         params = np.atleast_2d(np.asarray(params, dtype=np.float64))
         if controller.num_hinges != self.num_hinges:
             raise ValueError(
@@ -104,6 +115,10 @@ class BatchEvaluator:
         batch.reset()
         qpos, qvel, ctrl = batch.bind("qpos"), batch.bind("qvel"), batch.bind("ctrl")
         start_xy = qpos[:, :2].copy()
+        qpos_log = np.zeros((size, steps + 1, qpos.shape[1])) if record else None
+        ctrl_log = np.zeros((size, steps, n)) if record else None
+        if record:
+            qpos_log[:, 0] = qpos
 
         if controller.open_loop:
             targets = controller.targets(params, steps)
@@ -126,6 +141,9 @@ class BatchEvaluator:
             ids = np.flatnonzero(alive)
             batch.step(ids=ids, nstep=self.frame_skip)
             ran[ids] += 1
+            if record:
+                qpos_log[:, t + 1] = qpos
+                ctrl_log[:, t] = ctrl
             alive[ids] &= ~diverged(qpos[ids], qvel[ids])
             if not alive.any():
                 break
@@ -134,4 +152,4 @@ class BatchEvaluator:
                 history[:, 0] = qpos[:, self._hinge_qpos]
 
         fitness = np.where(alive, np.linalg.norm(qpos[:, :2] - start_xy, axis=1), 0.0)
-        return Evaluation(fitness=np.nan_to_num(fitness), steps=ran, diverged=~alive)
+        return Evaluation(np.nan_to_num(fitness), ran, ~alive, qpos_log, ctrl_log)

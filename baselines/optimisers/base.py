@@ -14,28 +14,35 @@ def validate_tell(
 ) -> np.ndarray:
     """Check one ``tell()`` against the pending ``ask()`` and return the fitness as floats.
 
-    Shared by the optimisers of this package so that they fail the same way.
+    Shared by the optimisers of this package so that they fail the same way. The
+    candidates are all those that ``ask()`` returned or the first rows of them: a
+    generation cut short (a budget that ends inside it, a callback that stops learning)
+    is told only what was evaluated.
 
     Raises:
         RuntimeError: nothing was asked, or the last ask was already told.
-        ValueError: the candidates are not those that ``ask()`` returned, the fitness has the
-            wrong shape, or a fitness value is NaN or +inf (-inf marks a failed candidate
-            and is allowed).
+        ValueError: the candidates are not those that ``ask()`` returned (or their first
+            rows), the fitness has the wrong shape, or a fitness value is NaN or +inf
+            (-inf marks a failed candidate and is allowed).
     """
     if pending is None:
         raise RuntimeError("tell() called without a pending ask(); ask and tell must alternate")
     candidates = np.asarray(candidates)
-    if candidates.shape != pending.shape:
+    if (
+        candidates.ndim != 2
+        or candidates.shape[1:] != pending.shape[1:]
+        or len(candidates) > len(pending)
+    ):
         raise ValueError(
             f"tell() got candidates of shape {candidates.shape}, "
             f"but ask() returned shape {pending.shape}"
         )
-    if not np.array_equal(candidates, pending, equal_nan=True):
+    if not np.array_equal(candidates, pending[: len(candidates)], equal_nan=True):
         raise ValueError("tell() got candidates that differ from those that ask() returned")
     fitness = np.asarray(fitness, dtype=float)
-    if fitness.shape != (pending.shape[0],):
+    if fitness.shape != (len(candidates),):
         raise ValueError(
-            f"tell() got fitness of shape {fitness.shape}, expected ({pending.shape[0]},): "
+            f"tell() got fitness of shape {fitness.shape}, expected ({len(candidates)},): "
             "one value per candidate"
         )
     if np.isnan(fitness).any():
@@ -56,7 +63,8 @@ class Optimiser(Protocol):
         ...
 
     def tell(self, candidates: np.ndarray, fitness: np.ndarray) -> None:
-        """Fitness (higher is better, -inf for a failure) of the candidates of the last ask."""
+        """Fitness (higher is better, -inf for a failure) of the candidates of the last ask,
+        or of its first rows only (a generation cut short)."""
         ...
 
     @property
@@ -127,8 +135,8 @@ class AskTellOptimiser:
             raise RuntimeError("ask() called twice without tell(); ask and tell must alternate")
 
     def _record(self, candidates: np.ndarray, fitness: np.ndarray) -> None:
-        best = int(np.argmax(fitness))
-        if self._best_x is None or fitness[best] > self._best_fitness:
+        best = int(np.argmax(fitness)) if len(fitness) else None
+        if best is not None and (self._best_x is None or fitness[best] > self._best_fitness):
             self._best_x = np.array(candidates[best], dtype=float)
             self._best_fitness = float(fitness[best])
         self._num_evaluations += len(fitness)

@@ -124,21 +124,28 @@ class CMAESOptimiser(AskTellOptimiser):
     def tell(self, candidates: np.ndarray, fitness: np.ndarray) -> None:
         """Report the fitness of the candidates of the last ``ask()``.
 
+        A generation cut short (its first k candidates) updates the distribution as a
+        generation of k when k is at least cma's number of parents (``popsize // 2``),
+        which cma's weights allow; a shorter one only counts towards ``best_x`` and
+        leaves the distribution as it was.
+
         Args:
-            candidates: exactly the array that ``ask()`` returned.
-            fitness: one value per candidate, shape (popsize,); higher is better, -inf for
-                a failed candidate.
+            candidates: the array that ``ask()`` returned, or its first k rows.
+            fitness: one value per candidate, shape (k,); higher is better, -inf for a
+                failed candidate.
 
         Raises:
             RuntimeError: no ask is pending.
-            ValueError: see :func:`baselines.optimisers.revde.validate_tell`.
+            ValueError: see :func:`baselines.optimisers.base.validate_tell`.
         """
         pending = None if self._pending is None else np.array(self._pending, dtype=float)
         fitness = validate_tell(candidates, fitness, pending)
-        cost = np.where(np.isneginf(fitness), FAILED_COST, -fitness)
-        self._es.tell(self._pending, cost.tolist())
+        told = len(fitness)
+        if told >= self._es.sp.weights.mu:
+            cost = np.where(np.isneginf(fitness), FAILED_COST, -fitness)
+            self._es.tell(self._pending[:told], cost.tolist())
         self._pending = None
-        self._record(pending, fitness)
+        self._record(pending[:told], fitness)
 
     def state_dict(self) -> dict[str, Any]:
         """The whole state: cma's strategy pickled to bytes (with its random generator and

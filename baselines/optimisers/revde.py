@@ -176,9 +176,13 @@ class RevDEOptimiser(AskTellOptimiser):
     def tell(self, candidates: np.ndarray, fitness: np.ndarray) -> None:
         """Report the fitness of the candidates of the last ``ask()``.
 
+        A generation cut short (its first k candidates) enters selection with those k
+        only; in generation 0 the members not evaluated stay in the population with
+        fitness -inf, behind every evaluated one, so that it keeps its mu members.
+
         Args:
-            candidates: exactly the array that ``ask()`` returned.
-            fitness: one value per candidate, shape (n,); higher is better, -inf for a
+            candidates: the array that ``ask()`` returned, or its first k rows.
+            fitness: one value per candidate, shape (k,); higher is better, -inf for a
                 failed candidate.
 
         Raises:
@@ -186,10 +190,12 @@ class RevDEOptimiser(AskTellOptimiser):
             ValueError: see :func:`validate_tell`.
         """
         fitness = validate_tell(candidates, fitness, self._pending)
-        candidates = self._pending
+        pending = self._pending
+        candidates = pending[: len(fitness)]
         self._pending = None
         if self._generation == 0:
-            pool, pool_fitness = candidates, fitness
+            pool = pending
+            pool_fitness = np.concatenate([fitness, np.full(len(pending) - len(fitness), -np.inf)])
         else:
             pool = np.concatenate([self._population, candidates])
             pool_fitness = np.concatenate([self._population_fitness, fitness])

@@ -5,8 +5,16 @@ import csv
 import gymnasium as gym
 import numpy as np
 import pytest
-from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.callbacks import (
+    BaseCallback,
+    CheckpointCallback,
+    EvalCallback,
+    ProgressBarCallback,
+    StopTrainingOnMaxEpisodes,
+    StopTrainingOnRewardThreshold,
+)
 from stable_baselines3.common.logger import configure
+from stable_baselines3.common.monitor import Monitor
 from torch.nn.utils import parameters_to_vector
 
 import modbot_gym  # noqa: F401  (registers the environments)
@@ -25,17 +33,23 @@ def tiny_body(steps: int = 1):
 
 
 class CountGenerations(BaseCallback):
+    """Counts generations (rollouts) and environment steps."""
+
     def __init__(self):
         super().__init__()
         self.calls = 0
+        self.steps = 0
         self.evaluations = []
         self.best = []
 
     def _on_step(self) -> bool:
+        self.steps += 1
+        return True
+
+    def _on_rollout_end(self) -> None:
         self.calls += 1
         self.evaluations.append(len(self.locals["candidates"]))
         self.best.append(self.locals["evaluation"].fitness.max())
-        return True
 
 
 def test_policy_parameters_are_exactly_the_searched_vector():
@@ -55,10 +69,33 @@ def test_a_budget_of_1000_episodes_is_1000_evaluations_in_34_generations():
     callback = CountGenerations()
     model = RevDE("CpgPolicy", tiny_body(steps=1), seed=0)
     model.learn(1000, callback=callback)
-    assert model.num_timesteps == 1000
-    assert model.num_evaluations == 1000
+    assert model.num_timesteps == 1000 == callback.steps
+    assert model.num_evaluations == 1000 == model.optimiser.num_evaluations
     assert model.num_generations == 34 == callback.calls
     assert callback.evaluations == [10] + [30] * 33
+
+
+@pytest.mark.parametrize("algo", [RevDE, CMAES])
+def test_a_budget_inside_a_generation_cuts_it_short_and_tells_only_those(algo):
+    model = algo("CpgPolicy", tiny_body(steps=2), seed=0)
+    callback = CountGenerations()
+    model.learn(2 * 25, callback=callback)
+    assert model.num_evaluations == 25 == model.optimiser.num_evaluations
+    size = 30 if algo is RevDE else model.optimiser.popsize
+    first = 10 if algo is RevDE else size
+    whole = [first] + [size] * ((25 - first) // size)
+    assert callback.evaluations == [*whole, 25 - sum(whole)]
+    # the optimiser is ready for the next generation: learning goes on from there
+    model.learn(2 * 5, callback=callback)
+    assert model.num_evaluations == 30
+
+
+def test_diverged_candidates_count_one_evaluation_each():
+    kwargs = {"kp": 1e6, "timestep": 0.01, "integrator": "euler"}
+    model = RevDE("CpgPolicy", short_spider(steps=5, **kwargs), seed=0)
+    model.learn(5 * 12)
+    assert model.num_evaluations == 12
+    assert model.num_timesteps < 5 * 12  # each episode ended at its divergence
 
 
 @pytest.mark.parametrize("policy", ["CpgPolicy", "AnnPolicy"])
@@ -186,14 +223,17 @@ def test_mlp_policy_learns_pendulum_episode_by_episode(algo):
     assert model.best_fitness > callback.best[0]  # better than the first generation
 
 
-def test_a_callback_can_stop_learning():
-    class StopAfterTwo(BaseCallback):
+@pytest.mark.parametrize("batched", [True, False])
+def test_a_callback_can_stop_learning_at_any_step(batched):
+    class StopAfter(BaseCallback):
         def _on_step(self) -> bool:
-            return self.n_calls < 2
+            return self.n_calls < 12  # the 2nd step of the 3rd candidate
 
-    model = RevDE("CpgPolicy", short_spider(steps=5), seed=0)
-    model.learn(10_000, callback=StopAfterTwo())
-    assert model.num_generations == 2
+    model = RevDE("CpgPolicy", short_spider(steps=5), seed=0, batched=batched)
+    model.learn(10_000, callback=StopAfter())
+    assert model.num_timesteps == 12
+    assert model.num_evaluations == 2 == model.optimiser.num_evaluations
+    assert model.num_generations == 1
 
 
 def test_batch_evaluator_rejects_a_controller_for_another_body():
@@ -204,3 +244,86 @@ def test_batch_evaluator_rejects_a_controller_for_another_body():
     )
     with pytest.raises(ValueError, match="6 hinges, the body has 8"):
         evaluator.evaluate(gecko.batch_controller, np.zeros((1, gecko.num_params)))
+
+
+# --------------------------------------------------------------- SB3's own callbacks
+both_algorithms = pytest.mark.parametrize("algo", [RevDE, CMAES])
+
+
+@both_algorithms
+def test_eval_callback_evaluates_every_eval_freq_steps(tmp_path, algo):
+    eval_callback = EvalCallback(
+        Monitor(tiny_body(steps=2)), eval_freq=7, n_eval_episodes=1, log_path=str(tmp_path)
+    )
+    model = algo("CpgPolicy", tiny_body(steps=2), seed=0)
+    model.learn(2 * 20, callback=eval_callback)
+    assert model.num_timesteps == 40
+    assert list(eval_callback.evaluations_timesteps) == [7, 14, 21, 28, 35]
+    # it evaluates the best parameters so far, which the policy always holds
+    assert eval_callback.best_mean_reward <= model.best_fitness + 1e-6
+
+
+@both_algorithms
+def test_checkpoint_callback_saves_every_save_freq_steps(tmp_path, algo):
+    model = algo("CpgPolicy", tiny_body(steps=2), seed=0)
+    model.learn(2 * 20, callback=CheckpointCallback(save_freq=10, save_path=str(tmp_path)))
+    saved = sorted(p.name for p in tmp_path.glob("*.zip"))
+    assert saved == [f"rl_model_{n}_steps.zip" for n in (10, 20, 30, 40)]
+    assert algo.load(tmp_path / saved[-1]).best_fitness == model.best_fitness
+
+
+@both_algorithms
+def test_stop_training_on_max_episodes_stops_after_that_many_evaluations(algo):
+    model = algo("CpgPolicy", tiny_body(steps=2), seed=0)
+    model.learn(10_000, callback=StopTrainingOnMaxEpisodes(max_episodes=5))
+    assert model.num_evaluations == 5 == model.optimiser.num_evaluations
+    assert model.num_timesteps == 10
+
+
+@both_algorithms
+def test_stop_training_on_reward_threshold_through_eval_callback(algo):
+    stop = StopTrainingOnRewardThreshold(reward_threshold=-1.0)  # any fitness is above it
+    eval_callback = EvalCallback(
+        Monitor(tiny_body(steps=2)), eval_freq=6, callback_on_new_best=stop, verbose=0
+    )
+    model = algo("CpgPolicy", tiny_body(steps=2), seed=0)
+    model.learn(10_000, callback=eval_callback)
+    assert model.num_timesteps == 6
+    assert model.num_evaluations == 3
+
+
+@both_algorithms
+def test_progress_bar_counts_every_step_up_to_its_total(algo):
+    bar = ProgressBarCallback()
+    model = algo("CpgPolicy", tiny_body(steps=2), seed=0)
+    model.learn(2 * 15, callback=bar)
+    assert bar.pbar.total == 30 == bar.pbar.n == model.num_timesteps
+
+
+def test_batched_steps_replay_what_the_environment_returns():
+    # the per-step locals of a batched generation are those of stepping the env itself
+    class Record(BaseCallback):
+        def __init__(self):
+            super().__init__()
+            self.steps = []
+
+        def _on_step(self) -> bool:
+            keys = ("new_obs", "actions", "rewards", "dones")
+            self.steps.append([self.locals[k].copy() for k in keys] + [self.locals["infos"][0]])
+            return True
+
+    batched, sequential = Record(), Record()
+    RevDE("AnnPolicy", short_spider(steps=4), seed=2).learn(4 * 3, callback=batched)
+    RevDE("AnnPolicy", short_spider(steps=4), seed=2, batched=False).learn(
+        4 * 3, callback=sequential
+    )
+    assert len(batched.steps) == len(sequential.steps) == 12
+    for fast, slow in zip(batched.steps, sequential.steps):
+        for a, b in zip(fast[:4], slow[:4]):
+            np.testing.assert_allclose(a, b, rtol=0, atol=1e-6)
+        for key in ("x_position", "distance_from_origin", "speed_cm_s", "diverged"):
+            assert fast[4][key] == pytest.approx(slow[4][key], abs=1e-6), key
+        if fast[3][0]:
+            np.testing.assert_allclose(
+                fast[4]["terminal_observation"], slow[4]["terminal_observation"], atol=1e-6
+            )

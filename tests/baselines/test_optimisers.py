@@ -341,9 +341,11 @@ def test_tell_refuses_other_candidates_or_a_wrong_fitness_shape(make: Callable[.
     fitness = sphere(candidates)
 
     with pytest.raises(ValueError, match="shape"):
-        optimiser.tell(candidates[:-1], fitness[:-1])
+        optimiser.tell(candidates[:, :-1], fitness)
     with pytest.raises(ValueError, match="differ"):
         optimiser.tell(candidates + 1.0, fitness)
+    with pytest.raises(ValueError, match="differ"):
+        optimiser.tell(candidates[1:], fitness[1:])  # a partial tell is the first rows
     with pytest.raises(ValueError, match="one value per candidate"):
         optimiser.tell(candidates, fitness[:-1])
     optimiser.tell(candidates, fitness)
@@ -409,3 +411,30 @@ def test_cmaes_bounds_and_popsize_reach_cma():
 def test_cmaes_refuses_options_that_undo_the_seeding():
     with pytest.raises(ValueError, match="seed"):
         make_cmaes(randn=np.random.randn)
+
+
+@factories
+@pytest.mark.parametrize("told", [0, 2, 7])
+def test_a_generation_cut_short_is_told_its_first_rows_and_the_run_goes_on(
+    make: Callable[..., Optimiser], told: int
+):
+    optimiser = make()
+    run(optimiser, 2)
+    candidates = optimiser.ask()
+    optimiser.tell(candidates[:told], sphere(candidates[:told]))
+    assert optimiser.num_evaluations == sum(len(c) for c in run(make(), 2)[0]) + told
+    # the state after a partial tell saves and restores: both continue identically
+    restored = make(seed=99)
+    restored.load_state_dict(optimiser.state_dict())
+    np.testing.assert_array_equal(restored.ask(), optimiser.ask())
+
+
+def test_revde_keeps_mu_members_when_its_first_generation_is_cut_short():
+    optimiser = make_revde(mu=10)
+    initial = optimiser.ask()
+    optimiser.tell(initial[:4], sphere(initial[:4]))
+    fitness = optimiser.population_fitness
+    assert optimiser.population.shape == (10, DIM)
+    np.testing.assert_array_equal(np.sort(fitness[:4])[::-1], np.sort(sphere(initial[:4]))[::-1])
+    assert np.isneginf(fitness[4:]).all()
+    assert len(optimiser.ask()) == 30

@@ -173,7 +173,7 @@ def test_ray_gives_the_same_fitness_as_local_worker_processes(tmp_path):
     sql = ("SELECT r.framework, r.robot, r.repetition, r.seed, e.evaluation, e.fitness "
            "FROM evaluations e JOIN runs r ON r.id = e.run_id ORDER BY 1, 2, 3, 5")  # fmt: skip
     rows = query(local, sql)
-    assert {r[0] for r in rows} == {"cpg-revde", "drl-ppo"} and len(rows) == 40 + 20
+    assert {r[0] for r in rows} == {"cpg-revde", "drl-ppo"} and len(rows) == 20 + 20
     assert query(ray, sql) == rows
 
 
