@@ -29,11 +29,25 @@ def main(argv: list[str] | None = None) -> float:
     args = parser.parse_args(argv)
 
     run = Path(args.run)
-    if not (run / "config.json").is_file() or not (run / "model.zip").is_file():
-        raise ArgumentError(f"--run {run} is not a run folder (no config.json and model.zip)")
+    if not (run / "config.json").is_file():
+        raise ArgumentError(f"--run {run} is not a run folder (no config.json)")
+    written = json.loads((run / "config.json").read_text())
+    ran = written.get("ran", {})
+    if not (run / "model.zip").is_file() or not (run / "best_params.npy").is_file():
+        why = (
+            "it was interrupted before any evaluation finished"
+            if ran.get("status") == "interrupted"
+            else "it is still running or was killed"
+        )
+        raise ArgumentError(f"--run {run} holds no best_params.npy to replay: {why}")
     if args.video and Path(args.video).suffix.lower() not in (".gif", ".mp4"):
         raise ArgumentError(f"--video must end in .gif or .mp4, got {args.video!r}")
-    config = TrainConfig(**json.loads((run / "config.json").read_text())["config"])
+    if ran.get("status") == "interrupted":
+        print(
+            f"{run} was interrupted after {ran.get('evaluations', 0)} evaluations: "
+            "replaying the best so far"
+        )
+    config = TrainConfig(**written["config"])
     env = make_env(config, render_mode="rgb_array" if args.video else None)
     model = ALGORITHMS[config.algo].load(run / "model.zip", device="cpu")
     load_best(model, np.load(run / "best_params.npy"))

@@ -18,12 +18,24 @@ import numpy as np
 
 
 def read_run(run: Path) -> tuple[str, np.ndarray]:
-    """The run's label (framework and robot) and its speeds in evaluation order, cm/s."""
+    """The run's label (framework, robot, seed, folder) and its speeds in order, cm/s.
+
+    The folder name tells apart runs of the same framework and robot; an interrupted
+    run says so.
+    """
     with open(run / "evaluations.csv") as f:
         speeds = np.array([float(row["speed_cm_s"]) for row in csv.DictReader(f)])
-    config = json.loads((run / "config.json").read_text())["config"]
+    written = json.loads((run / "config.json").read_text())
+    config = written["config"]
     robot = config["robot"] or "custom body"
-    return f"{config['policy'].upper()}+{config['algo'].upper()} ({robot})", speeds
+    label = (
+        f"{config['policy'].upper()}+{config['algo'].upper()} ({robot}, seed {config['seed']}, "
+        f"{run.name})"
+    )
+    status = written.get("ran", {}).get("status", "complete")
+    if status != "complete":
+        label += f", {status}"
+    return label, speeds
 
 
 def plot_runs(runs: list[Path], out: Path) -> Path:

@@ -29,8 +29,10 @@ from __future__ import annotations
 
 import argparse
 import ast
+import difflib
 import hashlib
 import json
+import os
 import sys
 import time
 from dataclasses import asdict, dataclass, field
@@ -39,7 +41,9 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from stable_baselines3.common.callbacks import CallbackList, ProgressBarCallback
 from stable_baselines3.common.logger import HParam, configure
+from stable_baselines3.common.utils import LinearSchedule
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
 import modbot_gym
@@ -52,6 +56,7 @@ from baselines.revde import RevDE
 from baselines.video import replay, tensorboard_video, write_video
 from modbot_gym.body import Body, BodySpecError
 from modbot_gym.cli import ArgumentError, Parser
+from modbot_gym.env import ModBotEnv
 from modbot_gym.model import PHYSICS_PRESETS, resolve_physics
 
 ALGORITHMS: dict[str, type] = {"revde": RevDE, "cmaes": CMAES, "ppo": PaperPPO}
@@ -78,20 +83,76 @@ class TrainConfig:
     total_timesteps: int
     params: dict[str, Any] = field(default_factory=dict)
     env_kwargs: dict[str, Any] = field(default_factory=dict)
+    name: str | None = None
 
 
-def parse_params(items: list[str]) -> dict[str, Any]:
-    """``key:value`` pairs; values are Python literals where they parse as one."""
+def _literal(node: ast.expr) -> Any:
+    """A Python literal, where ``dict(key=value, ...)`` counts as one (RL Zoo's syntax)."""
+    if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "dict":
+        if node.args or any(k.arg is None for k in node.keywords):
+            raise ValueError("dict() takes keyword arguments only here")
+        return {k.arg: _literal(k.value) for k in node.keywords}
+    if isinstance(node, ast.List | ast.Tuple):
+        items = [_literal(e) for e in node.elts]
+        return items if isinstance(node, ast.List) else tuple(items)
+    if isinstance(node, ast.Dict):
+        return {_literal(k): _literal(v) for k, v in zip(node.keys, node.values)}
+    return ast.literal_eval(node)
+
+
+def parse_value(raw: str) -> Any:
+    """A ``-params``/``--env-kwargs`` value in RL Zoo's syntax.
+
+    Python literals (``0.7``, ``[64, 64]``, ``None``, ``"text"``), ``dict(key=value)``
+    of literals, and anything else as the string itself: ``lin_3e-4`` stays a string
+    here, and :func:`build_model` turns it into a linear schedule (RL Zoo's meaning).
+    """
+    try:
+        return _literal(ast.parse(raw.strip(), mode="eval").body)
+    except (ValueError, SyntaxError, TypeError):
+        return raw
+
+
+def parse_params(items: list[str], flag: str = "-params") -> dict[str, Any]:
+    """``key:value`` pairs (RL Zoo's ``StoreDict``), values by :func:`parse_value`."""
     out: dict[str, Any] = {}
     for item in items:
         key, sep, raw = item.partition(":")
         if not sep or not key:
-            raise ArgumentError(f"-params wants key:value, got {item!r}")
-        try:
-            out[key] = ast.literal_eval(raw)
-        except (ValueError, SyntaxError):
-            out[key] = raw
+            raise ArgumentError(f"{flag} wants key:value, got {item!r}")
+        out[key] = parse_value(raw)
     return out
+
+
+#: Hyperparameters that RL Zoo reads as schedules: ``lin_<x>`` decays linearly from x to 0.
+SCHEDULE_KEYS = ("learning_rate", "clip_range", "clip_range_vf")
+
+
+def resolve_schedules(params: dict[str, Any]) -> dict[str, Any]:
+    """``lin_<x>`` values of :data:`SCHEDULE_KEYS` as SB3 linear schedules from x to 0."""
+    out = dict(params)
+    for key in SCHEDULE_KEYS:
+        value = out.get(key)
+        if isinstance(value, str):
+            kind, _, initial = value.partition("_")
+            try:
+                start = float(initial)
+            except ValueError:
+                start = None
+            if kind != "lin" or start is None:
+                raise ArgumentError(f"-params {key}:{value}: a schedule is lin_<initial value>")
+            out[key] = LinearSchedule(start, 0.0, 1.0)
+    return out
+
+
+def find_robot(name: str, names: Any, where: str = "") -> str:
+    """The robot of ``names`` that ``name`` means, case-insensitively; else exit 2."""
+    lookup = {n.lower(): n for n in names}
+    if name.lower() in lookup:
+        return lookup[name.lower()]
+    close = difflib.get_close_matches(name.lower(), lookup, n=1)
+    hint = f"did you mean {lookup[close[0]]!r}? " if close else ""
+    raise ArgumentError(f"unknown robot {name!r}{where}; {hint}choose one of {', '.join(names)}")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -118,7 +179,22 @@ def build_parser() -> argparse.ArgumentParser:
         default=EPISODE_STEPS,
         help="control steps per evaluation (default 150 = 30 s; shorter only for smoke tests)",
     )
-    p.add_argument("-params", nargs="+", default=[], metavar="KEY:VALUE", help="hyperparameters")
+    p.add_argument(
+        "-params",
+        nargs="+",
+        default=[],
+        metavar="KEY:VALUE",
+        help="hyperparameters, RL Zoo's syntax: f:0.7 policy_kwargs:dict(width=32) "
+        "learning_rate:lin_3e-4",
+    )
+    p.add_argument(
+        "--env-kwargs",
+        nargs="+",
+        default=[],
+        metavar="KEY:VALUE",
+        help="arguments of the environment, e.g. torque_limit:0.948 self_collision:False",
+    )
+    p.add_argument("--name", help="the run folder's name (default: the robot's, or Body-<hash>)")
     p.add_argument("--video", action="store_true", help="record the best gait at the end")
     p.add_argument("--verbose", type=int, default=0, help="1: print the SB3 table each generation")
     return p
@@ -144,8 +220,7 @@ def resolve(args: argparse.Namespace) -> TrainConfig:
         except (FileNotFoundError, BodySpecError) as exc:
             raise ArgumentError(f"--suite: {exc}") from None
         robot = args.robot or ("spider" if not args.suite else next(iter(specs)))
-        if robot not in specs:
-            raise ArgumentError(f"unknown robot {robot!r}; choose one of {', '.join(specs)}")
+        robot = find_robot(robot, specs)
         try:
             body = str(Body.parse(specs[robot]))
         except BodySpecError as exc:
@@ -162,10 +237,26 @@ def resolve(args: argparse.Namespace) -> TrainConfig:
         resolve_physics(**env_kwargs)
     except ValueError as exc:
         raise ArgumentError(str(exc)) from None
+    extra = parse_params(args.env_kwargs, "--env-kwargs")
+    flags = {"physics": "--physics", "timestep": "--timestep", "integrator": "--integrator"}
+    flags |= {"max_episode_steps": "--max-episode-steps", "body": "--body or --robot"}
+    flags |= {"render_mode": "enjoy --video"}
+    for key in sorted(extra.keys() & flags.keys()):
+        raise ArgumentError(f"--env-kwargs {key}: set it with {flags[key]}")
+    env_kwargs.update(extra)
+    try:  # a bad name or value is refused now, in one line, not at the first reset
+        ModBotEnv(body, **env_kwargs).close()
+    except (TypeError, ValueError) as exc:
+        raise ArgumentError(f"--env-kwargs: {exc}") from None
     if args.evaluations < 1:
         raise ArgumentError(f"--evaluations must be >= 1, got {args.evaluations}")
     if args.max_episode_steps < 1:
         raise ArgumentError(f"--max-episode-steps must be >= 1, got {args.max_episode_steps}")
+    params = parse_params(args.params)
+    if args.algo == "ppo":
+        check_ppo_budget(args.evaluations, args.max_episode_steps, params)
+    if args.name is not None and (not args.name or "/" in args.name or args.name.startswith(".")):
+        raise ArgumentError(f"--name {args.name!r} must be a plain folder name")
     return TrainConfig(
         algo=args.algo,
         policy=policy,
@@ -176,15 +267,42 @@ def resolve(args: argparse.Namespace) -> TrainConfig:
         physics=args.physics,
         max_episode_steps=args.max_episode_steps,
         total_timesteps=args.evaluations * args.max_episode_steps,
-        params=parse_params(args.params),
+        params=params,
         env_kwargs=env_kwargs,
+        name=args.name,
     )
 
 
+def check_ppo_budget(evaluations: int, episode_steps: int, params: dict[str, Any]) -> None:
+    """Exit 2 unless PPO can run exactly ``evaluations`` episodes in whole updates.
+
+    An update collects ``n_envs x n_steps`` steps, which is ``n_envs x n_steps /
+    episode_steps`` whole episodes only if ``n_steps`` is a multiple of the episode.
+    """
+    n_envs = int(params.get("n_envs", PAPER_N_ENVS))
+    n_steps = int(params.get("n_steps", episode_steps))
+    if n_steps % episode_steps:
+        raise ArgumentError(
+            f"-params n_steps:{n_steps} is not a whole number of {episode_steps}-step episodes"
+        )
+    per_update = n_envs * n_steps // episode_steps
+    if evaluations % per_update:
+        lower = evaluations // per_update * per_update
+        choices = " or ".join(str(n) for n in (lower, lower + per_update) if n > 0)
+        raise ArgumentError(
+            f"--evaluations {evaluations}: PPO runs {per_update} episodes per update "
+            f"({n_envs} environments x {n_steps // episode_steps}), so give a multiple of "
+            f"{per_update}: {choices}"
+        )
+
+
 def run_name(config: TrainConfig) -> str:
+    """``--name``, else the robot's name (``Spider``), else ``Body-<8 hex of the spec>``."""
+    if config.name is not None:
+        return config.name
     if config.robot is not None:
         return config.robot.capitalize()
-    return "Body" + hashlib.sha1(config.body.encode()).hexdigest()[:8]
+    return "Body-" + hashlib.sha1(config.body.encode()).hexdigest()[:8]
 
 
 def new_run_dir(log_dir: str | Path, config: TrainConfig) -> Path:
@@ -219,7 +337,7 @@ def make_env(config: TrainConfig, render_mode: str | None = None) -> gym.Env:
 
 def build_model(config: TrainConfig):
     """The algorithm of a config, on a fresh environment."""
-    params = dict(config.params)
+    params = resolve_schedules(config.params)
     try:
         if config.algo == "ppo":
             n_envs = int(params.pop("n_envs", PAPER_N_ENVS))
@@ -273,19 +391,79 @@ def hyperparameters(model: Any) -> dict[str, Any]:
     }
 
 
+def estimate_seconds(config: TrainConfig, model: Any) -> tuple[float, float]:
+    """Estimated wall time of a run, s, and the control step it is scaled from, s.
+
+    One control step of one simulation is timed on a fresh environment (the second of
+    two: the first pays for warming up) and scaled to the run's timesteps over the
+    simulations that run at once: every core for batched evaluation, one per
+    environment process for PPO's ``SubprocVecEnv``, else one. Simulation only: PPO's
+    updates add about a quarter.
+    """
+    env = make_env(config).unwrapped
+    env.reset(seed=0)
+    action = np.zeros(env.action_space.shape, dtype=np.float32)
+    env.step(action)
+    start = time.perf_counter()
+    env.step(action)
+    step = time.perf_counter() - start
+    env.close()
+    cores = os.cpu_count() or 1
+    if isinstance(model, BlackBoxAlgorithm):
+        parallel = cores if model.evaluator is not None else 1
+    else:
+        venv = model.get_env()
+        parallel = min(cores, venv.num_envs) if isinstance(venv, SubprocVecEnv) else 1
+    return step * config.total_timesteps / max(parallel, 1), step
+
+
+def duration(seconds: float) -> str:
+    """``42 s``, ``3.5 min`` or ``2.1 h``."""
+    if seconds < 90:
+        return f"{seconds:.0f} s"
+    return f"{seconds / 60:.1f} min" if seconds < 5400 else f"{seconds / 3600:.1f} h"
+
+
+def deterministic_speed(model: Any, config: TrainConfig, best: np.ndarray) -> float:
+    """Speed of one deterministic episode of the best parameters, cm/s: what enjoy replays."""
+    load_best(model, best)
+    env = make_env(config)
+    info, _ = replay(model, env)
+    env.close()
+    return float(info["speed_cm_s"])
+
+
+def write_config(run: Path, config: TrainConfig, hparams: dict[str, Any], ran: dict) -> None:
+    """``config.json``: the command line, the config, the hyperparameters and what ran."""
+    (run / "config.json").write_text(
+        json.dumps(
+            {"config": asdict(config), "hyperparameters": hparams, "argv": sys.argv, "ran": ran},
+            indent=2,
+        )
+    )
+
+
 def train(
     config: TrainConfig, log_dir: str | Path = "logs", *, video: bool = False, verbose: int = 0
 ) -> Path:
-    """Run one training as configured; returns the run folder."""
+    """Run one training as configured; returns the run folder.
+
+    Ctrl-C ends the run cleanly: the best parameters so far and the model are saved,
+    ``config.json`` says ``"complete": false``, and :class:`Interrupted` (exit status
+    130 from the command line) is raised after one line.
+    """
     model = build_model(config)
+    estimate, step = estimate_seconds(config, model)
+    print(
+        f"estimated wall time: {duration(estimate)} for {config.total_timesteps} control "
+        f"steps (one took {1000 * step:.1f} ms here; simulation only)",
+        flush=True,
+    )
     run = new_run_dir(log_dir, config)
     model.set_logger(configure(str(run), ["csv", "tensorboard"] + (["stdout"] if verbose else [])))
     hparams = hyperparameters(model)
-    (run / "config.json").write_text(
-        json.dumps(
-            {"config": asdict(config), "hyperparameters": hparams, "argv": sys.argv}, indent=2
-        )
-    )
+    # "running" until the end: a killed run's folder says so
+    write_config(run, config, hparams, {"complete": False, "status": "running"})
     episode_seconds = config.max_episode_steps * model.get_env().get_attr("control_period")[0]
     fitness_log = FitnessLogger(run / "evaluations.csv", episode_seconds=episode_seconds)
     model.logger.record(
@@ -296,24 +474,69 @@ def train(
         ),
         exclude=("stdout", "log", "json", "csv"),
     )
+    callbacks = CallbackList([fitness_log, ProgressBarCallback()])
     start = time.perf_counter()
-    model.learn(config.total_timesteps, callback=fitness_log, progress_bar=True)
+    interrupted = False
+    try:
+        model.learn(config.total_timesteps, callback=callbacks)
+    except KeyboardInterrupt:
+        interrupted = True
+        callbacks.on_training_end()  # closes evaluations.csv and the progress bar
     model.save(run / "model.zip")
     if isinstance(model, BlackBoxAlgorithm):
         best = model.best_params
     else:
         best = fitness_log.best_parameters
-    np.save(run / "best_params.npy", best)
     best_fitness = fitness_log.best_so_far
+    ran: dict[str, Any] = {
+        "complete": not interrupted,
+        "status": "interrupted" if interrupted else "complete",
+        "evaluations": fitness_log.count,
+        "timesteps": int(model.num_timesteps),
+        "seconds": round(time.perf_counter() - start, 1),
+    }
+    if best is None:  # interrupted before the first evaluation finished
+        write_config(run, config, hparams, ran)
+        raise Interrupted(f"interrupted before any evaluation finished; {run} holds model.zip")
+    np.save(run / "best_params.npy", best)
+    sampled = fitness_log.speed(best_fitness)
+    ran["best_speed_cm_s"] = sampled
+    if interrupted:
+        write_config(run, config, hparams, ran)
+        raise Interrupted(
+            f"interrupted after {fitness_log.count} of {config.evaluations} evaluations: "
+            f"best so far {sampled:.3f} cm/s saved in {run} (config.json marks it incomplete)"
+        )
+    speed = deterministic_speed(model, config, best)
+    ran["deterministic_speed_cm_s"] = speed
+    model.logger.record("eval/deterministic_speed_cm_s", speed)
+    model.logger.record("eval/best_sampled_speed_cm_s", sampled)
+    model.logger.dump(step=model.num_timesteps)
     if video:
         record_best(model, config, run, best)
+    write_config(run, config, hparams, ran)
     elapsed = time.perf_counter() - start
+    if isinstance(model, BlackBoxAlgorithm):  # deterministic: the best is what enjoy replays
+        result = f"best speed {speed:.3f} cm/s ({best_fitness:.4f} m; what enjoy replays)"
+    else:
+        result = (
+            f"deterministic policy (what enjoy replays) {speed:.3f} cm/s, "
+            f"best sampled episode {sampled:.3f} cm/s"
+        )
+    files = ", ".join(sorted(p.name for p in run.iterdir()))
     print(
-        f"{config.algo}+{config.policy} on {run_name(config)}: best speed "
-        f"{fitness_log.speed(best_fitness):.3f} cm/s ({best_fitness:.4f} m) after "
-        f"{fitness_log.count} evaluations, {elapsed:.0f} s; run folder {run}"
+        f"{config.algo}+{config.policy} on {run_name(config)}: {result} after "
+        f"{fitness_log.count} evaluations, {elapsed:.0f} s; wrote {run}/: {files}"
     )
     return run
+
+
+class Interrupted(SystemExit):
+    """Ctrl-C during training: one line on stderr, exit status 130, the run folder kept."""
+
+    def __init__(self, message: str):
+        print(f"train: {message}", file=sys.stderr)
+        super().__init__(130)
 
 
 def load_best(model: Any, best: np.ndarray) -> None:

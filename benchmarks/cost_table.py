@@ -5,7 +5,8 @@
 
 One evaluation is one 150-step episode of the Gymnasium environment, driven by a fixed
 sine gait (the cost of stepping hardly depends on the controller), on one core. Prints
-min / median / max over the repeats, in seconds, and the MuJoCo steps per second.
+min / median / max over the repeats, in seconds, and the MuJoCo steps per second. An
+episode that diverges stops there (as in learning) and its robot is left out of the mean.
 """
 
 from __future__ import annotations
@@ -26,13 +27,19 @@ def sine_gait(num_hinges: int, steps: int = EPISODE_STEPS) -> np.ndarray:
     return np.sin(2 * np.pi * 0.8 * t + np.arange(num_hinges)[None, :])
 
 
-def time_episode(env, actions: np.ndarray) -> float:
-    """Seconds of one episode of ``env`` (a ModBotEnv or any wrapper of it) under ``actions``."""
+def time_episode(env, actions: np.ndarray) -> tuple[float, int]:
+    """Seconds of one episode of ``env`` (a ModBotEnv or any wrapper of it) under
+    ``actions``, and the control steps it ran: an episode that terminates (its
+    simulation diverged) stops there, as a learner's evaluation does."""
     env.reset(seed=0)
     start = time.perf_counter()
+    steps = 0
     for action in actions:
-        env.step(action)
-    return time.perf_counter() - start
+        _, _, terminated, truncated, _ = env.step(action)
+        steps += 1
+        if terminated or truncated:
+            break
+    return time.perf_counter() - start, steps
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -46,21 +53,32 @@ def main(argv: list[str] | None = None) -> None:
     print(header)
     print("-" * len(header))
     medians: dict[str, list[float]] = {p: [] for p in args.physics}
+    diverged: dict[str, list[str]] = {p: [] for p in args.physics}
     for name in args.robots:
         for preset in args.physics:
             env = ModBotEnv(SUITE_SPECS[name], physics=preset)
             actions = sine_gait(env.num_hinges)
-            times = np.array([time_episode(env, actions) for _ in range(args.repeats)])
-            steps = EPISODE_STEPS * env.frame_skip
+            runs = [time_episode(env, actions) for _ in range(args.repeats)]
+            times = np.array([seconds for seconds, _ in runs])
+            ran = runs[0][1]
             med = float(np.median(times))
-            medians[preset].append(med)
-            print(
+            line = (
                 f"{name:<11}{preset:<10}{times.min():8.3f}{med:10.3f}{times.max():8.3f}"
-                f"{steps / med:10.0f}"
+                f"{ran * env.frame_skip / med:10.0f}"
             )
+            if ran < EPISODE_STEPS:  # not a 30 s evaluation: left out of the mean
+                line += f"  diverged at control step {ran}"
+                diverged[preset].append(name)
+            else:
+                medians[preset].append(med)
+            print(line)
     print()
     for preset, values in medians.items():
-        print(f"mean over robots, {preset}: {np.mean(values):.3f} s per 30 s evaluation")
+        left_out = (
+            f", leaving out {', '.join(diverged[preset])} (diverged)" if diverged[preset] else ""
+        )
+        mean = f"{np.mean(values):.3f} s" if values else "no robot ran 30 s"
+        print(f"mean over robots, {preset}: {mean} per 30 s evaluation{left_out}")
 
 
 if __name__ == "__main__":

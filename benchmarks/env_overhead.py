@@ -48,8 +48,8 @@ def main(argv: list[str] | None = None) -> None:
     times: dict[str, list[float]] = {"bare mj_step": [], "ModBotEnv.step": [], "gym.make env": []}
     for _ in range(args.repeats):
         times["bare mj_step"].append(bare_episode(env.model, data, env.frame_skip, actions))
-        times["ModBotEnv.step"].append(time_episode(env, actions))
-        times["gym.make env"].append(time_episode(wrapped, actions))
+        times["ModBotEnv.step"].append(time_episode(env, actions)[0])
+        times["gym.make env"].append(time_episode(wrapped, actions)[0])
     print(
         f"{args.robot}, physics={args.physics}: 150 control steps x {env.frame_skip} MuJoCo steps"
     )

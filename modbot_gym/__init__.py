@@ -7,16 +7,9 @@ body="C[F:H0-B0,Bk:H0-B0]")``. Every one truncates at 150 control steps (30 s at
 
 from __future__ import annotations
 
-import os
-
-# mujoco picks its OpenGL back end when it is first imported: without a display, EGL
-# renders headless. An explicit MUJOCO_GL (egl, osmesa, glfw) always wins.
-if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
-    os.environ["MUJOCO_GL"] = "egl"
-
 from gymnasium.envs.registration import register, registry
 
-import zoo
+import zoo  # first of the project's imports: it picks a headless OpenGL back end
 from modbot_gym.body import Body, BodySpecError, Module, brick, core, hinge
 from modbot_gym.env import ModBotEnv
 from modbot_gym.model import PHYSICS_PRESETS, Physics, build_model, build_spec

@@ -91,9 +91,23 @@ class ModBotEnv(gym.Env):
     ``torque_limit``        None        servo torque limit, N·m (real servo: 0.948)
     ``self_collision``      True        whether robot parts collide with each other
     ``reset_noise_scale``   0.0         uniform noise on the start hinge angles, rad
-    ``render_mode``         None        ``"rgb_array"`` (headless) or ``"human"``
+    ``render_mode``         None        ``"rgb_array"``, ``"depth_array"``, ``"rgbd_tuple"``
+                                        (headless) or ``"human"``
     ``width``, ``height``   640, 480    size of rendered frames, px
+    ``camera_name``         None        a camera of the model; ``"track"`` follows the core
+    ``camera_id``           None        a camera by index (-1: the free camera)
+    ``default_camera_config``  None     the free camera's ``distance``, ``azimuth``,
+                                        ``elevation``, ``lookat``, ``trackbodyid``; with it
+                                        and no camera named, frames use the free camera
     ======================  ==========  ===========================================
+
+    ## Rendering
+
+    As Gymnasium's MuJoCo environments: ``"rgb_array"`` gives (height, width, 3) uint8,
+    ``"depth_array"`` (height, width) float32 distances from the camera, m, and
+    ``"rgbd_tuple"`` both. Without a camera named, frames come from ``"track"``, which
+    follows the core from behind and above. The environment pickles, rendered or not
+    (the renderer is left out and made again when needed).
 
     ## Info
 
@@ -102,7 +116,10 @@ class ModBotEnv(gym.Env):
     point, m), ``speed_cm_s`` (100 · distance / elapsed simulated s), ``diverged``.
     """
 
-    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 5}
+    metadata = {
+        "render_modes": ["human", "rgb_array", "depth_array", "rgbd_tuple"],
+        "render_fps": 5,
+    }
 
     def __init__(
         self,
@@ -122,6 +139,9 @@ class ModBotEnv(gym.Env):
         render_mode: str | None = None,
         width: int = 640,
         height: int = 480,
+        camera_name: str | None = None,
+        camera_id: int | None = None,
+        default_camera_config: dict[str, Any] | None = None,
     ):
         self.body = body if isinstance(body, Body) else Body.parse(body)
         self.physics = resolve_physics(physics, timestep=timestep, integrator=integrator)
@@ -138,6 +158,8 @@ class ModBotEnv(gym.Env):
             raise ValueError(
                 f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}"
             )
+        if camera_name is not None and camera_id is not None:
+            raise ValueError("give camera_name or camera_id, not both")
         self.frame_skip = frame_skip
         self.control_period = period
         self.reset_noise_scale = reset_noise_scale
@@ -155,6 +177,8 @@ class ModBotEnv(gym.Env):
             self_collision=self_collision,
         )
         self.data = mujoco.MjData(self.model)
+        self.default_camera_config = dict(default_camera_config or {})
+        self.camera = self._camera(camera_name, camera_id)
         n = self.body.num_hinges
         self.num_hinges = n
         joint_ids = [self.model.joint(f"hinge{i}").id for i in range(n)]
@@ -238,12 +262,55 @@ class ModBotEnv(gym.Env):
         }
 
     # --------------------------------------------------------------- rendering
+    @property
+    def dt(self) -> float:
+        """Simulated seconds per ``step``: the control period, s (Gymnasium's ``dt``)."""
+        return self.model.opt.timestep * self.frame_skip
+
+    def _camera(self, name: str | None, index: int | None) -> int | str | mujoco.MjvCamera:
+        """What ``Renderer.update_scene`` takes: a camera of the model or the free camera."""
+        if name is not None:
+            if mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_CAMERA, name) < 0:
+                cameras = [self.model.camera(i).name for i in range(self.model.ncam)]
+                raise ValueError(f"no camera {name!r} in the model; it has {cameras}")
+            return name
+        if index is not None and index >= 0:
+            if index >= self.model.ncam:
+                raise ValueError(f"camera_id {index} out of range: the model has {self.model.ncam}")
+            return index
+        if index is None and not self.default_camera_config:
+            return "track"
+        camera = mujoco.MjvCamera()
+        mujoco.mjv_defaultFreeCamera(self.model, camera)
+        for key, value in self.default_camera_config.items():
+            if not hasattr(camera, key):
+                raise ValueError(f"default_camera_config: MjvCamera has no {key!r}")
+            if isinstance(value, np.ndarray | list | tuple):
+                getattr(camera, key)[:] = value
+            else:
+                setattr(camera, key, value)
+        return camera
+
     def render(self):
-        if self.render_mode == "rgb_array":
+        if self.render_mode in ("rgb_array", "depth_array", "rgbd_tuple"):
             if self._renderer is None:
-                self._renderer = mujoco.Renderer(self.model, self.height, self.width)
-            self._renderer.update_scene(self.data, camera="track")
-            return self._renderer.render()
+                try:
+                    self._renderer = mujoco.Renderer(self.model, self.height, self.width)
+                except mujoco.FatalError as exc:
+                    raise RuntimeError(
+                        f"{exc}: without a display, set MUJOCO_GL=egl (or osmesa) before "
+                        "anything imports mujoco (importing modbot_gym first does it)"
+                    ) from None
+            renderer = self._renderer
+            renderer.update_scene(self.data, camera=self.camera)
+            if self.render_mode == "rgb_array":
+                return renderer.render()
+            renderer.enable_depth_rendering()
+            depth = renderer.render()
+            renderer.disable_depth_rendering()
+            if self.render_mode == "depth_array":
+                return depth
+            return renderer.render(), depth
         if self.render_mode == "human":
             if self._viewer is None:
                 from mujoco import viewer  # needs a display; imported only when asked
@@ -254,6 +321,13 @@ class ModBotEnv(gym.Env):
                 self._viewer.cam.distance = 1.2
             self._viewer.sync()
         return None
+
+    def __getstate__(self) -> dict[str, Any]:
+        # an OpenGL context or a viewer window does not pickle; render() makes a new one
+        state = self.__dict__.copy()
+        state["_renderer"] = None
+        state["_viewer"] = None
+        return state
 
     def close(self):
         if self._renderer is not None:

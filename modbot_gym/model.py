@@ -262,6 +262,14 @@ def _add_robot(
     builder.module(body.root, root, "C")
     height = -builder.lowest
     core.pos = [0.0, 0.0, height]
+    spot = core.add_light()  # see build_spec's lighting
+    spot.name = "spot"
+    spot.mode = mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM
+    spot.type = mujoco.mjtLightType.mjLIGHT_SPOT
+    spot.pos = [0.0, 0.0, 4.0]
+    spot.dir = [0.0, 0.0, -1.0]
+    spot.cutoff = 60.0
+    spot.diffuse = [0.55, 0.55, 0.55]
     camera = core.add_camera()
     camera.name = "track"
     camera.mode = mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM
@@ -347,10 +355,15 @@ def build_spec(
     floor.type = mujoco.mjtGeom.mjGEOM_PLANE
     floor.size = [10.0, 10.0, 0.05]
     floor.material = "grid"
+    # Lighting: a shadowless directional fill for the whole floor, and a spot light that
+    # follows the core and casts the shadows. A shadow-casting directional light fixed
+    # at the origin speckled the distant floor with black shadow-map artefacts.
     light = spec.worldbody.add_light()
     light.pos = [0.0, 0.0, 3.0]
     light.dir = [0.0, 0.0, -1.0]
     light.type = mujoco.mjtLightType.mjLIGHT_DIRECTIONAL
+    light.castshadow = False
+    light.diffuse = [0.3, 0.3, 0.3]
 
     _add_robot(
         spec,

@@ -47,7 +47,7 @@ def test_each_framework_writes_every_artefact(tmp_path, capsys, algo, policy, ev
     )
     assert config["hyperparameters"]["num_params"] > 0
     rows = read_rows(run / "evaluations.csv")
-    assert len(rows) >= evaluations
+    assert len(rows) == evaluations  # exactly the budget, for every framework
     assert [int(r["evaluation"]) for r in rows] == list(range(1, len(rows) + 1))
     speeds = np.array([float(r["speed_cm_s"]) for r in rows])
     metres = np.array([float(r["fitness_m"]) for r in rows])
@@ -69,7 +69,12 @@ def test_each_framework_writes_every_artefact(tmp_path, capsys, algo, policy, ev
     by_eval = events.Scalars("fitness_by_evaluation/best_so_far")
     assert by_eval[-1].step == len(rows)
     assert by_eval[-1].value == pytest.approx(metres.max(), rel=1e-5)
-    assert "best speed" in capsys.readouterr().out.splitlines()[-1]
+    last = capsys.readouterr().out.splitlines()[-1]
+    assert "what enjoy replays" in last
+    assert all(name in last for name in FILES)  # the final line names every file written
+    ran = config["ran"]
+    assert ran["complete"] and ran["status"] == "complete"
+    assert ran["evaluations"] == len(rows) and ran["timesteps"] == timesteps[-1]
 
 
 def test_physics_overrides_reach_the_environment(tmp_path):
@@ -145,6 +150,13 @@ def test_hparams_reach_tensorboard(tmp_path):
         ),
         (["--algo", "revde", "--policy", "drl"], "choose one of cpg, ann, mlp"),
         (["--algo", "revde", "--robot", "dog"], "unknown robot 'dog'; choose one of babya"),
+        (["--algo", "revde", "--robot", "gekko"], "unknown robot 'gekko'; did you mean 'gecko'?"),
+        (["--algo", "ppo", "--evaluations", "3"], "give a multiple of 10: 10"),
+        (["--algo", "ppo", "--evaluations", "25"], "give a multiple of 10: 20 or 30"),
+        (["--algo", "revde", "--env-kwargs", "bogus:1"], "--env-kwargs: "),
+        (["--algo", "revde", "--env-kwargs", "control_frequency:0"], "control_frequency must"),
+        (["--algo", "revde", "--env-kwargs", "physics:paper"], "set it with --physics"),
+        (["--algo", "ppo", "-params", "learning_rate:exp_3"], "a schedule is lin_<initial"),
         (["--algo", "sac"], "invalid choice: 'sac'"),
         (["--algo", "revde", "--body", "C[F:H0-X]"], "--body: expected a module letter"),
         (["--algo", "revde", "--physics", "warp"], "unknown --physics 'warp'; choose one of paper"),
@@ -164,6 +176,63 @@ def test_bad_flags_exit_2_with_one_line(tmp_path, capsys, argv, message):
     assert not any(tmp_path.rglob("model.zip"))
 
 
+def test_rl_zoo_value_syntax_in_params():
+    assert train.parse_value("dict(width=32, depth=[1, 2])") == {"width": 32, "depth": [1, 2]}
+    assert train.parse_value("lin_3e-4") == "lin_3e-4"
+    assert train.parse_value("0.7") == 0.7 and train.parse_value("None") is None
+    assert train.parse_value("vec_env") == "vec_env"
+    assert train.parse_value("__import__('os')") == "__import__('os')"  # never evaluated
+    schedule = train.resolve_schedules({"learning_rate": "lin_1e-3"})["learning_rate"]
+    assert schedule(1.0) == pytest.approx(1e-3) and schedule(0.5) == pytest.approx(5e-4)
+
+
+def test_env_kwargs_robot_names_and_custom_body_names(tmp_path):
+    argv = ["--algo", "revde", "--evaluations", "10", "--log-dir", str(tmp_path), *TINY]
+    run = train.main([*argv, "--robot", "Gecko", "--env-kwargs", "torque_limit:0.948"])
+    config = json.loads((run / "config.json").read_text())["config"]
+    assert run.name == "Gecko_1" and config["robot"] == "gecko"
+    assert config["env_kwargs"]["torque_limit"] == 0.948
+    env = train.make_env(train.TrainConfig(**config)).unwrapped
+    np.testing.assert_allclose(env.model.actuator_forcerange[:, 1], 0.948)
+    body = train.main([*argv, "--body", "C[F:H0-B0]"])
+    assert body.name.startswith("Body-") and len(body.name) == len("Body-12345678_1")
+    assert json.loads((body / "config.json").read_text())["config"]["body"] == "C[F:H0-B0]"
+    named = train.main([*argv, "--body", "C[F:H0-B0]", "--name", "stub"])
+    assert named.name == "stub_1"
+
+
+def test_ctrl_c_ends_a_run_cleanly_and_enjoy_and_plot_take_the_folder(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    argv = [sys.executable, "-m", "baselines.train", "--algo", "revde", "--evaluations"]
+    argv += ["100000", "--log-dir", str(tmp_path), *TINY]
+    process = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    csv_path = tmp_path / "revde_cpg" / "Spider_1" / "evaluations.csv"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and (
+        not csv_path.is_file() or len(csv_path.read_text().splitlines()) < 3
+    ):
+        time.sleep(0.2)
+    os.kill(process.pid, signal.SIGINT)
+    _, err = process.communicate(timeout=120)
+    assert process.returncode == 130
+    assert len(err.strip().splitlines()) == 1 and "interrupted after" in err, err
+    run = csv_path.parent
+    assert (run / "model.zip").is_file() and (run / "best_params.npy").is_file()
+    ran = json.loads((run / "config.json").read_text())["ran"]
+    assert ran["complete"] is False and ran["status"] == "interrupted"
+    assert ran["evaluations"] >= 2
+    best = max(float(r["speed_cm_s"]) for r in read_rows(csv_path)[: ran["evaluations"]])
+    assert enjoy.main(["--run", str(run)]) == pytest.approx(best, rel=1e-6)
+    from baselines import plot
+
+    assert plot.read_run(run)[0].endswith(", interrupted")
+
+
 def test_enjoy_rejects_a_folder_that_is_not_a_run(tmp_path, capsys):
     with pytest.raises(SystemExit) as caught:
         enjoy.main(["--run", str(tmp_path)])
@@ -176,6 +245,6 @@ def test_plot_draws_the_learning_curves_of_runs(tmp_path):
 
     run = train.main(["--algo", "revde", "--evaluations", "10", "--log-dir", str(tmp_path), *TINY])
     label, speeds = plot.read_run(run)
-    assert label == "CPG+REVDE (spider)" and len(speeds) == 10
+    assert label == "CPG+REVDE (spider, seed 0, Spider_1)" and len(speeds) == 10
     out = plot.plot_runs([run], tmp_path / "curve.png")
     assert out.stat().st_size > 5000

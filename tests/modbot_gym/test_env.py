@@ -1,6 +1,8 @@
+import pickle
 import warnings
 
 import gymnasium as gym
+import mujoco
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
@@ -170,6 +172,64 @@ def test_headless_rgb_render_is_not_blank():
     orange = (frame[..., 0] > 180) & (frame[..., 1] > 120) & (frame[..., 2] < 80)
     assert orange.sum() > 20
     env.close()
+
+
+def test_the_floor_has_no_shadow_speckles_far_from_the_light():
+    # a shadow-casting light fixed at the origin once speckled the distant floor black
+    env = gym.make("ModBot-Spider-v0", render_mode="rgb_array", width=320, height=240)
+    env.reset(seed=0)
+    env.unwrapped.data.qpos[0] = 3.0  # 3 m from the origin
+    mujoco.mj_forward(env.unwrapped.model, env.unwrapped.data)
+    horizon = env.render()[:80].astype(int).sum(axis=2)  # the top third: floor only
+    assert horizon.min() > 3 * 100
+
+
+def test_depth_and_rgbd_render_as_gymnasium_mujoco_envs_do():
+    kwargs = {"width": 160, "height": 120}
+    depth_env = gym.make("ModBot-Gecko-v0", render_mode="depth_array", **kwargs)
+    depth_env.reset(seed=0)
+    depth = depth_env.render()
+    assert depth.shape == (120, 160) and depth.dtype == np.float32
+    assert 0.1 < depth.min() < depth.max() < 50.0  # metres from the camera
+    rgbd_env = gym.make("ModBot-Gecko-v0", render_mode="rgbd_tuple", **kwargs)
+    rgbd_env.reset(seed=0)
+    rgb, depth_too = rgbd_env.render()
+    assert rgb.shape == (120, 160, 3) and rgb.dtype == np.uint8
+    np.testing.assert_allclose(depth_too, depth, atol=1e-4)
+
+
+def test_camera_choice_and_dt():
+    kwargs = {"render_mode": "rgb_array", "width": 80, "height": 60}
+    track = gym.make("ModBot-Gecko-v0", **kwargs)
+    by_name = gym.make("ModBot-Gecko-v0", camera_name="track", **kwargs)
+    by_id = gym.make("ModBot-Gecko-v0", camera_id=0, **kwargs)
+    free = gym.make("ModBot-Gecko-v0", default_camera_config={"distance": 4.0}, **kwargs)
+    frames = []
+    for env in (track, by_name, by_id, free):
+        env.reset(seed=0)
+        frames.append(env.render())
+    np.testing.assert_array_equal(frames[0], frames[1])
+    np.testing.assert_array_equal(frames[0], frames[2])
+    assert not np.array_equal(frames[0], frames[3])
+    assert track.unwrapped.dt == pytest.approx(0.2)
+    with pytest.raises(ValueError, match="no camera 'top'"):
+        ModBotEnv("C[F:H0-B0]", camera_name="top")
+    with pytest.raises(ValueError, match="not both"):
+        ModBotEnv("C[F:H0-B0]", camera_name="track", camera_id=0)
+    with pytest.raises(ValueError, match="no 'zoom'"):
+        ModBotEnv("C[F:H0-B0]", default_camera_config={"zoom": 2})
+
+
+def test_an_env_pickles_after_rendering_and_steps_the_same():
+    env = gym.make("ModBot-Gecko-v0", render_mode="rgb_array", width=80, height=60)
+    env.reset(seed=0)
+    env.step(np.full(6, 0.3))
+    env.render()
+    copy = pickle.loads(pickle.dumps(env))
+    a = env.step(np.full(6, -0.2))
+    b = copy.step(np.full(6, -0.2))
+    np.testing.assert_array_equal(a[0], b[0])
+    assert copy.render().shape == (60, 80, 3)
 
 
 def test_a_robot_flung_off_by_an_instability_counts_as_diverged():
