@@ -391,14 +391,10 @@ def hyperparameters(model: Any) -> dict[str, Any]:
     }
 
 
-def estimate_seconds(config: TrainConfig, model: Any) -> tuple[float, float]:
-    """Estimated wall time of a run, s, and the control step it is scaled from, s.
+def time_control_step(config: TrainConfig) -> float:
+    """Seconds of one control step of one simulation of the config's body and physics.
 
-    One control step of one simulation is timed on a fresh environment (the second of
-    two: the first pays for warming up) and scaled to the run's timesteps over the
-    simulations that run at once: every core for batched evaluation, one per
-    environment process for PPO's ``SubprocVecEnv``, else one. Simulation only: PPO's
-    updates add about a quarter.
+    The second of two steps on a fresh environment: the first pays for warming up.
     """
     env = make_env(config).unwrapped
     env.reset(seed=0)
@@ -408,6 +404,18 @@ def estimate_seconds(config: TrainConfig, model: Any) -> tuple[float, float]:
     env.step(action)
     step = time.perf_counter() - start
     env.close()
+    return step
+
+
+def estimate_seconds(config: TrainConfig, model: Any) -> tuple[float, float]:
+    """Estimated wall time of a run, s, and the control step it is scaled from, s.
+
+    One control step of one simulation (:func:`time_control_step`) is scaled to the
+    run's timesteps over the simulations that run at once: every core for batched
+    evaluation, one per environment process for PPO's ``SubprocVecEnv``, else one.
+    Simulation only: PPO's updates add about a quarter.
+    """
+    step = time_control_step(config)
     cores = os.cpu_count() or 1
     if isinstance(model, BlackBoxAlgorithm):
         parallel = cores if model.evaluator is not None else 1

@@ -9,14 +9,16 @@ from pathlib import Path
 
 import modbot_gym
 import zoo
-from baselines import study
+from baselines import study, train
 from baselines.study.database import SettingsMismatch
 from baselines.study.report import write_report
 from baselines.study.runner import (
     DEFAULT_FRAMEWORKS,
     FRAMEWORKS,
     StudySettings,
+    default_workers,
     run_study,
+    train_config,
 )
 from modbot_gym.model import PHYSICS_PRESETS
 
@@ -69,6 +71,13 @@ def build_parser() -> argparse.ArgumentParser:
         default=StudySettings().max_episode_steps,
         help="control steps per evaluation (default 150 = 30 s; fewer for smoke tests only)",
     )
+    run.add_argument(
+        "--env-kwargs",
+        nargs="+",
+        default=[],
+        metavar="KEY:VALUE",
+        help="environment arguments of every run, as train's (recorded in the settings)",
+    )
     run.add_argument("--db", default="study.sqlite", help="SQLite file (study.sqlite)")
     run.add_argument("--workers", type=int, help="runs at a time (default: every core)")
     run.add_argument("--backend", choices=("local", "ray"), default="local")
@@ -113,6 +122,23 @@ def _check_run(args: argparse.Namespace) -> None:
         raise StudyError("--backend ray needs Ray: pip install 'modbot-gym[ray]'")
 
 
+def estimate(args: argparse.Namespace, settings: StudySettings) -> str:
+    """The study's estimated wall time, from one timed control step per robot."""
+    runs = len(args.frameworks) * args.repetitions
+    steps = settings.evaluations * settings.max_episode_steps
+    seconds = sum(
+        train.time_control_step(train_config(args.frameworks[0], robot, 0, settings))
+        for robot in args.robots
+    )
+    workers = args.workers or default_workers()
+    total = seconds * steps * runs / workers
+    return (
+        f"estimated wall time: {train.duration(total)} for "
+        f"{runs * len(args.robots)} runs on {workers} workers, if none is done yet "
+        "(simulation only, from one timed control step per robot)"
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     if args.command == "report":
@@ -125,7 +151,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"report: {report}")
         return 0
     _check_run(args)
-    settings = StudySettings(args.evaluations, args.physics, args.max_episode_steps, args.suite)
+    settings = StudySettings(
+        args.evaluations, args.physics, args.max_episode_steps, args.suite, tuple(args.env_kwargs)
+    )
+    print(estimate(args, settings), flush=True)
     try:
         summary = run_study(
             args.db,

@@ -108,12 +108,15 @@ class StudySettings:
         suite: a folder of body specs (``zoo.generate``'s output) whose bodies the robot
             names refer to, or None for the paper's 20. Every worker reads it, so on a
             cluster it must be at the same path on every node.
+        env_kwargs: ``key:value`` arguments of every run's environment, as
+            ``baselines.train --env-kwargs`` takes them.
     """
 
     evaluations: int = 1000
     physics: str = "paper"
     max_episode_steps: int = train.EPISODE_STEPS
     suite: str | None = None
+    env_kwargs: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -162,6 +165,8 @@ def train_config(
     ]  # fmt: skip
     if settings.suite is not None:
         argv += ["--suite", settings.suite]
+    if settings.env_kwargs:
+        argv += ["--env-kwargs", *settings.env_kwargs]
     # one MuJoCo thread per black-box run, PPO's environments in the worker's process
     argv += ["-params", "nthread:1" if fw.algo != "ppo" else "vec_env:dummy"]
     return train.resolve(train.build_parser().parse_args(argv))
@@ -237,6 +242,8 @@ def study_settings(frameworks: Sequence[str], robot: str, settings: StudySetting
         "max_episode_steps": settings.max_episode_steps,
         "suite": settings.suite,
     }
+    if settings.env_kwargs:  # absent otherwise: databases made before the flag still match
+        out["env_kwargs"] = train.parse_params(list(settings.env_kwargs), "--env-kwargs")
     with single_threaded():
         for name in frameworks:
             config = train_config(name, robot, 0, settings)

@@ -2,6 +2,7 @@
 Ray gives the local fitness, a database with other settings is refused."""
 
 import csv
+import json
 import os
 import signal
 import sqlite3
@@ -201,11 +202,16 @@ def test_a_study_runs_on_a_generated_suite_folder(tmp_path, capsys):
     db = tmp_path / "suite.sqlite"
     argv = ["run", "--frameworks", "cpg-revde", "--suite", str(suite), "--repetitions", "1",
             "--evaluations", "10", "--max-episode-steps", "5", "--physics", "revolve2",
-            "--workers", "1", "--quiet", "--db", str(db)]  # fmt: skip
+            "--workers", "1", "--quiet", "--db", str(db),
+            "--env-kwargs", "torque_limit:0.948"]  # fmt: skip
     assert main(argv) == 0
+    assert "estimated wall time" in capsys.readouterr().out
     rows = query(db, "SELECT robot, status FROM runs")
     assert rows == [("tripod", "done")]
-    assert query(db, "SELECT COUNT(*) FROM evaluations")[0][0] >= 10
+    assert query(db, "SELECT COUNT(*) FROM evaluations")[0][0] == 10
+    settings = dict(query(db, "SELECT key, value FROM meta"))
+    assert json.loads(settings["env_kwargs"]) == {"torque_limit": 0.948}
+    argv = argv[:-2]
     with pytest.raises(SystemExit) as caught:
         main([*argv[:-2], "--robots", "spider", "--db", str(tmp_path / "other.sqlite")])
     assert caught.value.code == 2

@@ -34,3 +34,5 @@ def test_the_wheel_ships_the_twenty_body_specs(tmp_path):
     assert len(shipped) == 20
     for package in ("modbot_gym/env.py", "baselines/black_box.py", "zoo/draw.py"):
         assert package in names
+    for algo in ("ppo", "paper_ppo", "revde", "cmaes"):  # RL Zoo's hyperparameter files
+        assert f"baselines/hyperparams/{algo}.yml" in names

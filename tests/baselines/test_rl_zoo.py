@@ -1,0 +1,44 @@
+"""RevDE and CMA-ES inside RL Zoo's experiment manager, with this package's files."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import modbot_gym
+from baselines import rl_zoo
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+@pytest.mark.parametrize("algo", ["ppo", "paper_ppo", "revde", "cmaes"])
+def test_every_hyperparameter_file_covers_every_modbot_robot(algo):
+    yaml = pytest.importorskip("yaml")
+    table = yaml.safe_load(rl_zoo.hyperparams_file(algo).read_text())
+    for name in modbot_gym.SUITE:
+        settings = table[modbot_gym.env_id(name)]
+        assert settings["n_timesteps"] == 150_000 and "policy" in settings
+
+
+def test_register_adds_the_algorithms_to_rl_zoo():
+    pytest.importorskip("rl_zoo3")
+    from rl_zoo3.utils import ALGOS
+
+    rl_zoo.register()
+    assert ALGOS["revde"].__name__ == "RevDE" and ALGOS["cmaes"].__name__ == "CMAES"
+
+
+@pytest.mark.parametrize("algo", ["revde", "cmaes"])
+def test_rl_zoo_trains_and_its_eval_freq_fires(tmp_path, algo):
+    pytest.importorskip("rl_zoo3")
+    argv = [sys.executable, "-m", "baselines.rl_zoo", "--algo", algo, "--env"]
+    argv += ["ModBot-Gecko-v0", "-n", "24", "--eval-freq", "8", "--eval-episodes", "1"]
+    argv += ["-f", str(tmp_path), "--seed", "0", "--env-kwargs", "max_episode_steps:3"]
+    argv += ["physics:'revolve2'"]
+    result = subprocess.run(argv, cwd=REPO, capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr[-2000:]
+    run = tmp_path / algo / "ModBot-Gecko-v0_1"
+    assert (run / "ModBot-Gecko-v0.zip").is_file() and (run / "best_model.zip").is_file()
+    np.testing.assert_array_equal(np.load(run / "evaluations.npz")["timesteps"], [8, 16, 24])
