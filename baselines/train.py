@@ -5,21 +5,28 @@
     python -m baselines.train --algo ppo --robot snake --video       # DRL + PPO
     python -m baselines.train --algo cmaes --policy cpg --body "C[F:H0-B0,Bk:H0-B0]"
     python -m baselines.train --algo revde --policy cpg -params population_size:20 f:0.7
+    python -m baselines.train --algo revde --env-kwargs torque_limit:0.948013269
 
-The budget is ``--evaluations`` 30 s episodes (the paper's 1000), converted to timesteps
-(150 per evaluation): RevDE runs 34 generations, PPO 100 updates of 10 episodes. Each
-run writes ``<log-dir>/<algo>_<policy>/<Robot>_<N>/``:
+The budget is exactly ``--evaluations`` 30 s episodes (the paper's 1000; a diverged one
+counts as one): RevDE runs 34 generations, PPO 100 updates of 10 episodes (a budget
+that is not a whole number of PPO updates is refused). ``-params`` and ``--env-kwargs``
+take RL Zoo's ``key:value`` syntax. Before it starts, the run prints its estimated wall
+time; Ctrl-C saves the best so far and marks ``config.json`` incomplete. Each run writes
+``<log-dir>/<algo>_<policy>/<Name>_<N>/`` (the robot's name, ``Body-<hash>`` for a
+custom body, or ``--name``):
 
 =====================  =====================================================
 file                   what it holds
 =====================  =====================================================
-``config.json``        the command line and every resolved hyperparameter
+``config.json``        the command line, every resolved hyperparameter and
+                       environment argument, and what ran (``ran``)
 ``model.zip``          the final model, loadable by the algorithm's ``load``
 ``best_params.npy``    the best parameter vector found
 ``evaluations.csv``    every evaluation: index, timestep, fitness (m, cm/s)
 ``progress.csv``       the SB3 logger's table, one row per generation/update
 ``events.out.*``       TensorBoard: ``fitness/*``, ``fitness_by_evaluation/*``,
                        ``train/*`` (PPO), the HParams tab, the best gait (--video)
+``best_gait.gif``      with ``--video``: the best controller's episode
 =====================  =====================================================
 
 ``python -m baselines.enjoy --run <folder>`` replays the best controller.

@@ -119,7 +119,7 @@ def _check_run(args: argparse.Namespace) -> None:
     if args.address and args.backend != "ray":
         raise StudyError("--address needs --backend ray")
     if args.backend == "ray" and importlib.util.find_spec("ray") is None:
-        raise StudyError("--backend ray needs Ray: pip install 'modbot-gym[ray]'")
+        raise StudyError("--backend ray needs Ray: pip install ray (or '.[ray]' in the clone)")
 
 
 def estimate(args: argparse.Namespace, settings: StudySettings) -> str:
