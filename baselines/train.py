@@ -152,14 +152,14 @@ def resolve_schedules(params: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def find_robot(name: str, names: Any, where: str = "") -> str:
+def find_robot(name: str, names: Any) -> str:
     """The robot of ``names`` that ``name`` means, case-insensitively; else exit 2."""
     lookup = {n.lower(): n for n in names}
     if name.lower() in lookup:
         return lookup[name.lower()]
     close = difflib.get_close_matches(name.lower(), lookup, n=1)
     hint = f"did you mean {lookup[close[0]]!r}? " if close else ""
-    raise ArgumentError(f"unknown robot {name!r}{where}; {hint}choose one of {', '.join(names)}")
+    raise ArgumentError(f"unknown robot {name!r}; {hint}choose one of {', '.join(names)}")
 
 
 def build_parser() -> argparse.ArgumentParser:
