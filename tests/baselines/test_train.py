@@ -62,6 +62,7 @@ def test_each_framework_writes_every_artefact(tmp_path, capsys, algo, policy, ev
     tags = set(events.Tags()["scalars"])
     expected = ["fitness/best", "fitness/mean", "fitness/best_so_far", "fitness/best_so_far_cm_s"]
     expected += ["fitness_by_evaluation/best_so_far", "fitness_by_evaluation/fitness_cm_s"]
+    expected += ["eval/deterministic_speed_cm_s", "eval/best_sampled_speed_cm_s"]
     for tag in expected:
         assert tag in tags, tag
     if algo == "ppo":
@@ -75,6 +76,12 @@ def test_each_framework_writes_every_artefact(tmp_path, capsys, algo, policy, ev
     ran = config["ran"]
     assert ran["complete"] and ran["status"] == "complete"
     assert ran["evaluations"] == len(rows) and ran["timesteps"] == timesteps[-1]
+    # the speed train reports is the one enjoy replays; PPO's best sampled one beside it
+    assert enjoy.main(["--run", str(run)]) == pytest.approx(ran["deterministic_speed_cm_s"])
+    if algo == "ppo":
+        assert "best sampled episode" in last
+    else:
+        assert ran["deterministic_speed_cm_s"] == pytest.approx(ran["best_speed_cm_s"])
 
 
 def test_physics_overrides_reach_the_environment(tmp_path):
