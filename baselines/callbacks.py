@@ -33,10 +33,23 @@ class FitnessLogger(BaseCallback):
         csv_path: the CSV file to append to (evaluation index, timestep at the end of the
             evaluation, fitness in m, speed in cm/s), or None for none.
         episode_seconds: simulated seconds of one evaluation (30 s), for the speed.
+        max_evaluations: stop training once this many evaluations are recorded, or None.
+            A budget in timesteps runs away when episodes diverge early (PPO resets a
+            diverged environment and goes on within its rollout): this keeps a budget
+            of evaluations exact. Without divergence PPO's budget ends at the last step
+            of its last rollout, and that rollout's update, whose policy no evaluation
+            would see, is skipped.
     """
 
-    def __init__(self, csv_path: str | Path | None, episode_seconds: float, verbose: int = 0):
+    def __init__(
+        self,
+        csv_path: str | Path | None,
+        episode_seconds: float,
+        verbose: int = 0,
+        max_evaluations: int | None = None,
+    ):
         super().__init__(verbose)
+        self.max_evaluations = max_evaluations
         self.csv_path = None if csv_path is None else Path(csv_path)
         self.fitness: list[float] = []
         self.timesteps: list[int] = []
@@ -91,9 +104,10 @@ class FitnessLogger(BaseCallback):
             if fitness is None:
                 return True
             self._write(float(fitness), self.num_timesteps)
+            return not self.budget_spent
         else:  # an on-policy algorithm: every finished episode is an evaluation
             for done, info in zip(self.locals["dones"], self.locals["infos"]):
-                if done:
+                if done and not self.budget_spent:
                     fitness = float(
                         info.get("distance_from_origin", info.get("episode", {}).get("r", 0.0))
                     )
@@ -103,7 +117,12 @@ class FitnessLogger(BaseCallback):
                     self._pending.append(fitness)
         if self._file is not None:
             self._file.flush()
-        return True
+        return not self.budget_spent
+
+    @property
+    def budget_spent(self) -> bool:
+        """Whether ``max_evaluations`` evaluations have been recorded."""
+        return self.max_evaluations is not None and self.count >= self.max_evaluations
 
     def _on_rollout_end(self) -> None:
         # PPO: the same fitness/* names as the black-box algorithms, per update
@@ -120,6 +139,9 @@ class FitnessLogger(BaseCallback):
             self._pending = []
 
     def _on_training_end(self) -> None:
+        if self._pending:  # PPO stopped inside a rollout: log its episodes too
+            self._on_rollout_end()
+            self.logger.dump(step=self.num_timesteps)
         if self._file is not None:
             self._file.close()
             self._file = None

@@ -480,7 +480,9 @@ def train(
     # "running" until the end: a killed run's folder says so
     write_config(run, config, hparams, {"complete": False, "status": "running"})
     episode_seconds = config.max_episode_steps * model.get_env().get_attr("control_period")[0]
-    fitness_log = FitnessLogger(run / "evaluations.csv", episode_seconds=episode_seconds)
+    fitness_log = FitnessLogger(
+        run / "evaluations.csv", episode_seconds, max_evaluations=config.evaluations
+    )
     model.logger.record(
         "hparams",
         HParam(

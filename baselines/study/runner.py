@@ -214,7 +214,9 @@ def execute_run(spec: RunSpec) -> RunResult:
     started = time.time()
     with single_threaded():
         model = train.build_model(spec.config)
-        recorder = FitnessLogger(None, _episode_seconds(model, spec.config))
+        recorder = FitnessLogger(
+            None, _episode_seconds(model, spec.config), max_evaluations=spec.config.evaluations
+        )
         model.learn(spec.config.total_timesteps, callback=recorder)
         hyperparameters = train.hyperparameters(model)
         model.get_env().close()

@@ -84,6 +84,17 @@ def test_each_framework_writes_every_artefact(tmp_path, capsys, algo, policy, ev
         assert ran["deterministic_speed_cm_s"] == pytest.approx(ran["best_speed_cm_s"])
 
 
+@pytest.mark.parametrize(("algo", "extra"), [("revde", []), ("ppo", ["-params", "n_envs:2"])])
+def test_diverging_episodes_count_one_evaluation_each(tmp_path, algo, extra):
+    # every episode diverges within a step or two: a budget of timesteps would run away
+    argv = ["--algo", algo, "--evaluations", "12", "--log-dir", str(tmp_path), *TINY]
+    argv += ["--timestep", "0.01", "--integrator", "euler", "--env-kwargs", "kp:1e6"]
+    run = train.main(argv + extra)
+    assert len(read_rows(run / "evaluations.csv")) == 12
+    ran = json.loads((run / "config.json").read_text())["ran"]
+    assert ran["evaluations"] == 12 and ran["timesteps"] < 12 * 8
+
+
 def test_physics_overrides_reach_the_environment(tmp_path):
     argv = ["--algo", "revde", "--evaluations", "10", "--log-dir", str(tmp_path), *TINY]
     run = train.main([*argv, "--integrator", "euler", "--timestep", "0.002"])
