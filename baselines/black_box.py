@@ -241,9 +241,10 @@ class BlackBoxAlgorithm(BaseAlgorithm):
         (``new_obs``, ``actions``, ``rewards``, ``dones``, ``infos``: the observation,
         reward and info of :class:`~modbot_gym.ModBotEnv`; at an episode's last step the
         reset observation, with ``terminal_observation`` and Monitor's ``episode`` in the
-        info), and ``candidate_fitness``, the candidate's
-        fitness at its last step and None before. A callback that returns False stops
-        the replay there; the candidates before it count as evaluated.
+        info), and ``candidate_fitness``, the candidate's fitness at its last step and
+        None before. A callback that returns False stops the replay there: the
+        candidates whose last step was replayed count as evaluated, the rest do not.
+        Returns how many do.
         """
         env = self._modbot_env()
         hinges, period = env._hinge_qpos, env.control_period
