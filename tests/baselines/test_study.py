@@ -2,6 +2,7 @@
 Ray gives the local fitness, a database with other settings is refused."""
 
 import csv
+import json
 import os
 import signal
 import sqlite3
@@ -173,7 +174,7 @@ def test_ray_gives_the_same_fitness_as_local_worker_processes(tmp_path):
     sql = ("SELECT r.framework, r.robot, r.repetition, r.seed, e.evaluation, e.fitness "
            "FROM evaluations e JOIN runs r ON r.id = e.run_id ORDER BY 1, 2, 3, 5")  # fmt: skip
     rows = query(local, sql)
-    assert {r[0] for r in rows} == {"cpg-revde", "drl-ppo"} and len(rows) == 40 + 20
+    assert {r[0] for r in rows} == {"cpg-revde", "drl-ppo"} and len(rows) == 20 + 20
     assert query(ray, sql) == rows
 
 
@@ -201,11 +202,16 @@ def test_a_study_runs_on_a_generated_suite_folder(tmp_path, capsys):
     db = tmp_path / "suite.sqlite"
     argv = ["run", "--frameworks", "cpg-revde", "--suite", str(suite), "--repetitions", "1",
             "--evaluations", "10", "--max-episode-steps", "5", "--physics", "fast",
-            "--workers", "1", "--quiet", "--db", str(db)]  # fmt: skip
+            "--workers", "1", "--quiet", "--db", str(db),
+            "--env-kwargs", "torque_limit:0.948"]  # fmt: skip
     assert main(argv) == 0
+    assert "estimated wall time" in capsys.readouterr().out
     rows = query(db, "SELECT robot, status FROM runs")
     assert rows == [("tripod", "done")]
-    assert query(db, "SELECT COUNT(*) FROM evaluations")[0][0] >= 10
+    assert query(db, "SELECT COUNT(*) FROM evaluations")[0][0] == 10
+    settings = dict(query(db, "SELECT key, value FROM meta"))
+    assert json.loads(settings["env_kwargs"]) == {"torque_limit": 0.948}
+    argv = argv[:-2]
     with pytest.raises(SystemExit) as caught:
         main([*argv[:-2], "--robots", "spider", "--db", str(tmp_path / "other.sqlite")])
     assert caught.value.code == 2
