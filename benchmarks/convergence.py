@@ -55,6 +55,7 @@ CANDIDATES = [
     "euler:0.004",
     "implicitfast:0.004",
     "implicitfast:0.005",
+    "implicitfast:0.008",
     "implicitfast:0.01",
 ]
 MIN_SPEARMAN = 0.9
