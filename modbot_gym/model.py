@@ -132,7 +132,9 @@ class Physics:
 #: - ``"revolve2"``: the standard model of Revolve2 1.2.4 (the framework the paper ran
 #:   in): armature, no torque limit, RK4 at 1 ms.
 PHYSICS_PRESETS: dict[str, Physics] = {
-    "fast": Physics("euler", 0.002, armature=SERVO_ARMATURE, torque_limit=SERVO_RATED_TORQUE),
+    "fast": Physics(
+        "implicitfast", 0.005, armature=SERVO_ARMATURE, torque_limit=SERVO_RATED_TORQUE
+    ),
     "paper": Physics("rk4", 0.0005),
     "revolve2": Physics("rk4", 0.001, armature=SERVO_ARMATURE),
 }

@@ -92,7 +92,7 @@ def test_a_budget_inside_a_generation_cuts_it_short_and_tells_only_those(algo):
 
 
 def test_diverged_candidates_count_one_evaluation_each():
-    kwargs = {"kp": 1e6, "timestep": 0.01, "integrator": "euler"}
+    kwargs = {"kp": 1e6, "timestep": 0.01, "integrator": "euler", "torque_limit": math.inf}
     model = RevDE("CpgPolicy", short_spider(steps=5, **kwargs), seed=0)
     model.learn(5 * 12)
     assert model.num_evaluations == 12

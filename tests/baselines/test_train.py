@@ -88,7 +88,8 @@ def test_each_framework_writes_every_artefact(tmp_path, capsys, algo, policy, ev
 def test_diverging_episodes_count_one_evaluation_each(tmp_path, algo, extra):
     # every episode diverges within a step or two: a budget of timesteps would run away
     argv = ["--algo", algo, "--evaluations", "12", "--log-dir", str(tmp_path), *TINY]
-    argv += ["--timestep", "0.01", "--integrator", "euler", "--env-kwargs", "kp:1e6"]
+    argv += ["--physics", "paper", "--timestep", "0.01", "--integrator", "euler"]
+    argv += ["--env-kwargs", "kp:1e6"]  # no torque limit under paper: a stiff servo blows up
     run = train.main(argv + extra)
     assert len(read_rows(run / "evaluations.csv")) == 12
     ran = json.loads((run / "config.json").read_text())["ran"]
