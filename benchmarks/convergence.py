@@ -215,12 +215,15 @@ def summarise(
     )
     lines.append("")
     lines.append("floors: rho / median difference, CPG | ANN")
-    pairs = [(PAPER, REFERENCE), *((f"{c}:{CHAOS}", c) for c in chaos)]
-    header = "".join(f"{'chaos at ' + c:>30}" for c in chaos)
-    lines.append(f"{'robot':<11}{'paper step vs reference':>30}{header}")
+    preset = PHYSICS_PRESETS[results["model"]]
+    own = f"{preset.integrator}:{preset.timestep}"
+    pairs = [(PAPER, REFERENCE, "paper step vs reference")]
+    if all(f"{own}:{CHAOS}" in robots[n][k] for n in robots for k in KINDS):
+        pairs.append((f"{own}:{CHAOS}", own, f"chaos at {own}"))
+    lines.append(f"{'robot':<11}" + "".join(f"{label:>30}" for *_, label in pairs))
     for name in robots:
         cells = []
-        for setting, against in pairs:
+        for setting, against, _ in pairs:
             parts = [score(name, k, setting, against) for k in KINDS]
             cells.append(
                 " | ".join(

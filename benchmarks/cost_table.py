@@ -42,6 +42,10 @@ def time_episode(env, actions: np.ndarray) -> tuple[float, int]:
     return time.perf_counter() - start, steps
 
 
+#: Evaluations of the paper's study: 3 frameworks x 20 robots x 20 repetitions x 1000.
+STUDY_EVALUATIONS = 3 * 20 * 20 * 1000
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--robots", nargs="+", default=list(SUITE), choices=SUITE)
@@ -79,6 +83,19 @@ def main(argv: list[str] | None = None) -> None:
         )
         mean = f"{np.mean(values):.3f} s" if values else "no robot ran 30 s"
         print(f"mean over robots, {preset}: {mean} per 30 s evaluation{left_out}")
+    # The paper's study: 3 frameworks x 20 robots x 20 repetitions x 1000 evaluations.
+    for preset, values in medians.items():
+        if values:
+            hours = STUDY_EVALUATIONS * float(np.mean(values)) / 3600
+            print(
+                f"projected paper study ({STUDY_EVALUATIONS:,} evaluations), {preset}: "
+                f"{hours:,.0f} core-hours of simulation"
+            )
+    if len(medians) > 1 and all(medians.values()):
+        first, *others = medians
+        for other in others:
+            ratio = np.mean(medians[other]) / np.mean(medians[first])
+            print(f"{other} costs {ratio:.1f}x {first} (means over the robots each ran)")
 
 
 if __name__ == "__main__":

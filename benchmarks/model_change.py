@@ -1,7 +1,7 @@
 """How the gaits change between two physics presets: the same random CPGs under both.
 
     python -m benchmarks.model_change                     # fast against paper, 20 robots
-    python -m benchmarks.model_change --paper-from benchmarks/results/fast_preset.json
+    python -m benchmarks.model_change --paper-from benchmarks/results/paper_cpg_displacements.json
 
 For every robot, ``--controllers`` random CPGs (N(0, 1) weights, the generator seeded by
 the robot's index in the suite) are evaluated for 30 s under ``--preset`` and under
@@ -10,7 +10,9 @@ of the displacements, the ratio of the median displacements and both mean speeds
 how much a change of model (armature, torque limit) and integration moves a gait.
 ``--paper-from`` takes the baseline's displacements from an earlier run's JSON (a
 ``{"robots": {name: {"reference": [...]}}}`` file made with the same seeds) instead of
-simulating them again.
+simulating them again: ``benchmarks/results/paper_cpg_displacements.json`` holds the
+paper preset's displacements of these 30 CPGs per robot, as the project's first preset
+search measured them (the same controllers, seeds and model as this script's).
 """
 
 from __future__ import annotations
