@@ -1,11 +1,12 @@
 """Evaluating a whole population of controllers on one ModBot body in MuJoCo's C code.
 
 :class:`BatchEvaluator` runs one 30 s episode per candidate, every candidate a
-simulation of one :class:`mujoco.batch.Batch` stepped on all cores. Per control step
-it costs one ``Batch.step`` call of ``frame_skip`` MuJoCo steps per simulation (400 at
-the paper's physics) and, for a closed-loop controller, one batched numpy forward pass
-of the whole population; Python runs 150 times per generation, MuJoCo 60 000 times per
-candidate.
+simulation of one :class:`mujoco.batch.Batch` stepped on all cores, through
+:class:`modbot_gym.batch.ModBotBatch`, the stepping core the vector environments share.
+Per control step it costs one ``Batch.step`` call of ``frame_skip`` MuJoCo steps per
+simulation (400 at the paper's physics) and, for a closed-loop controller, one batched
+numpy forward pass of the whole population; Python runs 150 times per generation, MuJoCo
+60 000 times per candidate.
 
 An open-loop controller (the CPG) has its 150 targets computed up front; a closed-loop
 one (the ANN) sees the observation of :class:`modbot_gym.ModBotEnv`, built from the
@@ -16,8 +17,9 @@ one, and results are bit-identical either way, so both controllers share this pa
 
 The fitness of a candidate is the return its episode would have in the environment: the
 core's xy displacement after the episode, m. A candidate whose simulation diverges
-(NaN, Inf or beyond MuJoCo's 1e10 bound, see :func:`modbot_gym.model.diverged`) scores
-0, as its episode return in the environment is 0, and stops being stepped.
+(NaN, Inf, beyond MuJoCo's 1e10 bound or an instability warning, see
+:func:`modbot_gym.model.diverged`) scores 0, as its episode return in the environment
+is 0, and stops being stepped.
 """
 
 from __future__ import annotations
@@ -25,12 +27,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Protocol
 
-import mujoco
-import mujoco.batch
 import numpy as np
 
+from modbot_gym.batch import ModBotBatch
 from modbot_gym.env import ModBotEnv
-from modbot_gym.model import diverged
 
 __all__ = ["BatchController", "BatchEvaluator", "Evaluation"]
 
@@ -65,6 +65,9 @@ class Evaluation:
 class BatchEvaluator:
     """Evaluates populations on the body of ``env``, all candidates at once.
 
+    Each population is one :class:`~modbot_gym.batch.ModBotBatch` of as many simulations
+    as candidates, the stepping core the vector environments share.
+
     Args:
         env: the environment whose model, control period and observation to use (its
             own simulation is not touched).
@@ -77,19 +80,19 @@ class BatchEvaluator:
             raise TypeError(f"BatchEvaluator needs a ModBotEnv, not {type(env).__name__}")
         if episode_steps < 1:
             raise ValueError(f"episode_steps must be >= 1, got {episode_steps}")
+        self.env = env
         self.model = env.model
         self.frame_skip = env.frame_skip
         self.control_period = env.control_period
         self.num_hinges = env.num_hinges
         self.episode_steps = episode_steps
         self.nthread = nthread
-        self._hinge_qpos = env._hinge_qpos
-        self._batch: mujoco.batch.Batch | None = None
+        self._core: ModBotBatch | None = None
 
-    def _batch_for(self, size: int) -> mujoco.batch.Batch:
-        if self._batch is None or self._batch.nsim != size:
-            self._batch = mujoco.batch.Batch(self.model, nsim=size, nthread=self.nthread)
-        return self._batch
+    def _core_for(self, size: int) -> ModBotBatch:
+        if self._core is None or self._core.num_sims != size:
+            self._core = ModBotBatch(self.env, size, nthread=self.nthread)
+        return self._core
 
     def evaluate(self, controller: BatchController, params: np.ndarray) -> Evaluation:
         """One episode for each row of ``params`` (B, P) under ``controller``."""
@@ -99,39 +102,25 @@ class BatchEvaluator:
                 f"the controller drives {controller.num_hinges} hinges, the body has "
                 f"{self.num_hinges}"
             )
-        size, n, steps = len(params), self.num_hinges, self.episode_steps
-        batch = self._batch_for(size)
-        batch.reset()
-        qpos, qvel, ctrl = batch.bind("qpos"), batch.bind("qvel"), batch.bind("ctrl")
-        start_xy = qpos[:, :2].copy()
-
+        size, steps = len(params), self.episode_steps
+        core = self._core_for(size)
+        core.reset()
         if controller.open_loop:
             targets = controller.targets(params, steps)
         else:
             weights = controller.unpack(params)
-            history = np.zeros((size, 3, n))
-            history[:, 0] = qpos[:, self._hinge_qpos]
 
         alive = np.ones(size, dtype=bool)
         ran = np.zeros(size, dtype=np.int64)
         for t in range(steps):
-            if controller.open_loop:
-                action = targets[:, t]
-            else:
-                obs = np.concatenate([history.reshape(size, 3 * n), qpos[:, 3:7]], axis=1)
-                action = controller.forward(weights, obs)
-            # Through the Gymnasium API an action is float32 (the action space's dtype):
-            # round it the same way, so that both paths drive the same targets.
-            ctrl[:] = np.clip(action.astype(np.float32), -1.0, 1.0)
             ids = np.flatnonzero(alive)
-            batch.step(ids=ids, nstep=self.frame_skip)
+            if controller.open_loop:
+                action = targets[ids, t]
+            else:
+                action = controller.forward(weights, core.observations())[ids]
+            result = core.step(action, ids)
             ran[ids] += 1
-            alive[ids] &= ~diverged(qpos[ids], qvel[ids])
+            alive[ids[result.diverged]] = False
             if not alive.any():
                 break
-            if not controller.open_loop:
-                history = np.roll(history, 1, axis=1)
-                history[:, 0] = qpos[:, self._hinge_qpos]
-
-        fitness = np.where(alive, np.linalg.norm(qpos[:, :2] - start_xy, axis=1), 0.0)
-        return Evaluation(fitness=np.nan_to_num(fitness), steps=ran, diverged=~alive)
+        return Evaluation(fitness=core.distance.copy(), steps=ran, diverged=~alive)

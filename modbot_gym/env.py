@@ -12,7 +12,7 @@ from gymnasium import spaces
 from modbot_gym.body import Body
 from modbot_gym.model import Physics, build_model, diverged, resolve_physics
 
-__all__ = ["UNSTABLE_WARNINGS", "ModBotEnv"]
+__all__ = ["CORE_QUATERNION", "CORE_XY", "UNSTABLE_WARNINGS", "ModBotEnv", "observation"]
 
 #: MuJoCo warnings that mean the simulation blew up.
 UNSTABLE_WARNINGS = (
@@ -20,6 +20,28 @@ UNSTABLE_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQPOS,
     mujoco.mjtWarning.mjWARN_BADQVEL,
 )
+#: Where the core's xy position and orientation quaternion (w, x, y, z) lie in ``qpos``:
+#: every ModBot model's first joint is the core's free joint.
+CORE_XY = slice(0, 2)
+CORE_QUATERNION = slice(3, 7)
+
+
+def observation(history: np.ndarray, quaternion: np.ndarray) -> np.ndarray:
+    """The observation of :class:`ModBotEnv`, for one environment or a batch of them.
+
+    The one place the layout is written down (``ModBotEnv.observation_structure`` names
+    its parts); the environment, the vector environments and the batched evaluator all
+    build their observations here.
+
+    Args:
+        history: (..., 3, N) hinge angles, rad: now, one and two control steps ago.
+        quaternion: (..., 4) the core's orientation (w, x, y, z).
+
+    Returns:
+        (..., 3N + 4) float64: the three rows of ``history``, then ``quaternion``.
+    """
+    flat = history.reshape(*history.shape[:-2], -1)
+    return np.concatenate([flat, quaternion], axis=-1)
 
 
 class ModBotEnv(gym.Env):
@@ -50,7 +72,10 @@ class ModBotEnv(gym.Env):
     3N .. 3N+3       core orientation quaternion (w, x, y, z)
     ===============  ==========================================================  =====
 
-    No velocities, no normalisation (the paper's setting).
+    No velocities, no normalisation (the paper's setting). ``env.observation_structure``
+    gives the size of each part, in order, as Gymnasium's MuJoCo environments do; the
+    hinges' addresses in ``data.qpos`` and ``data.qvel`` are ``env.hinge_qposadr`` and
+    ``env.hinge_qveladr``.
 
     ## Rewards
 
@@ -158,7 +183,17 @@ class ModBotEnv(gym.Env):
         n = self.body.num_hinges
         self.num_hinges = n
         joint_ids = [self.model.joint(f"hinge{i}").id for i in range(n)]
-        self._hinge_qpos = self.model.jnt_qposadr[joint_ids]
+        #: (N,) index of each hinge's angle in ``data.qpos``, in action order.
+        self.hinge_qposadr: np.ndarray = self.model.jnt_qposadr[joint_ids]
+        #: (N,) index of each hinge's angular velocity in ``data.qvel``, in action order.
+        self.hinge_qveladr: np.ndarray = self.model.jnt_dofadr[joint_ids]
+        #: The parts of the observation and their sizes, in order.
+        self.observation_structure: dict[str, int] = {
+            "hinge_angles": n,
+            "hinge_angles_1_step_ago": n,
+            "hinge_angles_2_steps_ago": n,
+            "core_quaternion": 4,
+        }
         self.metadata = {**self.metadata, "render_fps": control_frequency}
 
         self.action_space = spaces.Box(-1.0, 1.0, shape=(n,), dtype=np.float32)
@@ -183,13 +218,13 @@ class ModBotEnv(gym.Env):
             noise = self.np_random.uniform(
                 -self.reset_noise_scale, self.reset_noise_scale, self.num_hinges
             )
-            self.data.qpos[self._hinge_qpos] += noise
+            self.data.qpos[self.hinge_qposadr] += noise
         mujoco.mj_forward(self.model, self.data)
-        self._start_xy = self.data.qpos[:2].copy()
+        self._start_xy = self.data.qpos[CORE_XY].copy()
         self._xy = self._start_xy.copy()
         self._distance = 0.0
         self._history[:] = 0.0
-        self._history[0] = self.data.qpos[self._hinge_qpos]
+        self._history[0] = self.data.qpos[self.hinge_qposadr]
         self._obs = self._observation()
         if self.render_mode == "human":
             self.render()
@@ -211,8 +246,8 @@ class ModBotEnv(gym.Env):
             return self._obs.copy(), reward, True, False, self._info(np.zeros(2), diverged=True)
 
         self._history = np.roll(self._history, 1, axis=0)
-        self._history[0] = self.data.qpos[self._hinge_qpos]
-        self._xy = self.data.qpos[:2].copy()
+        self._history[0] = self.data.qpos[self.hinge_qposadr]
+        self._xy = self.data.qpos[CORE_XY].copy()
         distance = float(np.linalg.norm(self._xy - self._start_xy))
         reward = distance - self._distance
         self._distance = distance
@@ -223,7 +258,7 @@ class ModBotEnv(gym.Env):
         return self._obs.copy(), reward, False, False, self._info(velocity, diverged=False)
 
     def _observation(self) -> np.ndarray:
-        return np.concatenate([self._history.ravel(), self.data.qpos[3:7]])
+        return observation(self._history, self.data.qpos[CORE_QUATERNION])
 
     def _info(self, velocity: np.ndarray, *, diverged: bool) -> dict[str, Any]:
         elapsed = self.data.time

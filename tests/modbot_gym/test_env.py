@@ -77,7 +77,7 @@ def test_observation_layout_at_reset_and_after_steps():
     np.testing.assert_allclose(obs[n : 2 * n], seen[1])
     np.testing.assert_allclose(obs[2 * n : 3 * n], seen[0])
     np.testing.assert_allclose(np.linalg.norm(obs[3 * n :]), 1.0)
-    hinges = env.data.qpos[env._hinge_qpos]
+    hinges = env.data.qpos[env.hinge_qposadr]
     np.testing.assert_allclose(obs[:n], hinges)
 
 
@@ -183,3 +183,23 @@ def test_a_robot_flung_off_by_an_instability_counts_as_diverged():
     stable = gym.make("ModBot-Linkin-v0")  # the paper's 0.5 ms
     stable.reset(seed=0)
     assert not stable.step(np.zeros(12, dtype=np.float32))[4]["diverged"]
+
+
+def test_observation_structure_and_hinge_addresses_describe_the_observation():
+    env = ModBotEnv(modbot_gym.SUITE_SPECS["spider"], physics="revolve2")
+    n = env.num_hinges
+    assert list(env.observation_structure.values()) == [n, n, n, 4]
+    assert sum(env.observation_structure.values()) == env.observation_space.shape[0]
+    env.reset(seed=0)
+    for a in sine_actions(n, 2):
+        obs, *_ = env.step(a)
+    parts = np.split(obs, np.cumsum(list(env.observation_structure.values()))[:-1])
+    named = dict(zip(env.observation_structure, parts))
+    np.testing.assert_array_equal(named["hinge_angles"], env.data.qpos[env.hinge_qposadr])
+    np.testing.assert_array_equal(named["core_quaternion"], env.data.qpos[3:7])
+    # the velocity addresses point at the same joints as the position addresses
+    for i, (qadr, vadr) in enumerate(zip(env.hinge_qposadr, env.hinge_qveladr)):
+        joint = env.model.joint(f"hinge{i}")
+        assert (joint.qposadr[0], joint.dofadr[0]) == (qadr, vadr)
+    batch = modbot_gym.env.observation(np.ones((2, 3, n)), np.zeros((2, 4)))
+    assert batch.shape == (2, 3 * n + 4)
