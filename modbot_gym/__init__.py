@@ -2,7 +2,9 @@
 
 ``import modbot_gym`` registers ``ModBot-<Name>-v0`` for the 20 robots of the suite
 (:data:`SUITE`) and ``ModBot-v0``, which takes any body: ``gym.make("ModBot-v0",
-body="C[F:H0-B0,Bk:H0-B0]")``. Every one truncates at 150 control steps (30 s at 5 Hz).
+body="C[F:H0-B0,Bk:H0-B0]")``. Every one truncates at 150 control steps (30 s at 5 Hz),
+and ``gym.make_vec`` of any of them gives :class:`~modbot_gym.vector.ModBotVectorEnv`,
+all environments stepped in one MuJoCo batch.
 """
 
 from __future__ import annotations
@@ -42,6 +44,8 @@ __version__ = "0.1.0"
 
 #: Episode length of every registered environment: 30 s at 5 Hz.
 MAX_EPISODE_STEPS = 150
+#: What ``gym.make_vec`` builds for every ModBot id: all environments in one MuJoCo batch.
+VECTOR_ENTRY_POINT = "modbot_gym.vector:ModBotVectorEnv"
 #: The bodies of the paper's suite: name -> one-line spec.
 SUITE_SPECS: dict[str, str] = zoo.load_suite()
 #: The names of the 20 robots of the paper's suite, in alphabetical order.
@@ -56,12 +60,18 @@ def env_id(name: str, prefix: str = "ModBot") -> str:
 def _register_all() -> None:
     entry = "modbot_gym.env:ModBotEnv"
     if "ModBot-v0" not in registry:
-        register(id="ModBot-v0", entry_point=entry, max_episode_steps=MAX_EPISODE_STEPS)
+        register(
+            id="ModBot-v0",
+            entry_point=entry,
+            vector_entry_point=VECTOR_ENTRY_POINT,
+            max_episode_steps=MAX_EPISODE_STEPS,
+        )
     for name, spec in SUITE_SPECS.items():
         if env_id(name) not in registry:
             register(
                 id=env_id(name),
                 entry_point=entry,
+                vector_entry_point=VECTOR_ENTRY_POINT,
                 max_episode_steps=MAX_EPISODE_STEPS,
                 kwargs={"body": spec},
             )

@@ -4,8 +4,9 @@
     env = gymnasium.make(ids[0])
 
 Every ``<name>.txt`` of the folder becomes ``<prefix>-<Name>-v0``, ``Name`` capitalised
-as :func:`modbot_gym.env_id` does, with the same entry point and the same 150-step
-truncation as the paper's 20 robots.
+as :func:`modbot_gym.env_id` does, with the same entry points (``gym.make_vec`` gives
+:class:`~modbot_gym.vector.ModBotVectorEnv`) and the same 150-step truncation as the
+paper's 20 robots.
 """
 
 from __future__ import annotations
@@ -81,6 +82,7 @@ def register_suite(directory: str | Path, prefix: str = "Suite") -> list[str]:
             register(
                 id=env_id,
                 entry_point=_ENTRY_POINT,
+                vector_entry_point=modbot_gym.VECTOR_ENTRY_POINT,
                 # Read here, not at import: modbot_gym/__init__ imports this module.
                 max_episode_steps=modbot_gym.MAX_EPISODE_STEPS,
                 kwargs={"body": spec},
