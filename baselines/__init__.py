@@ -2,10 +2,12 @@
 
 from baselines import RevDE, CMAES
 model = RevDE("CpgPolicy", gym.make("ModBot-Spider-v0")).learn(150_000)
+venv = make_vec_env("spider", 10, seed=0)  # an SB3 VecEnv: all 10 in one MuJoCo batch
 """
 
 import modbot_gym  # noqa: F401  (first: it picks a headless OpenGL back end before mujoco loads)
 from baselines.cmaes import CMAES
 from baselines.revde import RevDE
+from baselines.vec_env import ModBotVecEnv, make_vec_env
 
-__all__ = ["CMAES", "RevDE"]
+__all__ = ["CMAES", "ModBotVecEnv", "RevDE", "make_vec_env"]

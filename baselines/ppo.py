@@ -32,17 +32,22 @@ evaluates the schedule after each rollout, so update ``k`` of 100 runs at
 ``(1 - k / 100)`` times the initial rates and the last one at 0; the policy that update
 would make is never evaluated within the budget of 1000 evaluations anyway.
 
-Vectorisation: :data:`DEFAULT_VEC_ENV_CLS` is ``SubprocVecEnv``. Measured on the
-project's 2-core machine (shared with other work, load average 3-6) with 10
-``ModBot-Spider-v0`` environments at the default physics (400 MuJoCo steps per env step),
-3000 env steps (2 rollouts of 10 x 150) with random actions, three alternating runs:
-DummyVecEnv 48.0, 50.7, 48.7 s; SubprocVecEnv 27.6, 29.2, 27.3 s, after 8-20 s to start
-its 10 worker processes. ``make_paper_ppo(venv).learn(3000)``, two alternating runs:
-DummyVecEnv 53.7, 55.3 s; SubprocVecEnv 38.6, 33.3 s. A paper run of 150_000 timesteps
-is then about 30 min against 45 min. While another process kept one core busy, the two
-were even (DummyVecEnv 49-65 s, SubprocVecEnv 53-61 s). Scripts that use
-``SubprocVecEnv`` need the ``if __name__ == "__main__":`` guard (workers start by
-forkserver); a single environment defaults to ``DummyVecEnv``.
+Vectorisation: :data:`DEFAULT_VEC_ENV_CLS` is :class:`~baselines.vec_env.ModBotVecEnv`:
+the 10 environments are one ``mujoco.batch`` stepped on every core (``nthread``), with
+the transitions of ``DummyVecEnv`` over the same environments and no process per
+environment (``benchmarks/vector_speed.py`` and ``benchmarks/ppo_speed.py`` measure it;
+the README has the figures). ``vec_env_cls=DummyVecEnv`` or ``SubprocVecEnv`` (``-params
+vec_env:dummy`` or ``vec_env:subproc`` on the command line) gives SB3's. Before it,
+``SubprocVecEnv`` was the default, measured on the project's 2-core machine (shared with
+other work, load average 3-6) with 10 ``ModBot-Spider-v0`` environments at the default
+physics (400 MuJoCo steps per env step), 3000 env steps (2 rollouts of 10 x 150) with
+random actions, three alternating runs: DummyVecEnv 48.0, 50.7, 48.7 s; SubprocVecEnv
+27.6, 29.2, 27.3 s, after 8-20 s to start its 10 worker processes.
+``make_paper_ppo(venv).learn(3000)``, two alternating runs: DummyVecEnv 53.7, 55.3 s;
+SubprocVecEnv 38.6, 33.3 s. A paper run of 150_000 timesteps is then about 30 min
+against 45 min. While another process kept one core busy, the two were even (DummyVecEnv
+49-65 s, SubprocVecEnv 53-61 s). Scripts that use ``SubprocVecEnv`` need the ``if
+__name__ == "__main__":`` guard (workers start by forkserver).
 """
 
 from __future__ import annotations
@@ -50,18 +55,17 @@ from __future__ import annotations
 import copy
 from typing import Any, ClassVar
 
-from gymnasium.envs.registration import registry
 from stable_baselines3 import PPO
-from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv
 from stable_baselines3.common.utils import LinearSchedule
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 from torch import optim
 
-import modbot_gym
 from baselines.policies.drl import DrlPolicy
-from modbot_gym.body import Body, BodySpecError
+from baselines.vec_env import ModBotVecEnv, is_modbot, make_vec_env, resolve_env
+from modbot_gym.body import Body
 
 __all__ = [
     "ACTOR_LEARNING_RATE",
@@ -83,9 +87,9 @@ CRITIC_LEARNING_RATE = 5e-4
 PAPER_N_ENVS = 10
 #: 1000 evaluations of 150 control steps: 100 updates of 10 x 150 timesteps.
 PAPER_TOTAL_TIMESTEPS = 150_000
-#: The vectorisation of more than one env, the faster on the project's 2-core machine
-#: (module docstring).
-DEFAULT_VEC_ENV_CLS: type[VecEnv] = SubprocVecEnv
+#: The vectorisation of ModBot environments: all of them in one MuJoCo batch (module
+#: docstring).
+DEFAULT_VEC_ENV_CLS: type[VecEnv] = ModBotVecEnv
 
 #: The paper's PPO hyperparameters, for ``PaperPPO("DrlPolicy", env, **PAPER_PPO_KWARGS)``
 #: with ``env`` of :data:`PAPER_N_ENVS` environments.
@@ -135,49 +139,41 @@ class PaperPPO(PPO):
                 self.logger.record(f"train/learning_rate_{name}", group["lr"])
 
 
-def _resolve_env(env_id_or_body: str | Body, env_kwargs: dict[str, Any]) -> tuple[str, dict]:
-    """A Gymnasium id (importing ``modbot_gym`` where it is one of ours) and its kwargs."""
-    if isinstance(env_id_or_body, Body):
-        return "modbot_gym:ModBot-v0", {**env_kwargs, "body": env_id_or_body}
-    if env_id_or_body in modbot_gym.SUITE:
-        return f"modbot_gym:{modbot_gym.env_id(env_id_or_body)}", env_kwargs
-    if env_id_or_body in registry:
-        entry = registry[env_id_or_body].entry_point
-        ours = isinstance(entry, str) and entry.startswith("modbot_gym")
-        # The "module:" prefix makes worker processes import modbot_gym, which registers it.
-        return (f"modbot_gym:{env_id_or_body}" if ours else env_id_or_body), env_kwargs
-    try:
-        body = Body.parse(env_id_or_body)
-    except BodySpecError:
-        return env_id_or_body, env_kwargs  # e.g. "module:Id-v0", which gym.make imports
-    return "modbot_gym:ModBot-v0", {**env_kwargs, "body": body}
-
-
 def make_vec_env_for(
     env_id_or_body: str | Body,
     n_envs: int = PAPER_N_ENVS,
     seed: int | None = None,
     vec_env_cls: type[VecEnv] | None = None,
     env_kwargs: dict[str, Any] | None = None,
+    nthread: int = 0,
 ) -> VecEnv:
-    """``n_envs`` monitored copies of one robot's environment, as one VecEnv.
+    """``n_envs`` copies of one robot's environment, as one VecEnv.
 
     Args:
         env_id_or_body: a Gymnasium id (``"ModBot-Spider-v0"``), a suite name
             (``"spider"``), a body's one-line spec, or a :class:`~modbot_gym.body.Body`.
         n_envs: parallel environments (paper: 10).
         seed: environment ``i`` is reset with ``seed + i`` first; ``None`` for random.
-        vec_env_cls: ``DummyVecEnv`` or ``SubprocVecEnv``; default
-            :data:`DEFAULT_VEC_ENV_CLS`, or ``DummyVecEnv`` for one env.
+        vec_env_cls: :class:`~baselines.vec_env.ModBotVecEnv` (one MuJoCo batch, the
+            default for ModBot environments), or SB3's ``DummyVecEnv`` or
+            ``SubprocVecEnv`` over monitored ``gym.make`` environments (the default for
+            other ids: ``SubprocVecEnv``, or ``DummyVecEnv`` for one env).
         env_kwargs: arguments of :class:`~modbot_gym.env.ModBotEnv`, e.g.
-            ``{"physics": "revolve2"}``.
+            ``{"physics": "revolve2"}``, and ``max_episode_steps``.
+        nthread: MuJoCo threads of a :class:`~baselines.vec_env.ModBotVecEnv`; 0 uses
+            every core.
     """
-    env_id, kwargs = _resolve_env(env_id_or_body, dict(env_kwargs or {}))
-    return make_vec_env(
+    kwargs = dict(env_kwargs or {})
+    if vec_env_cls is None and is_modbot(env_id_or_body):
+        vec_env_cls = DEFAULT_VEC_ENV_CLS
+    if vec_env_cls is ModBotVecEnv:
+        return make_vec_env(env_id_or_body, n_envs, seed=seed, nthread=nthread, **kwargs)
+    env_id, kwargs = resolve_env(env_id_or_body, kwargs)
+    return sb3_make_vec_env(
         env_id,
         n_envs=n_envs,
         seed=seed,
-        vec_env_cls=vec_env_cls or (DEFAULT_VEC_ENV_CLS if n_envs > 1 else DummyVecEnv),
+        vec_env_cls=vec_env_cls or (SubprocVecEnv if n_envs > 1 else DummyVecEnv),
         env_kwargs=kwargs,
     )
 

@@ -49,6 +49,7 @@ from baselines.callbacks import FitnessLogger
 from baselines.cmaes import CMAES
 from baselines.ppo import PAPER_N_ENVS, PaperPPO, make_paper_ppo, make_vec_env_for
 from baselines.revde import RevDE
+from baselines.vec_env import ModBotVecEnv
 from baselines.video import replay, tensorboard_video, write_video
 from modbot_gym.body import Body, BodySpecError
 from modbot_gym.cli import ArgumentError, Parser
@@ -59,8 +60,10 @@ POLICIES = {"cpg": "CpgPolicy", "ann": "AnnPolicy", "mlp": "MlpPolicy", "drl": "
 #: The policies each algorithm can train, the first its default.
 VALID_POLICIES = {"revde": ("cpg", "ann", "mlp"), "cmaes": ("cpg", "ann", "mlp"), "ppo": ("drl",)}
 EPISODE_STEPS = modbot_gym.MAX_EPISODE_STEPS
-#: PPO's ``-params vec_env:...``: its environments in this process or one process each.
-VEC_ENVS = {"dummy": DummyVecEnv, "subproc": SubprocVecEnv}
+#: PPO's ``-params vec_env:...``: its environments in one MuJoCo batch (the default; with
+#: ``nthread:K`` MuJoCo threads, 0 = every core), one after another in this process, or
+#: one process each.
+VEC_ENVS = {"batched": ModBotVecEnv, "dummy": DummyVecEnv, "subproc": SubprocVecEnv}
 
 
 @dataclass(frozen=True)
@@ -223,11 +226,14 @@ def build_model(config: TrainConfig):
     try:
         if config.algo == "ppo":
             n_envs = int(params.pop("n_envs", PAPER_N_ENVS))
-            vec_env = params.pop("vec_env", None)
-            if vec_env is not None and vec_env not in VEC_ENVS:
+            vec_env = params.pop("vec_env", "batched")
+            if vec_env not in VEC_ENVS:
                 raise ArgumentError(
                     f"-params vec_env:{vec_env}; choose one of {', '.join(VEC_ENVS)}"
                 )
+            nthread = params.pop("nthread", 0)
+            if nthread != 0 and vec_env != "batched":
+                raise ArgumentError(f"-params nthread: only with vec_env:batched, not {vec_env}")
             # One episode per environment per update, two minibatches per epoch: the
             # paper's 150 and 750 at full-length episodes and 10 environments.
             params.setdefault("n_steps", config.max_episode_steps)
@@ -236,8 +242,9 @@ def build_model(config: TrainConfig):
                 Body.parse(config.body),
                 n_envs=n_envs,
                 seed=config.seed,
-                vec_env_cls=VEC_ENVS.get(vec_env),
+                vec_env_cls=VEC_ENVS[vec_env],
                 env_kwargs={**config.env_kwargs, "max_episode_steps": config.max_episode_steps},
+                nthread=nthread,
             )
             return make_paper_ppo(env, seed=config.seed, **params)
         algo = ALGORITHMS[config.algo]

@@ -11,9 +11,9 @@ Seeds: ``run_seed(framework, robot, repetition)`` is the first four bytes of
 ``sha256(f"{framework}/{robot}/{repetition}")``, big-endian, with the top bit cleared
 (0 <= seed < 2**31): the same on every machine and Python process, unlike ``hash()``.
 
-One core per run: black-box evaluation runs MuJoCo's batch on one thread
-(``nthread=1``), PPO steps its 10 environments in the worker's own process
-(``DummyVecEnv``, not ``SubprocVecEnv``), torch runs on one thread, and the BLAS
+One core per run: black-box evaluation and PPO's 10 environments (its batched
+``ModBotVecEnv``, not ``SubprocVecEnv``) run MuJoCo's batch on one thread
+(``nthread=1``) in the worker's own process, torch runs on one thread, and the BLAS
 libraries are held to one thread through ``OMP_NUM_THREADS`` and friends. Results do not
 depend on where a run ran: the same seed gives the same fitness locally and on Ray.
 """
@@ -162,8 +162,8 @@ def train_config(
     ]  # fmt: skip
     if settings.suite is not None:
         argv += ["--suite", settings.suite]
-    # one MuJoCo thread per black-box run, PPO's environments in the worker's process
-    argv += ["-params", "nthread:1" if fw.algo != "ppo" else "vec_env:dummy"]
+    # one MuJoCo thread per run: the black-box evaluator's batch, PPO's batched VecEnv
+    argv += ["-params", "nthread:1"]
     return train.resolve(train.build_parser().parse_args(argv))
 
 

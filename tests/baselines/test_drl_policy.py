@@ -13,6 +13,7 @@ from stable_baselines3.common.logger import configure
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnvWrapper
 
 import zoo
+from baselines import ModBotVecEnv
 from baselines.controllers import AnnNetwork
 from baselines.policies.drl import DrlPolicy
 from baselines.ppo import (
@@ -276,10 +277,11 @@ def test_make_vec_env_for_builds_a_suite_robot_a_body_spec_and_subprocess_envs()
     spec = zoo.load_suite()["gecko"]
     for source in ("gecko", "ModBot-Gecko-v0", spec, SUITE["gecko"]):
         env = make_vec_env_for(source, n_envs=1, seed=0, env_kwargs=FAST)
+        assert isinstance(env, ModBotVecEnv)  # the default: one MuJoCo batch
         assert env.observation_space.shape == (3 * 6 + 4,)
         env.close()
     # Worker processes must be able to make the env: the id carries "modbot_gym:".
-    env = make_vec_env_for("spider", n_envs=2, seed=0, env_kwargs=FAST)
+    env = make_vec_env_for("spider", n_envs=2, seed=0, vec_env_cls=SubprocVecEnv, env_kwargs=FAST)
     assert isinstance(env, SubprocVecEnv)
     try:
         obs = env.reset()

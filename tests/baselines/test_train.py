@@ -5,9 +5,10 @@ import json
 
 import numpy as np
 import pytest
+from stable_baselines3.common.vec_env import DummyVecEnv
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
-from baselines import enjoy, train
+from baselines import ModBotVecEnv, enjoy, train
 
 TINY = ["--physics", "revolve2", "--max-episode-steps", "8"]
 FILES = ["config.json", "model.zip", "best_params.npy", "evaluations.csv", "progress.csv"]
@@ -70,6 +71,15 @@ def test_each_framework_writes_every_artefact(tmp_path, capsys, algo, policy, ev
     assert by_eval[-1].step == len(rows)
     assert by_eval[-1].value == pytest.approx(metres.max(), rel=1e-5)
     assert "best speed" in capsys.readouterr().out.splitlines()[-1]
+
+
+@pytest.mark.parametrize(
+    ("params", "expected"), [([], ModBotVecEnv), (["vec_env:dummy"], DummyVecEnv)]
+)
+def test_ppo_steps_its_environments_in_one_batch_unless_told_otherwise(params, expected):
+    args = train.build_parser().parse_args(["--algo", "ppo", *TINY, "-params", "n_envs:2", *params])
+    model = train.build_model(train.resolve(args))
+    assert type(model.get_env()) is expected and model.get_env().num_envs == 2
 
 
 def test_physics_overrides_reach_the_environment(tmp_path):
@@ -153,6 +163,11 @@ def test_hparams_reach_tensorboard(tmp_path):
         (["--algo", "revde", "--timestep", "-1"], "timestep must be in"),
         (["--algo", "revde", "-params", "population_size"], "-params wants key:value"),
         (["--algo", "revde", "-params", "popsize:3"], "unexpected keyword argument 'popsize'"),
+        (["--algo", "ppo", "-params", "vec_env:ray"], "choose one of batched, dummy, subproc"),
+        (
+            ["--algo", "ppo", "-params", "vec_env:dummy", "nthread:1"],
+            "-params nthread: only with vec_env:batched, not dummy",
+        ),
     ],
 )
 def test_bad_flags_exit_2_with_one_line(tmp_path, capsys, argv, message):
