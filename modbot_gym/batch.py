@@ -139,24 +139,30 @@ class ModBotBatch:
             ids: the simulations to step; the others keep their state.
         """
         ids = self._ids(ids)
+        # Stepping every simulation in order (the vector envs' usual call) reads and
+        # writes the arrays through slices: views, no gathers.
+        every = len(ids) == self.num_sims and bool((ids == self._all).all())
+        rows = slice(None) if every else ids
         action = np.asarray(actions, dtype=np.float32).reshape(len(ids), self.num_hinges)
-        self.ctrl[ids] = np.clip(np.nan_to_num(action, nan=0.0), -1.0, 1.0)
-        warnings_before = self.batch.warning[ids][:, _WARNINGS, 1]
-        self.batch.step(ids=ids, nstep=self.frame_skip)
-        qpos, qvel = self.qpos[ids], self.qvel[ids]
-        warned = (self.batch.warning[ids][:, _WARNINGS, 1] > warnings_before).any(axis=1)
+        # as np.clip(np.nan_to_num(action, nan=0.0), -1, 1), the environment's, for less
+        action = np.clip(np.where(np.isnan(action), np.float32(0.0), action), -1.0, 1.0)
+        self.ctrl[rows] = action
+        warnings_before = self.batch.warning[rows][:, _WARNINGS, 1]
+        self.batch.step(ids=None if every else ids, nstep=self.frame_skip)
+        qpos, qvel = self.qpos[rows], self.qvel[rows]
+        warned = (self.batch.warning[rows][:, _WARNINGS, 1] > warnings_before).any(axis=1)
         bad = warned | diverged(qpos, qvel)
 
-        ok, fine = ids[~bad], qpos[~bad]
-        xy_before = self.xy[ids]
+        ok, fine = (ids[~bad], qpos[~bad]) if bad.any() else (rows, qpos)
+        xy_before = self.xy[rows].copy()
         self.history[ok] = np.roll(self.history[ok], 1, axis=1)
         self.history[ok, 0] = fine[:, self.hinge_qposadr]
         self.quaternion[ok] = fine[:, CORE_QUATERNION]
         self.xy[ok] = fine[:, CORE_XY]
-        distance = np.linalg.norm(self.xy[ids] - self.start_xy[ids], axis=1)
+        distance = np.linalg.norm(self.xy[rows] - self.start_xy[rows], axis=1)
         # The score of a diverged episode is 0: its reward cancels what came before.
         distance[bad] = 0.0
-        reward = distance - self.distance[ids]
-        self.distance[ids] = distance
-        velocity = (self.xy[ids] - xy_before) / self.control_period
+        reward = distance - self.distance[rows]
+        self.distance[rows] = distance
+        velocity = (self.xy[rows] - xy_before) / self.control_period
         return BatchStep(ids=ids, reward=reward, diverged=bad, velocity=velocity)
