@@ -39,6 +39,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+import torch
 from stable_baselines3.common.logger import HParam, configure
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
@@ -346,6 +347,10 @@ def record_best(model: Any, config: TrainConfig, run: Path, best: np.ndarray) ->
 def main(argv: list[str] | None = None) -> Path:
     args = build_parser().parse_args(argv)
     config = resolve(args)
+    # The networks are small: one torch thread runs PPO's update many times faster than
+    # one per core, whose threads also fight MuJoCo's batch for the cores
+    # (python -m benchmarks.ppo_speed --torch-threads 0 against the default 1).
+    torch.set_num_threads(1)
     return train(config, args.log_dir, video=args.video, verbose=args.verbose)
 
 

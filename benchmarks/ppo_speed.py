@@ -14,6 +14,9 @@ others); stepping the VecEnv with random actions; and ``PaperPPO.learn`` (rollou
 updates). Prints steps per second for each and the share of PPO's wall time spent
 outside the simulator (1 - bare / PPO). ``--physics`` takes what
 :func:`benchmarks.vector_speed.physics_kwargs` takes (``paper``, ``fast``, overrides).
+``--torch-threads`` (default 1, as ``baselines.train`` runs; 0 keeps torch's default of
+one per core) sets torch's threads: PPO's networks are small, and more threads only
+fight MuJoCo's for the cores.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ import time
 
 import mujoco
 import numpy as np
+import torch
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
 from baselines.ppo import make_paper_ppo, make_vec_env_for
@@ -59,7 +63,10 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--n-envs", type=int, default=10)
     parser.add_argument("--updates", type=int, default=2)
     parser.add_argument("--vec", nargs="+", choices=list(VEC_ENVS), default=["dummy", "batched"])
+    parser.add_argument("--torch-threads", type=int, default=1, help="0: torch's default")
     args = parser.parse_args(argv)
+    if args.torch_threads > 0:
+        torch.set_num_threads(args.torch_threads)
     kwargs = physics_kwargs(args.physics)
     steps = args.updates * 150 * args.n_envs
     env = ModBotEnv(SUITE_SPECS[args.robot], **kwargs)
@@ -82,7 +89,7 @@ def main(argv: list[str] | None = None) -> None:
         venv.close()
 
         print(f"{args.robot}, physics={args.physics} {kwargs}, {args.n_envs} envs ({vec}), "
-              f"{steps} steps")  # fmt: skip
+              f"{steps} steps, {torch.get_num_threads()} torch threads")  # fmt: skip
         reference = "bare mj_step" if vec == "dummy" else "bare batch"
         for label, seconds in ((reference, bare), ("VecEnv.step", stepping), ("PPO.learn", ppo)):
             print(f"{label:<14}{seconds:8.1f} s{steps / seconds:10.1f} steps/s")

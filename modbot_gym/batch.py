@@ -101,7 +101,7 @@ class ModBotBatch:
         """Start new episodes in simulations ``ids`` (None: all), as ``ModBotEnv.reset``.
 
         Args:
-            ids: the simulations to reset.
+            ids: the simulations to reset, sorted and unique.
             hinge_offsets: (len(ids), N) added to the start hinge angles, rad (the
                 environment's reset noise), or None for every hinge at 0.
         """
@@ -136,12 +136,13 @@ class ModBotBatch:
             actions: (len(ids), N) target angles, rad; rounded to float32 (the action
                 space's dtype, as through the Gymnasium API), NaN read as 0, clipped to
                 [-1, 1], exactly as ``ModBotEnv.step`` does.
-            ids: the simulations to step; the others keep their state.
+            ids: the simulations to step, sorted and unique (as ``mujoco.batch`` wants
+                them); the others keep their state.
         """
         ids = self._ids(ids)
         # Stepping every simulation in order (the vector envs' usual call) reads and
         # writes the arrays through slices: views, no gathers.
-        every = len(ids) == self.num_sims and bool((ids == self._all).all())
+        every = len(ids) == self.num_sims  # sorted and unique: every simulation
         rows = slice(None) if every else ids
         action = np.asarray(actions, dtype=np.float32).reshape(len(ids), self.num_hinges)
         # as np.clip(np.nan_to_num(action, nan=0.0), -1, 1), the environment's, for less

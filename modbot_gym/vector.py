@@ -152,7 +152,8 @@ class ModBotVectorEnv(VectorEnv):
 
     @property
     def np_random_seed(self) -> tuple[int | None, ...]:
-        """Each environment's seed (-1 where it is unknown), as ``SyncVectorEnv``'s."""
+        """Each environment's seed (drawn from entropy where none was given), as
+        ``SyncVectorEnv``'s."""
         for i in range(self.num_envs):
             self._rng(i)  # creates the generators that are still missing
         return tuple(self._seeds)
@@ -293,7 +294,7 @@ class ModBotVectorEnv(VectorEnv):
             for i in np.flatnonzero(ended):
                 final_obs[i] = observations[i]
             final_info = {
-                key: np.where(ended, value, np.zeros_like(value)) if key[0] != "_" else ended
+                key: np.where(ended, value, np.zeros_like(value)) if key[0] != "_" else ended.copy()
                 for key, value in infos.items()
             }
             ids_ended = np.flatnonzero(ended)
@@ -302,7 +303,10 @@ class ModBotVectorEnv(VectorEnv):
             reset_velocity = np.where(ended[:, None], 0.0, velocity)
             infos = self._infos(reset_velocity, terminated & ~ended)
             infos.update(
-                final_obs=final_obs, _final_obs=ended, final_info=final_info, _final_info=ended
+                final_obs=final_obs,
+                _final_obs=ended.copy(),
+                final_info=final_info,
+                _final_info=ended.copy(),
             )
         else:
             self._needs_reset = ended
