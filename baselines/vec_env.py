@@ -39,7 +39,7 @@ import modbot_gym
 from modbot_gym.body import Body, BodySpecError
 from modbot_gym.vector import ModBotVectorEnv
 
-__all__ = ["ModBotVecEnv", "make_vec_env", "resolve_env"]
+__all__ = ["ModBotVecEnv", "is_modbot", "make_vec_env", "resolve_env"]
 
 _ENTRY_POINT = "modbot_gym.env:ModBotEnv"
 #: The attributes :meth:`ModBotVecEnv.set_attr` can change: the batch reads them at every
