@@ -50,7 +50,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 from baselines.evaluation import BatchEvaluator, Evaluation
 from baselines.optimisers import Optimiser
 from baselines.policies.blackbox import AnnPolicy, BlackBoxPolicy, CpgPolicy, MlpPolicy
-from modbot_gym.env import ModBotEnv
+from modbot_gym.env import CORE_QUATERNION, ModBotEnv, observation
 
 __all__ = ["BlackBoxAlgorithm"]
 
@@ -247,7 +247,7 @@ class BlackBoxAlgorithm(BaseAlgorithm):
         Returns how many do.
         """
         env = self._modbot_env()
-        hinges, period = env._hinge_qpos, env.control_period
+        hinges, period = env.hinge_qposadr, env.control_period
         for index, candidate in enumerate(candidates):
             steps = int(evaluation.steps[index])
             qpos = evaluation.qpos[index, : steps + 1]
@@ -255,8 +255,9 @@ class BlackBoxAlgorithm(BaseAlgorithm):
             distance = np.linalg.norm(xy - xy[0], axis=1)
             angles = qpos[:, hinges]
             padded = np.concatenate([np.zeros((2, len(hinges))), angles])
-            # obs after step k: angles at k, k-1, k-2 (zeros before the start), quaternion
-            obs = np.concatenate([padded[2:], padded[1:-1], padded[:-2], qpos[:, 3:7]], axis=1)
+            # after step k: the angles at k, k-1, k-2 (zeros before the start)
+            history = np.stack([padded[2:], padded[1:-1], padded[:-2]], axis=1)
+            obs = observation(history, qpos[:, CORE_QUATERNION])
             rewards = np.diff(distance)
             diverged = bool(evaluation.diverged[index])
             fitness = float(evaluation.fitness[index])

@@ -5,9 +5,10 @@ import json
 
 import numpy as np
 import pytest
+from stable_baselines3.common.vec_env import DummyVecEnv
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
-from baselines import enjoy, train
+from baselines import ModBotVecEnv, enjoy, train
 
 TINY = ["--physics", "fast", "--max-episode-steps", "8"]
 FILES = ["config.json", "model.zip", "best_params.npy", "evaluations.csv", "progress.csv"]
@@ -94,6 +95,15 @@ def test_diverging_episodes_count_one_evaluation_each(tmp_path, algo, extra):
     assert len(read_rows(run / "evaluations.csv")) == 12
     ran = json.loads((run / "config.json").read_text())["ran"]
     assert ran["evaluations"] == 12 and ran["timesteps"] < 12 * 8
+
+
+@pytest.mark.parametrize(
+    ("params", "expected"), [([], ModBotVecEnv), (["vec_env:dummy"], DummyVecEnv)]
+)
+def test_ppo_steps_its_environments_in_one_batch_unless_told_otherwise(params, expected):
+    args = train.build_parser().parse_args(["--algo", "ppo", *TINY, "-params", "n_envs:2", *params])
+    model = train.build_model(train.resolve(args))
+    assert type(model.get_env()) is expected and model.get_env().num_envs == 2
 
 
 def test_physics_overrides_reach_the_environment(tmp_path):
@@ -187,6 +197,11 @@ def test_hparams_reach_tensorboard(tmp_path):
         (["--algo", "revde", "--timestep", "-1"], "timestep must be in"),
         (["--algo", "revde", "-params", "population_size"], "-params wants key:value"),
         (["--algo", "revde", "-params", "popsize:3"], "unexpected keyword argument 'popsize'"),
+        (["--algo", "ppo", "-params", "vec_env:ray"], "choose one of batched, dummy, subproc"),
+        (
+            ["--algo", "ppo", "-params", "vec_env:dummy", "nthread:1"],
+            "-params nthread: only with vec_env:batched, not dummy",
+        ),
     ],
 )
 def test_bad_flags_exit_2_with_one_line(tmp_path, capsys, argv, message):
