@@ -24,10 +24,14 @@ def test_every_hyperparameter_file_covers_every_modbot_robot(algo):
 
 def test_register_adds_the_algorithms_to_rl_zoo():
     pytest.importorskip("rl_zoo3")
-    from rl_zoo3.utils import ALGOS
-
-    rl_zoo.register()
-    assert ALGOS["revde"].__name__ == "RevDE" and ALGOS["cmaes"].__name__ == "CMAES"
+    # in a process of its own: importing rl_zoo3 patches Gymnasium's TimeLimit for good
+    code = (
+        "from baselines import rl_zoo; rl_zoo.register(); from rl_zoo3.utils import ALGOS; "
+        "print(ALGOS['revde'].__name__, ALGOS['cmaes'].__name__)"
+    )
+    result = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert result.stdout.split() == ["RevDE", "CMAES"]
 
 
 @pytest.mark.parametrize("algo", ["revde", "cmaes"])
@@ -36,7 +40,7 @@ def test_rl_zoo_trains_and_its_eval_freq_fires(tmp_path, algo):
     argv = [sys.executable, "-m", "baselines.rl_zoo", "--algo", algo, "--env"]
     argv += ["ModBot-Gecko-v0", "-n", "24", "--eval-freq", "8", "--eval-episodes", "1"]
     argv += ["-f", str(tmp_path), "--seed", "0", "--env-kwargs", "max_episode_steps:3"]
-    argv += ["physics:'revolve2'"]
+    argv += ["physics:'fast'"]
     result = subprocess.run(argv, cwd=REPO, capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr[-2000:]
     run = tmp_path / algo / "ModBot-Gecko-v0_1"
