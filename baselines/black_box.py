@@ -35,7 +35,9 @@ key                        value
 
 from __future__ import annotations
 
+import io
 import time
+from pathlib import Path
 from typing import Any, ClassVar, TypeVar
 
 import numpy as np
@@ -44,6 +46,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import DummyVecEnv
 from tqdm.auto import tqdm
 
+from baselines.archive import read_archive, write_archive
 from baselines.evaluation import BatchEvaluator, Evaluation
 from baselines.optimisers import Optimiser
 from baselines.policies.blackbox import AnnPolicy, BlackBoxPolicy, CpgPolicy, MlpPolicy
@@ -55,6 +58,19 @@ SelfBlackBox = TypeVar("SelfBlackBox", bound="BlackBoxAlgorithm")
 
 #: Episode length of a ModBot environment without a time limit wrapper (30 s at 5 Hz).
 DEFAULT_EPISODE_STEPS = 150
+#: The ``format`` of a saved black-box model (``state.json``): raised when it changes.
+MODEL_FORMAT = "modbot-gym black-box model 1"
+
+
+def _box_to_state(space: spaces.Space) -> dict[str, Any]:
+    if not isinstance(space, spaces.Box):
+        raise TypeError(f"only Box spaces can be saved, got {space}")
+    return {"low": space.low, "high": space.high, "dtype": space.dtype.str}
+
+
+def _box_from_state(state: dict[str, Any]) -> spaces.Box:
+    low, high = np.asarray(state["low"]), np.asarray(state["high"])
+    return spaces.Box(low, high, shape=low.shape, dtype=np.dtype(state["dtype"]))
 
 
 class BlackBoxAlgorithm(BaseAlgorithm):
@@ -162,6 +178,121 @@ class BlackBoxAlgorithm(BaseAlgorithm):
 
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "evaluator"]
+
+    # ------------------------------------------------------------- save / load
+    #: Constructor arguments of the subclass saved with the model (RevDE's f, cr, ...).
+    _hyperparameter_names: ClassVar[tuple[str, ...]] = ()
+
+    def save(self, path: str | Path | io.BufferedIOBase, exclude=None, include=None) -> None:
+        """Save the model as arrays and JSON only (see :mod:`baselines.archive`).
+
+        The file holds the algorithm's settings, the policy's settings and parameters,
+        the best parameters, the counters and the optimiser's whole state (its random
+        generator included), so that :meth:`load` continues the run bit-identically. No
+        Python object is pickled, and so loading a file from anyone runs no code of
+        theirs. ``exclude`` and ``include`` (SB3's) are not supported.
+
+        Raises:
+            TypeError: a setting (a policy or cma option) is not JSON-able.
+        """
+        if exclude is not None or include is not None:
+            raise TypeError("exclude/include are not supported: the model is saved whole")
+        if isinstance(path, str | Path) and not Path(path).suffix:
+            path = Path(path).with_suffix(".zip")  # as SB3 does
+        state = {
+            "format": MODEL_FORMAT,
+            "algorithm": type(self).__name__,
+            "policy": next(k for k, v in self.policy_aliases.items() if v is self.policy_class),
+            "policy_kwargs": self.policy_kwargs,
+            "hyperparameters": {
+                "n_eval_episodes": self.n_eval_episodes,
+                "batched": self.batched,
+                "nthread": self.nthread,
+                "seed": self.seed,
+                **{name: getattr(self, name) for name in self._hyperparameter_names},
+            },
+            "observation_space": _box_to_state(self.observation_space),
+            "action_space": _box_to_state(self.action_space),
+            "counters": {
+                "num_timesteps": self.num_timesteps,
+                "num_evaluations": self.num_evaluations,
+                "num_generations": self.num_generations,
+                "episode_num": self._episode_num,
+                "best_fitness": self.best_fitness,
+            },
+            "policy_vector": self.policy.get_vector(),
+            "best_params": self.best_params,
+            "optimiser": self.optimiser.state_dict(),
+        }
+        write_archive(path, state)
+
+    @classmethod
+    def load(  # type: ignore[override]
+        cls: type[SelfBlackBox],
+        path: str | Path | io.BufferedIOBase,
+        env: Any = None,
+        device: str = "auto",
+        custom_objects: dict[str, Any] | None = None,
+        print_system_info: bool = False,
+        force_reset: bool = True,
+        **kwargs: Any,
+    ) -> SelfBlackBox:
+        """Load a model written by :meth:`save`; nothing in the file is unpickled.
+
+        Args:
+            path: the model file (``.zip`` is appended where the path has no suffix).
+            env: the environment to continue learning or to evaluate on; its spaces must
+                be those of the saved model. ``None`` for prediction only.
+            device: torch device of the policy.
+            **kwargs: constructor arguments that replace the saved ones (e.g. ``nthread``).
+            custom_objects, print_system_info, force_reset: SB3's, ignored.
+
+        Raises:
+            ValueError: the file is not a model file of this algorithm, or it is damaged;
+                the message names the file.
+        """
+        if isinstance(path, str | Path) and not Path(path).exists() and not Path(path).suffix:
+            path = Path(path).with_suffix(".zip")
+        state = read_archive(path)
+        try:
+            return cls._from_state(state, env, device, kwargs)
+        except (KeyError, TypeError, ValueError, AttributeError, StopIteration) as exc:
+            raise ValueError(f"{path}: not a valid {cls.__name__} model ({exc})") from None
+
+    @classmethod
+    def _from_state(
+        cls: type[SelfBlackBox], state: Any, env: Any, device: str, overrides: dict[str, Any]
+    ) -> SelfBlackBox:
+        if not isinstance(state, dict) or state.get("format") != MODEL_FORMAT:
+            raise ValueError(f"format is not {MODEL_FORMAT!r}")
+        if state["algorithm"] != cls.__name__:
+            raise ValueError(f"it holds a {state['algorithm']} model, not a {cls.__name__} one")
+        if state["policy"] not in cls.policy_aliases:
+            raise ValueError(f"unknown policy {state['policy']!r}")
+        observation_space = _box_from_state(state["observation_space"])
+        action_space = _box_from_state(state["action_space"])
+        settings = {**state["hyperparameters"], **overrides}
+        model = cls(state["policy"], env, device=device, _init_setup_model=False, **settings)
+        if env is None:
+            model.observation_space, model.action_space = observation_space, action_space
+        elif model.observation_space != observation_space or model.action_space != action_space:
+            raise ValueError(
+                f"the environment's spaces {model.observation_space}, {model.action_space} "
+                f"are not the model's {observation_space}, {action_space}"
+            )
+        model.policy_kwargs = dict(state["policy_kwargs"])
+        model._setup_model()
+        model.optimiser.load_state_dict(state["optimiser"])
+        counters = state["counters"]
+        model.num_timesteps = int(counters["num_timesteps"])
+        model.num_evaluations = int(counters["num_evaluations"])
+        model.num_generations = int(counters["num_generations"])
+        model._episode_num = int(counters["episode_num"])
+        model.best_fitness = float(counters["best_fitness"])
+        best = state["best_params"]
+        model.best_params = None if best is None else np.asarray(best, dtype=np.float64)
+        model.policy.set_vector(state["policy_vector"])
+        return model
 
     # --------------------------------------------------------------- evaluation
     def evaluate_population(self, candidates: np.ndarray) -> Evaluation:

@@ -28,6 +28,8 @@ class CMAES(BlackBoxAlgorithm):
         **kwargs: the arguments of :class:`~baselines.black_box.BlackBoxAlgorithm`.
     """
 
+    _hyperparameter_names = ("popsize", "sigma0", "bounds", "cma_options")
+
     def __init__(
         self,
         policy: Any,

@@ -7,19 +7,104 @@ Loads the run's model and its best parameters, runs one deterministic episode on
 run's body and physics, and prints the speed in cm/s. For the deterministic controllers
 (CPG and ANN) that is the best fitness logged during training; for PPO it is the mean
 action of the policy that produced the best episode, which sampled its actions.
+
+Nothing in the run folder is unpickled, so a run folder from anyone is safe to replay:
+a file that is not what it should be ends the command with one line naming it (exit
+status 2).
 """
 
 from __future__ import annotations
 
+import io
 import json
+import pickle
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+import torch
 
-from baselines.train import ALGORITHMS, TrainConfig, load_best, make_env
+from baselines.archive import read_member
+from baselines.train import (
+    ALGORITHMS,
+    VALID_POLICIES,
+    TrainConfig,
+    build_model,
+    load_best,
+    make_env,
+)
 from baselines.video import replay, write_video
+from modbot_gym.body import Body
 from modbot_gym.cli import ArgumentError, Parser
+from modbot_gym.model import resolve_physics
+
+
+def read_config(run: Path) -> TrainConfig:
+    """The run's ``config.json`` as a :class:`TrainConfig`, or one line naming the file."""
+    path = run / "config.json"
+    try:
+        config = TrainConfig(**json.loads(path.read_text())["config"])
+        resolve_physics(**config.env_kwargs)
+        Body.parse(config.body)
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ArgumentError(f"{path} is not readable JSON ({exc})") from None
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ArgumentError(f"{path} is not a run's config ({type(exc).__name__}: {exc})") from None
+    if not isinstance(config.params, dict) or not isinstance(config.env_kwargs, dict):
+        raise ArgumentError(f"{path}: params and env_kwargs must be JSON objects")
+    if config.algo not in ALGORITHMS or config.policy not in VALID_POLICIES[config.algo]:
+        raise ArgumentError(f"{path}: unknown --algo {config.algo!r} / --policy {config.policy!r}")
+    if not isinstance(config.max_episode_steps, int) or config.max_episode_steps < 1:
+        raise ArgumentError(f"{path}: max_episode_steps must be an integer >= 1")
+    return config
+
+
+def load_model(config: TrainConfig, run: Path):
+    """The run's final model, loaded without unpickling anything from the run folder.
+
+    A black-box model file holds only arrays and JSON (:mod:`baselines.archive`). For PPO
+    a fresh model is built from ``config.json`` and only the policy's weights are read
+    from ``model.zip``, by ``torch.load(weights_only=True)``; SB3's ``PPO.load`` would
+    unpickle the rest of the file, which can run any code.
+    """
+    path = run / "model.zip"
+    if config.algo != "ppo":
+        try:
+            return ALGORITHMS[config.algo].load(path, device="cpu")
+        except ValueError as exc:
+            raise ArgumentError(str(exc)) from None
+    try:
+        model = build_model(
+            replace(config, params={**config.params, "n_envs": 1, "vec_env": "dummy"})
+        )
+    except (TypeError, ValueError, AssertionError) as exc:
+        raise ArgumentError(f"{run / 'config.json'}: {exc}") from None
+    try:
+        weights = torch.load(io.BytesIO(read_member(path, "policy.pth")), weights_only=True)
+        model.policy.load_state_dict(weights)
+    except (ValueError, RuntimeError, pickle.UnpicklingError, EOFError, TypeError) as exc:
+        message = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ArgumentError(f"{path}: its policy weights do not load ({message})") from None
+    return model
+
+
+def read_best(config: TrainConfig, model, run: Path) -> np.ndarray:
+    """``best_params.npy``: a finite float vector of the policy's size, never unpickled."""
+    path = run / "best_params.npy"
+    try:
+        best = np.load(path, allow_pickle=False)
+    except (OSError, ValueError, EOFError) as exc:
+        raise ArgumentError(f"{path} is not a readable array ({exc})") from None
+    size = sum(p.numel() for p in model.policy.parameters())
+    if best.dtype.kind not in "fiu" or best.shape != (size,):
+        raise ArgumentError(
+            f"{path} holds a {best.dtype} array of shape {best.shape}, "
+            f"not the policy's {size} parameters"
+        )
+    if not np.isfinite(best).all():
+        raise ArgumentError(f"{path} has non-finite values (NaN or inf): not a trained policy")
+    return best
 
 
 def main(argv: list[str] | None = None) -> float:
@@ -33,16 +118,22 @@ def main(argv: list[str] | None = None) -> float:
         raise ArgumentError(f"--run {run} is not a run folder (no config.json and model.zip)")
     if args.video and Path(args.video).suffix.lower() not in (".gif", ".mp4"):
         raise ArgumentError(f"--video must end in .gif or .mp4, got {args.video!r}")
-    config = TrainConfig(**json.loads((run / "config.json").read_text())["config"])
-    env = make_env(config, render_mode="rgb_array" if args.video else None)
-    model = ALGORITHMS[config.algo].load(run / "model.zip", device="cpu")
-    load_best(model, np.load(run / "best_params.npy"))
+    config = read_config(run)
+    model = load_model(config, run)
+    load_best(model, read_best(config, model, run))
+    try:
+        env = make_env(config, render_mode="rgb_array" if args.video else None)
+    except (TypeError, ValueError) as exc:
+        raise ArgumentError(f"{run / 'config.json'}: {exc}") from None
     info, frames = replay(model, env, render=bool(args.video))
     speed = info["speed_cm_s"]
     seconds = env.unwrapped.data.time
     print(f"{run}: {speed:.3f} cm/s ({info['distance_from_origin']:.4f} m in {seconds:.0f} s)")
     if args.video:
-        print(f"wrote {write_video(frames, args.video, fps=env.metadata['render_fps'])}")
+        try:
+            print(f"wrote {write_video(frames, args.video, fps=env.metadata['render_fps'])}")
+        except OSError as exc:
+            raise ArgumentError(f"--video {args.video}: {exc}") from None
     env.close()
     return speed
 

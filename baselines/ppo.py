@@ -118,6 +118,11 @@ class PaperPPO(PPO):
     ``train/learning_rate_<name>``, next to SB3's ``train/learning_rate`` (the schedule
     itself). Everything else, ``save``/``load`` included, is SB3's PPO; ``"DrlPolicy"``
     is a policy alias.
+
+    ``PaperPPO.load`` is SB3's: it unpickles part of the file, and a doctored file runs
+    any code it carries. Load only files you trust; ``baselines.enjoy`` replays a run
+    folder without it, reading only the policy's weights with
+    ``torch.load(weights_only=True)``.
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {

@@ -30,6 +30,8 @@ class RevDE(BlackBoxAlgorithm):
         **kwargs: the arguments of :class:`~baselines.black_box.BlackBoxAlgorithm`.
     """
 
+    _hyperparameter_names = ("population_size", "f", "cr", "bounds")
+
     def __init__(
         self,
         policy: Any,

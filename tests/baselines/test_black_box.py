@@ -1,6 +1,13 @@
 """RevDE and CMA-ES as SB3 algorithms: budgets, batched evaluation, save/load, logging."""
 
 import csv
+import io
+import json
+import os
+import pickle
+import subprocess
+import sys
+import zipfile
 
 import gymnasium as gym
 import numpy as np
@@ -204,3 +211,77 @@ def test_batch_evaluator_rejects_a_controller_for_another_body():
     )
     with pytest.raises(ValueError, match="6 hinges, the body has 8"):
         evaluator.evaluate(gecko.batch_controller, np.zeros((1, gecko.num_params)))
+
+
+def test_a_saved_model_holds_only_json_and_plain_arrays(tmp_path):
+    model = CMAES("CpgPolicy", short_spider(steps=5), seed=0)
+    model.learn(5 * 24)
+    model.save(tmp_path / "model.zip")
+    with zipfile.ZipFile(tmp_path / "model.zip") as archive:
+        assert sorted(archive.namelist()) == ["params.npz", "state.json"]
+        json.loads(archive.read("state.json"))
+        with np.load(io.BytesIO(archive.read("params.npz")), allow_pickle=False) as npz:
+            assert all(not npz[name].dtype.hasobject for name in npz.files)
+
+
+def test_a_loaded_cmaes_continues_identically_in_another_process(tmp_path):
+    # cma keys its archives by hash(bytes), which Python salts per process: a loaded
+    # model must re-key them to continue bit-identically.
+    model = CMAES("CpgPolicy", short_spider(steps=5), seed=0)
+    model.learn(5 * 24)
+    model.save(tmp_path / "model.zip")
+    model.learn(5 * 36, reset_num_timesteps=False)
+    script = (
+        "import sys, gymnasium as gym, numpy as np, modbot_gym\n"
+        "from baselines import CMAES\n"
+        "env = gym.make('ModBot-Spider-v0', physics='revolve2', max_episode_steps=5)\n"
+        "m = CMAES.load(sys.argv[1], env=env)\n"
+        "m.learn(5 * 36, reset_num_timesteps=False)\n"
+        "np.save(sys.argv[2], m.best_params)\n"
+    )
+    env = {**os.environ, "PYTHONHASHSEED": "12345", "PYTHONPATH": os.getcwd()}
+    out = tmp_path / "best.npy"
+    subprocess.run(
+        [sys.executable, "-c", script, str(tmp_path / "model.zip"), str(out)], env=env, check=True
+    )
+    np.testing.assert_array_equal(np.load(out), model.best_params)
+
+
+def evil_pickle(marker) -> bytes:
+    """A pickle that writes ``marker`` when it is loaded: what a doctored file carries."""
+
+    class Evil:
+        def __reduce__(self):
+            return (exec, (f"open({str(marker)!r}, 'w').write('ran')",))
+
+    return pickle.dumps(Evil())
+
+
+def test_a_pickled_model_file_is_refused_without_running_it(tmp_path):
+    marker = tmp_path / "ran"
+    with zipfile.ZipFile(tmp_path / "model.zip", "w") as archive:
+        archive.writestr("data", json.dumps({"x": {":serialized:": "AAAA"}}))
+        archive.writestr("state.json", json.dumps({"format": "x"}))
+        archive.writestr("params.npz", evil_pickle(marker))
+    with pytest.raises(ValueError, match=r"model\.zip: params\.npz is not an archive"):
+        RevDE.load(tmp_path / "model.zip")
+    buffer = io.BytesIO()
+    np.save(buffer, np.array([object()], dtype=object), allow_pickle=True)
+    with zipfile.ZipFile(tmp_path / "objects.zip", "w") as archive:
+        archive.writestr("state.json", "{}")
+        npz = io.BytesIO()
+        with zipfile.ZipFile(npz, "w") as inner:
+            inner.writestr("a0.npy", buffer.getvalue())
+        archive.writestr("params.npz", npz.getvalue())
+    with pytest.raises(ValueError, match=r"objects\.zip: params\.npz"):
+        RevDE.load(tmp_path / "objects.zip")
+    assert not marker.exists()
+
+
+def test_a_state_with_string_cma_options_is_refused():
+    # cma evaluates string options as Python: a file could run code through them
+    optimiser = CMAES("CpgPolicy", short_spider(steps=5), seed=0).optimiser
+    state = optimiser.state_dict()
+    state["settings"]["cma_options"] = {"popsize": "__import__('os').getpid()"}
+    with pytest.raises(ValueError, match="cma option 'popsize'"):
+        optimiser.load_state_dict(state)

@@ -1,0 +1,123 @@
+"""enjoy replays run folders from anyone: nothing in them is unpickled, bad files exit 2."""
+
+import base64
+import json
+import pickle
+import zipfile
+
+import numpy as np
+import pytest
+
+from baselines import enjoy, train
+from baselines.ppo import PaperPPO
+
+TINY = ["--physics", "revolve2", "--max-episode-steps", "8"]
+
+
+def evil_pickle(marker) -> bytes:
+    """A pickle that writes ``marker`` when it is loaded: what a doctored file carries."""
+
+    class Evil:
+        def __reduce__(self):
+            return (exec, (f"open({str(marker)!r}, 'w').write('ran')",))
+
+    return pickle.dumps(Evil())
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    logs = tmp_path_factory.mktemp("logs")
+    revde = train.main(["--algo", "revde", "--evaluations", "10", "--log-dir", str(logs), *TINY])
+    ppo_argv = ["--algo", "ppo", "--evaluations", "4", "--log-dir", str(logs), *TINY]
+    ppo = train.main([*ppo_argv, "-params", "n_envs:2", "vec_env:dummy"])
+    return {"revde": revde, "ppo": ppo}
+
+
+def copy_run(run, to):
+    to.mkdir()
+    for path in run.iterdir():
+        if path.is_file():
+            (to / path.name).write_bytes(path.read_bytes())
+    return to
+
+
+def rewrite_member(zip_path, name, data: bytes):
+    with zipfile.ZipFile(zip_path) as archive:
+        members = {n: archive.read(n) for n in archive.namelist()}
+    members[name] = data
+    with zipfile.ZipFile(zip_path, "w") as archive:
+        for n, content in members.items():
+            archive.writestr(n, content)
+
+
+def enjoy_fails(run, capsys) -> str:
+    with pytest.raises(SystemExit) as caught:
+        enjoy.main(["--run", str(run)])
+    assert caught.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1, err
+    return err
+
+
+def test_a_doctored_ppo_model_zip_is_replayed_without_running_its_code(runs, tmp_path, capsys):
+    run = copy_run(runs["ppo"], tmp_path / "run")
+    marker = tmp_path / "ran"
+    with zipfile.ZipFile(run / "model.zip") as archive:
+        data = json.loads(archive.read("data"))
+    payload = base64.b64encode(evil_pickle(marker)).decode()
+    data["doctored"] = {":type:": "<class 'NoneType'>", ":serialized:": payload}
+    rewrite_member(run / "model.zip", "data", json.dumps(data).encode())
+
+    speed = enjoy.main(["--run", str(run)])
+
+    assert np.isfinite(speed) and not marker.exists()
+    PaperPPO.load(run / "model.zip")  # SB3's own loader unpickles it: the code runs
+    assert marker.read_text() == "ran"
+
+
+def test_doctored_policy_weights_are_refused_in_one_line(runs, tmp_path, capsys):
+    run = copy_run(runs["ppo"], tmp_path / "run")
+    marker = tmp_path / "ran"
+    rewrite_member(run / "model.zip", "policy.pth", evil_pickle(marker))
+    err = enjoy_fails(run, capsys)
+    assert "model.zip: its policy weights do not load" in err and not marker.exists()
+
+
+def test_a_pickled_black_box_model_is_refused_in_one_line(runs, tmp_path, capsys):
+    run = copy_run(runs["revde"], tmp_path / "run")
+    marker = tmp_path / "ran"
+    with zipfile.ZipFile(run / "model.zip", "w") as archive:
+        archive.writestr("data", json.dumps({"x": 1}))
+        archive.writestr("pytorch_variables.pth", evil_pickle(marker))
+    err = enjoy_fails(run, capsys)
+    assert "model.zip: no state.json in it" in err and not marker.exists()
+
+
+def test_a_pickled_best_params_is_refused_without_running_it(runs, tmp_path, capsys):
+    run = copy_run(runs["revde"], tmp_path / "run")
+    marker = tmp_path / "ran"
+    (run / "best_params.npy").write_bytes(evil_pickle(marker))
+    assert "best_params.npy is not a readable array" in enjoy_fails(run, capsys)
+    assert not marker.exists()
+
+
+@pytest.mark.parametrize(
+    ("doctor", "message"),
+    [
+        (
+            lambda run: (run / "config.json").write_text('{"config": {"algo": "rev'),
+            "not readable JSON",
+        ),
+        (lambda run: (run / "config.json").write_text('{"config": {}}'), "is not a run's config"),
+        (lambda run: (run / "best_params.npy").unlink(), "best_params.npy is not a readable array"),
+        (lambda run: np.save(run / "best_params.npy", np.full(18, np.nan)), "non-finite values"),
+        (lambda run: np.save(run / "best_params.npy", np.zeros(3)), "not the policy's 18"),
+        (lambda run: (run / "model.zip").write_bytes(b"PK\x03\x04broken"), "not a readable zip"),
+    ],
+)
+def test_a_damaged_run_folder_gets_one_line_naming_the_file(
+    runs, tmp_path, capsys, doctor, message
+):
+    run = copy_run(runs["revde"], tmp_path / "run")
+    doctor(run)
+    assert message in enjoy_fails(run, capsys)
