@@ -48,7 +48,10 @@ A budget that is not 10 + 30 k makes RevDE finish its last generation (the datab
 every evaluation; the report reads only the first ``--evaluations`` of each run).
 
 Exit status of ``run``: 0 when every run is done, 1 when some failed (run it again), 2 for
-a bad command line or a database with other settings.
+a bad command line, a database with other settings, or a file that is not a study
+database of this version (damaged, of something else, or older), which is left untouched.
+Several drivers may run on one database at once (each run is leased to one of them), and
+a worker that dies fails only its own run, which is retried (3 tries in all).
 """
 
 from baselines.study.database import Database, SettingsMismatch

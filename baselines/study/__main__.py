@@ -10,7 +10,7 @@ from pathlib import Path
 import modbot_gym
 import zoo
 from baselines import study
-from baselines.study.database import SettingsMismatch
+from baselines.study.database import DatabaseError, SettingsMismatch
 from baselines.study.report import write_report
 from baselines.study.runner import (
     DEFAULT_FRAMEWORKS,
@@ -120,7 +120,7 @@ def main(argv: list[str] | None = None) -> int:
             raise StudyError(f"no database {args.db}")
         try:
             report = write_report(args.db, args.out, n_boot=args.bootstrap, seed=args.seed)
-        except ValueError as exc:
+        except (ValueError, DatabaseError) as exc:
             raise StudyError(str(exc)) from None
         print(f"report: {report}")
         return 0
@@ -138,11 +138,13 @@ def main(argv: list[str] | None = None) -> int:
             address=args.address,
             progress=not args.quiet,
         )
-    except SettingsMismatch as exc:
+    except (SettingsMismatch, DatabaseError) as exc:
         raise StudyError(str(exc)) from None
+    done = summary.done_before + summary.done_now + summary.done_elsewhere
+    elsewhere = f", {summary.done_elsewhere} by another driver" if summary.done_elsewhere else ""
     print(
-        f"{args.db}: {summary.done_before + summary.done_now} of {summary.planned} runs done "
-        f"({summary.done_now} now), {summary.failed} failed"
+        f"{args.db}: {done} of {summary.planned} runs done "
+        f"({summary.done_now} now{elsewhere}), {summary.failed} failed"
         + ("; run the same command again to redo them" if summary.failed else "")
     )
     return 1 if summary.failed else 0

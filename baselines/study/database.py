@@ -1,13 +1,14 @@
-"""The study's results database: SQLite, written only by the driver, one transaction per step.
+"""The study's results database: SQLite, written only by drivers, one transaction per step.
 
 Schema (``sqlite3 study.sqlite .schema`` shows the same):
 
 ``meta`` (key TEXT PRIMARY KEY, value TEXT): the study's settings, each value JSON:
 ``evaluations``, ``physics``, ``max_episode_steps``, ``episode_seconds`` (s, for the
 speed), ``hyperparameters/<framework>`` (the resolved hyperparameters of every framework
-ever run into it) and ``schema_version``. Opening a database whose settings differ from
-the requested ones raises :class:`SettingsMismatch`; keys the database lacks (a framework
-run for the first time) are added.
+ever run into it), ``body/<robot>`` (the body spec of every robot, its text: a suite file
+edited after the study started is refused) and ``schema_version``. Opening a database
+whose settings differ from the requested ones raises :class:`SettingsMismatch`; keys the
+database lacks (a framework or robot run for the first time) are added.
 
 ``runs``: one row per (framework, robot, repetition), UNIQUE:
 
@@ -20,8 +21,10 @@ column             value
 ``repetition``     0, 1, ...
 ``seed``           :func:`baselines.study.runner.run_seed` of the three above
 ``config``         JSON of the run's :class:`~baselines.train.TrainConfig`
-``status``         ``pending``, ``running`` (handed to a worker), ``done``, ``failed``
+``status``         ``pending``, ``running`` (leased by a driver), ``done``, ``failed``
 ``attempts``       how many times the run was handed to a worker
+``lease_owner``    the driver that holds a running run (``host:pid:token``)
+``lease_expires``  unix time (s) the lease ends unless its driver renews it
 ``num_params``     controller parameters (PPO: actor, critic and log-std)
 ``hyperparameters``  JSON, :func:`baselines.train.hyperparameters` of the model
 ``versions``       JSON, the versions of python, modbot-gym, mujoco, sb3, torch, numpy,
@@ -30,7 +33,7 @@ column             value
 ``submitted_at``   unix time (s) the driver handed the run out
 ``started_at``     unix time (s) the worker started it (worker's clock)
 ``finished_at``    unix time (s) the worker finished it (worker's clock)
-``error``          the traceback of a failed run
+``error``          the traceback of the run's last failed attempt (kept once done)
 =================  ==============================================================
 
 ``evaluations`` (run_id, evaluation) PRIMARY KEY: every evaluation of a done run,
@@ -40,15 +43,29 @@ adds the framework, robot and repetition and ``speed_cm_s = 100 * fitness /
 episode_seconds``.
 
 A run's evaluations are inserted in the same transaction that marks it ``done``; a run
-that is handed out again first loses any evaluation rows in the transaction that marks it
-``pending``. A driver killed at any point therefore loses at most the runs in flight.
+that is handed out again first loses any evaluation rows in the transaction that claims
+it. A driver killed at any point therefore loses at most the runs in flight.
+
+Sharing: several drivers may work on one database at once. A driver claims a run (one
+transaction: ``pending``, or ``running`` under an expired lease or a dead driver of this
+host, becomes ``running`` under its lease) before it hands it to a worker, renews its
+leases while the run goes on, and stores the result only while it still holds the lease.
+So no run is computed twice, and a dead driver's runs are taken over once its leases
+expire (at once on the same host, where its process is seen to be gone).
+
+Opening checks the file first, without writing to it: a folder, a file that is not
+SQLite, a damaged one (``PRAGMA integrity_check``), an SQLite file of something else and
+one of another schema version are refused with :class:`DatabaseError`, untouched.
 """
 
 from __future__ import annotations
 
 import json
+import os
+import socket
 import sqlite3
 import time
+import uuid
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -57,9 +74,11 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["SCHEMA_VERSION", "Database", "RunRecord", "SettingsMismatch"]
+__all__ = ["SCHEMA_VERSION", "Database", "DatabaseError", "RunRecord", "SettingsMismatch"]
 
-SCHEMA_VERSION = 1
+#: 2: leases (``lease_owner``, ``lease_expires``) and the bodies' specs in ``meta``.
+SCHEMA_VERSION = 2
+_SQLITE_HEADER = b"SQLite format 3\x00"
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (
@@ -76,6 +95,8 @@ CREATE TABLE IF NOT EXISTS runs (
     status TEXT NOT NULL DEFAULT 'pending'
         CHECK (status IN ('pending', 'running', 'done', 'failed')),
     attempts INTEGER NOT NULL DEFAULT 0,
+    lease_owner TEXT,
+    lease_expires REAL,
     num_params INTEGER,
     hyperparameters TEXT,
     versions TEXT,
@@ -106,6 +127,96 @@ class SettingsMismatch(Exception):
     """The database holds a study made with other settings; the message is one line."""
 
 
+class DatabaseError(Exception):
+    """The file is not a usable study database (left untouched); the message is one line."""
+
+
+def driver_id() -> str:
+    """A lease owner: ``host:pid:token``, unique to this process."""
+    return f"{socket.gethostname()}:{os.getpid()}:{uuid.uuid4().hex[:8]}"
+
+
+def _owner_is_dead(owner: str | None) -> bool:
+    """Whether a lease's driver is a process of this host that no longer exists."""
+    if owner is None:
+        return True
+    host, _, rest = owner.partition(":")
+    pid = rest.partition(":")[0]
+    if host != socket.gethostname() or not pid.isdigit():
+        return False  # another host's driver: only its lease's expiry tells
+    try:
+        os.kill(int(pid), 0)
+    except ProcessLookupError:
+        return True
+    except PermissionError:
+        return False
+    return False
+
+
+def _read_only_uri(path: Path) -> str:
+    """A URI that opens ``path`` read-only and leaves no file behind.
+
+    A read-only connection to a WAL database makes its ``-wal`` and ``-shm`` files and
+    cannot remove them; where there is no ``-wal`` (no driver has the file open) the file
+    is opened as immutable instead, which reads the database file alone.
+    """
+    uri = f"{path.resolve().as_uri()}?mode=ro"
+    return uri if Path(f"{path}-wal").exists() else uri + "&immutable=1"
+
+
+def check_file(path: Path, *, must_hold_study: bool) -> None:
+    """Refuse a file that is not a study database of this schema, reading it only.
+
+    An absent or empty file (no tables) passes unless ``must_hold_study``.
+
+    Raises:
+        DatabaseError: one line naming the file and what is wrong with it.
+    """
+    if path.exists() and not path.is_file():
+        raise DatabaseError(f"{path} is not a file (a folder?); --db names an SQLite file")
+    if not path.exists() or path.stat().st_size == 0:
+        if must_hold_study:
+            raise DatabaseError(f"{path} holds no study (no such file, or an empty one)")
+        return
+    with open(path, "rb") as f:
+        if f.read(len(_SQLITE_HEADER)) != _SQLITE_HEADER:
+            raise DatabaseError(f"{path} is not an SQLite database")
+    try:
+        conn = sqlite3.connect(_read_only_uri(path), uri=True, timeout=30.0)
+    except sqlite3.Error as exc:
+        raise DatabaseError(f"{path} cannot be opened: {exc}") from None
+    try:
+        problems = [row[0] for row in conn.execute("PRAGMA integrity_check")]
+        if problems != ["ok"]:
+            raise DatabaseError(
+                f"{path} is damaged (integrity_check: {problems[0]}); restore it from a copy"
+            )
+        names = {row[0] for row in conn.execute("SELECT name FROM sqlite_master")}
+        version = None
+        if "meta" in names:
+            row = conn.execute("SELECT value FROM meta WHERE key = 'schema_version'").fetchone()
+            version = None if row is None else json.loads(row[0])
+    except sqlite3.DatabaseError as exc:
+        raise DatabaseError(f"{path} is damaged ({exc}); restore it from a copy") from None
+    finally:
+        conn.close()
+    if not names:
+        if must_hold_study:
+            raise DatabaseError(f"{path} holds no study (an SQLite file without tables)")
+        return
+    if version is None or not {"meta", "runs", "evaluations"} <= names:
+        shown = ", ".join(sorted(names)[:5])
+        raise DatabaseError(
+            f"{path} is an SQLite file of something else (tables {shown}), not a study "
+            "database; use another --db"
+        )
+    if version != SCHEMA_VERSION:
+        raise DatabaseError(
+            f"{path} was written by another version of the study (schema {version}, this one "
+            f"reads {SCHEMA_VERSION}); use a new --db"
+        )
+
+
 @dataclass(frozen=True)
 class RunRecord:
     """A done run as the report reads it: its key, its size and every fitness (m)."""
@@ -125,8 +236,13 @@ class Database:
         path: the file, created with the schema if it does not exist.
     """
 
-    def __init__(self, path: str | Path):
+    def __init__(self, path: str | Path, *, readonly: bool = False):
         self.path = Path(path)
+        check_file(self.path, must_hold_study=readonly)
+        if readonly:  # the report: never a write, not even the journal mode
+            uri = _read_only_uri(self.path)
+            self.conn = sqlite3.connect(uri, uri=True, isolation_level=None, timeout=30.0)
+            return
         # Autocommit mode: every write happens inside an explicit BEGIN ... COMMIT.
         self.conn = sqlite3.connect(self.path, isolation_level=None, timeout=30.0)
         self.conn.execute("PRAGMA foreign_keys = ON")
@@ -203,43 +319,82 @@ class Database:
                 list(runs),
             )
 
-    def restart_unfinished(
-        self, keys: Iterable[tuple[str, str, int]]
-    ) -> list[tuple[str, str, int]]:
-        """Mark every run of ``keys`` that is not done as pending again, dropping its rows.
-
-        Returns the keys of the runs still to do, in the order given.
-        """
-        todo = []
+    def restart_failed(self, keys: Iterable[tuple[str, str, int]]) -> None:
+        """Make the failed runs of ``keys`` pending again: a new ``run`` retries them."""
         with self.transaction():
-            for key in keys:
-                row = self.conn.execute(
-                    "SELECT id, status FROM runs WHERE framework = ? AND robot = ? "
-                    "AND repetition = ?",
-                    key,
-                ).fetchone()
-                if row is None or row[1] == "done":
-                    continue
-                self.conn.execute("DELETE FROM evaluations WHERE run_id = ?", (row[0],))
-                self.conn.execute(
-                    "UPDATE runs SET status = 'pending', submitted_at = NULL, started_at = NULL, "
-                    "finished_at = NULL WHERE id = ?",
-                    (row[0],),
-                )
-                todo.append(key)
-        return todo
+            self.conn.executemany(
+                "UPDATE runs SET status = 'pending' WHERE status = 'failed' "
+                "AND framework = ? AND robot = ? AND repetition = ?",
+                list(keys),
+            )
 
-    def mark_running(self, key: tuple[str, str, int]) -> None:
+    def statuses(self, keys: Iterable[tuple[str, str, int]]) -> dict[tuple[str, str, int], str]:
+        """The status of each run of ``keys``."""
+        out = {}
+        for key in keys:
+            row = self.conn.execute(
+                "SELECT status FROM runs WHERE framework = ? AND robot = ? AND repetition = ?",
+                key,
+            ).fetchone()
+            out[key] = row[0]
+        return out
+
+    def claim(self, key: tuple[str, str, int], owner: str, lease_s: float) -> str:
+        """Take the run under ``owner``'s lease for ``lease_s`` seconds, if it is free.
+
+        Returns ``"claimed"``, or why not: ``"done"``, ``"failed"`` or ``"held"`` (by a
+        live driver). A run is free when pending, or running under a lease that expired
+        or whose driver is a dead process of this host.
+        """
+        now = time.time()
+        with self.transaction():
+            run_id, status, holder, expires = self.conn.execute(
+                "SELECT id, status, lease_owner, lease_expires FROM runs "
+                "WHERE framework = ? AND robot = ? AND repetition = ?",
+                key,
+            ).fetchone()
+            if status in ("done", "failed"):
+                return status
+            if status == "running" and (expires or 0.0) > now and not _owner_is_dead(holder):
+                return "held"
+            self.conn.execute("DELETE FROM evaluations WHERE run_id = ?", (run_id,))
+            self.conn.execute(
+                "UPDATE runs SET status = 'running', attempts = attempts + 1, lease_owner = ?, "
+                "lease_expires = ?, submitted_at = ?, started_at = NULL, finished_at = NULL "
+                "WHERE id = ?",
+                (owner, now + lease_s, now, run_id),
+            )
+        return "claimed"
+
+    def renew(self, owner: str, lease_s: float) -> None:
+        """Extend every lease ``owner`` holds by ``lease_s`` seconds from now."""
         with self.transaction():
             self.conn.execute(
-                "UPDATE runs SET status = 'running', attempts = attempts + 1, submitted_at = ? "
-                "WHERE framework = ? AND robot = ? AND repetition = ?",
-                (time.time(), *key),
+                "UPDATE runs SET lease_expires = ? WHERE lease_owner = ? AND status = 'running'",
+                (time.time() + lease_s, owner),
             )
+
+    def release(self, owner: str) -> None:
+        """Hand back every run ``owner`` still holds (a driver that stops early)."""
+        with self.transaction():
+            self.conn.execute(
+                "UPDATE runs SET status = 'pending', lease_owner = NULL, lease_expires = NULL "
+                "WHERE lease_owner = ? AND status = 'running'",
+                (owner,),
+            )
+
+    def _held(self, key: tuple[str, str, int], owner: str) -> int | None:
+        row = self.conn.execute(
+            "SELECT id FROM runs WHERE framework = ? AND robot = ? AND repetition = ? "
+            "AND status = 'running' AND lease_owner = ?",
+            (*key, owner),
+        ).fetchone()
+        return None if row is None else row[0]
 
     def record_done(
         self,
         key: tuple[str, str, int],
+        owner: str,
         *,
         fitness: np.ndarray,
         timesteps: np.ndarray,
@@ -249,12 +404,16 @@ class Database:
         host: str,
         started_at: float,
         finished_at: float,
-    ) -> None:
-        """Insert a run's evaluations and mark it done, in one transaction."""
+    ) -> bool:
+        """Insert a run's evaluations and mark it done, in one transaction.
+
+        Returns False, storing nothing, when ``owner`` no longer holds the run's lease
+        (it expired and another driver took the run over).
+        """
         with self.transaction():
-            (run_id,) = self.conn.execute(
-                "SELECT id FROM runs WHERE framework = ? AND robot = ? AND repetition = ?", key
-            ).fetchone()
+            run_id = self._held(key, owner)
+            if run_id is None:
+                return False
             self.conn.execute("DELETE FROM evaluations WHERE run_id = ?", (run_id,))
             self.conn.executemany(
                 "INSERT INTO evaluations (run_id, evaluation, timestep, fitness) "
@@ -266,8 +425,8 @@ class Database:
             )
             self.conn.execute(
                 "UPDATE runs SET status = 'done', num_params = ?, hyperparameters = ?, "
-                "versions = ?, host = ?, started_at = ?, finished_at = ?, error = NULL "
-                "WHERE id = ?",
+                "versions = ?, host = ?, started_at = ?, finished_at = ?, lease_owner = NULL, "
+                "lease_expires = NULL WHERE id = ?",
                 (
                     int(num_params),
                     json.dumps(hyperparameters),
@@ -278,13 +437,20 @@ class Database:
                     run_id,
                 ),
             )
+        return True
 
-    def record_failed(self, key: tuple[str, str, int], error: str) -> None:
+    def record_failed(
+        self, key: tuple[str, str, int], owner: str, error: str, *, retry: bool
+    ) -> None:
+        """Record a failed attempt; the run becomes pending again if ``retry``, else failed."""
         with self.transaction():
+            run_id = self._held(key, owner)
+            if run_id is None:
+                return
             self.conn.execute(
-                "UPDATE runs SET status = 'failed', error = ?, finished_at = ? "
-                "WHERE framework = ? AND robot = ? AND repetition = ?",
-                (error, time.time(), *key),
+                "UPDATE runs SET status = ?, error = ?, finished_at = ?, lease_owner = NULL, "
+                "lease_expires = NULL WHERE id = ?",
+                ("pending" if retry else "failed", error, time.time(), run_id),
             )
 
     def status_counts(self) -> dict[str, int]:

@@ -105,8 +105,8 @@ class StudyData:
 
 
 def load(db_path: str | Path) -> StudyData:
-    """Read the done runs of a study database."""
-    with Database(db_path) as db:
+    """Read the done runs of a study database (opened read-only: a report never writes)."""
+    with Database(db_path, readonly=True) as db:
         settings = db.settings()
         runs = db.done_runs()
         versions = db.versions()

@@ -1,9 +1,16 @@
 """The study runner: every (framework, robot, repetition) learning run, resumable.
 
-The driver plans the runs into the database, redoes the ones that are not done, hands at
-most one run per worker slot out at a time (marked ``running``), and writes each run's
-evaluations together with its ``done`` status when the worker returns them. Workers
-never touch the database. A run is one ``learn()`` of the framework as
+The driver plans the runs into the database, claims each run that is not done under a
+lease before it hands it to a worker (one run per worker slot at a time), renews its
+leases while the runs go on, and writes each run's evaluations together with its
+``done`` status when the worker returns them. Workers never touch the database. Several
+drivers may share one database (on one machine or many): a run claimed by one is not
+computed by another, and a dead driver's runs are taken over once its leases expire.
+
+Each local run has a worker process of its own: a worker that dies (SIGKILL, out of
+memory) fails only its run, which the driver retries up to ``max_attempts`` times in all
+(``attempts`` and ``error`` in the runs table say how it went) while the other runs go
+on. A run is one ``learn()`` of the framework as
 :func:`baselines.train.build_model` builds it from a :class:`~baselines.train.TrainConfig`
 made by :func:`baselines.train.resolve`, exactly as ``python -m baselines.train`` would.
 
@@ -23,16 +30,18 @@ from __future__ import annotations
 import importlib.metadata
 import json
 import multiprocessing
+import multiprocessing.connection
 import os
 import platform
+import signal
 import socket
 import sqlite3
 import sys
 import threading
 import time
 import traceback
-from collections.abc import Callable, Iterable, Iterator, Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from collections import deque
+from collections.abc import Iterable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass
 from hashlib import sha256
@@ -46,7 +55,7 @@ from tqdm.auto import tqdm
 import modbot_gym
 from baselines import train
 from baselines.callbacks import FitnessLogger
-from baselines.study.database import Database
+from baselines.study.database import Database, driver_id
 
 __all__ = [
     "DEFAULT_FRAMEWORKS",
@@ -93,6 +102,14 @@ SINGLE_THREAD_ENV = {
     "OPENBLAS_NUM_THREADS": "1",
     "MKL_NUM_THREADS": "1",
 }
+#: A driver's lease on a run, s: renewed every LEASE_RENEW_S while the run goes on, so it
+#: only runs out when the driver is gone (or frozen) that long.
+LEASE_S = 600.0
+LEASE_RENEW_S = 20.0
+#: How often a driver looks again at runs that another driver holds, s.
+POLL_S = 2.0
+#: Tries of one run within one ``run_study``: a worker's death or error is retried.
+MAX_ATTEMPTS = 3
 #: The packages whose versions each run records.
 VERSIONED = ("modbot-gym", "mujoco", "stable-baselines3", "torch", "numpy", "gymnasium")
 
@@ -229,13 +246,14 @@ def study_settings(frameworks: Sequence[str], robot: str, settings: StudySetting
     """The meta entries of a study: its settings and each framework's hyperparameters.
 
     The hyperparameters are those of a model built on ``robot``, less ``num_params``
-    (the only one that depends on the robot).
+    (the only one that depends on the robot). The suite folder's path is not a setting:
+    the bodies' specs are (``body/<robot>``, added by :func:`run_study`), so a folder
+    may move but its files may not change.
     """
     out: dict[str, Any] = {
         "evaluations": settings.evaluations,
         "physics": settings.physics,
         "max_episode_steps": settings.max_episode_steps,
-        "suite": settings.suite,
     }
     with single_threaded():
         for name in frameworks:
@@ -264,8 +282,33 @@ def _end_with(driver: int) -> None:
     threading.Thread(target=watch, daemon=True).start()
 
 
+class WorkerDied(RuntimeError):
+    """A run's worker process ended without a result (killed, out of memory)."""
+
+
+def _work(spec: RunSpec, conn: multiprocessing.connection.Connection, driver: int) -> None:
+    """A local worker process: one run, its result or its traceback sent to the driver."""
+    _end_with(driver)
+    try:
+        conn.send((True, execute_run(spec)))
+    except BaseException:
+        conn.send((False, traceback.format_exc()))
+    finally:
+        conn.close()
+
+
+@dataclass(eq=False)  # hashable by identity: a key of the driver's runs in flight
+class _Worker:
+    process: multiprocessing.process.BaseProcess
+    conn: multiprocessing.connection.Connection
+
+
 class _LocalPool:
-    """Worker processes on this machine (forkserver, or spawn where there is none)."""
+    """One worker process per run on this machine (forkserver, or spawn where there is none).
+
+    A process per run, not a pool of reused ones: a pool's worker that dies breaks the
+    whole pool and every run in it, a process of its own fails only its run.
+    """
 
     def __init__(self, workers: int):
         os.environ.update(SINGLE_THREAD_ENV)  # inherited by the workers as they start
@@ -274,22 +317,57 @@ class _LocalPool:
         if context.get_start_method() == "forkserver":
             # Imported once in the fork server, so each worker starts without importing torch.
             context.set_forkserver_preload([__name__])
+        self.context = context
         self.slots = workers
-        self.pool = ProcessPoolExecutor(
-            workers, mp_context=context, initializer=_end_with, initargs=(os.getpid(),)
+        self.workers: list[_Worker] = []
+
+    def submit(self, spec: RunSpec) -> _Worker:
+        receive, send = self.context.Pipe(duplex=False)
+        process = self.context.Process(
+            target=_work, args=(spec, send, os.getpid()), name="/".join(map(str, spec.key))
         )
+        process.start()
+        send.close()  # the worker's end: EOF here once the worker is gone
+        worker = _Worker(process, receive)
+        self.workers.append(worker)
+        return worker
 
-    def submit(self, spec: RunSpec) -> Future:
-        return self.pool.submit(execute_run, spec)
+    def wait(self, handles: Iterable[_Worker], timeout: float) -> list[_Worker]:
+        # The pipe, not only the process: a large result must be read before it can exit.
+        by_object: dict[Any, _Worker] = {}
+        for worker in handles:
+            by_object[worker.conn] = worker
+            by_object[worker.process.sentinel] = worker
+        ready = multiprocessing.connection.wait(list(by_object), timeout)
+        return list(dict.fromkeys(by_object[obj] for obj in ready))
 
-    def wait(self, handles: Iterable[Future]) -> list[Future]:
-        return list(wait(list(handles), return_when=FIRST_COMPLETED).done)
-
-    def result(self, handle: Future) -> RunResult:
-        return handle.result()
+    def result(self, worker: _Worker) -> RunResult:
+        try:
+            ok, payload = worker.conn.recv()
+        except (EOFError, OSError):
+            ok, payload = None, None
+        finally:
+            worker.conn.close()
+            worker.process.join()
+            self.workers.remove(worker)
+        if ok is None:
+            code = worker.process.exitcode
+            how = (
+                f"killed by signal {signal.Signals(-code).name}"
+                if code is not None and code < 0
+                else f"exit status {code}"
+            )
+            raise WorkerDied(f"the worker process died without a result ({how})")
+        if not ok:
+            raise RuntimeError(payload)
+        return payload
 
     def close(self) -> None:
-        self.pool.shutdown(wait=False, cancel_futures=True)
+        for worker in self.workers:
+            worker.process.kill()
+            worker.process.join()
+            worker.conn.close()
+        self.workers.clear()
 
 
 class _RayPool:
@@ -307,13 +385,14 @@ class _RayPool:
             logging_level="WARNING",
         )
         self.slots = workers or int(ray.cluster_resources().get("CPU", 1))
+        # No retries of Ray's own: the driver retries a failed run, and records it.
         self.task = ray.remote(num_cpus=1, max_retries=0)(execute_run)
 
     def submit(self, spec: RunSpec) -> Any:
         return self.task.remote(spec)
 
-    def wait(self, handles: Iterable[Any]) -> list[Any]:
-        ready, _ = self.ray.wait(list(handles), num_returns=1)
+    def wait(self, handles: Iterable[Any], timeout: float) -> list[Any]:
+        ready, _ = self.ray.wait(list(handles), num_returns=1, timeout=timeout)
         return ready
 
     def result(self, handle: Any) -> RunResult:
@@ -323,40 +402,16 @@ class _RayPool:
         self.ray.shutdown()
 
 
-def _completed(
-    pool: _LocalPool | _RayPool, specs: Sequence[RunSpec], on_submit: Callable[[RunSpec], None]
-) -> Iterator[tuple[RunSpec, RunResult | None, str | None]]:
-    """(spec, result, None) or (spec, None, traceback) of each run as it finishes."""
-    queue = iter(specs)
-    in_flight: dict[Any, RunSpec] = {}
-
-    def fill() -> None:
-        while len(in_flight) < pool.slots:
-            spec = next(queue, None)
-            if spec is None:
-                return
-            on_submit(spec)
-            in_flight[pool.submit(spec)] = spec
-
-    fill()
-    while in_flight:
-        for handle in pool.wait(in_flight):
-            spec = in_flight.pop(handle)
-            try:
-                yield spec, pool.result(handle), None
-            except Exception:  # the run failed in its worker: record it, go on with the rest
-                yield spec, None, traceback.format_exc()
-        fill()
-
-
 @dataclass(frozen=True)
 class StudySummary:
-    """What one ``run_study`` did: runs of the plan, done before, done now, failed now."""
+    """What one ``run_study`` did: runs of the plan, done before it started, done by it,
+    done meanwhile by another driver sharing the database, and failed (every try)."""
 
     planned: int
     done_before: int
     done_now: int
     failed: int
+    done_elsewhere: int = 0
 
 
 def default_workers() -> int:
@@ -377,6 +432,8 @@ def run_study(
     backend: str = "local",
     address: str | None = None,
     progress: bool = True,
+    max_attempts: int = MAX_ATTEMPTS,
+    lease_s: float = LEASE_S,
 ) -> StudySummary:
     """Run every run of the study that the database at ``db_path`` does not hold yet.
 
@@ -390,24 +447,35 @@ def run_study(
         backend: ``"local"`` (worker processes) or ``"ray"``.
         address: the Ray cluster (``"auto"``, ``"ray://host:10001"``); None starts a local Ray.
         progress: a tqdm bar over the runs on stderr.
+        max_attempts: tries of a run whose worker fails or dies, in this call.
+        lease_s: how long this driver's claim on a run lasts unless renewed, s (renewed
+            every :data:`LEASE_RENEW_S`); another driver takes the run over after that.
 
-    A script that calls this with the local backend needs the ``if __name__ ==
-    "__main__":`` guard: the workers start by forkserver (or spawn) and import it.
+    Runs that another live driver holds are waited for (they end done, or their lease
+    expires and this driver takes them over), so when this returns with nothing failed
+    every run of the plan is done. A script that calls this with the local backend needs
+    the ``if __name__ == "__main__":`` guard: the workers start by forkserver (or spawn)
+    and import it.
 
     Raises:
+        DatabaseError: the file is not a usable study database (left untouched).
         SettingsMismatch: the database holds a study with other settings.
     """
     specs = plan_runs(frameworks, robots, repetitions, settings)
+    owner = driver_id()
     with Database(db_path) as db:
-        db.check_settings(study_settings(frameworks, robots[0], settings))
+        bodies = {f"body/{s.robot}": s.config.body for s in specs}
+        db.check_settings({**study_settings(frameworks, robots[0], settings), **bodies})
         db.plan(
             (s.framework, s.robot, s.repetition, s.config.seed, json.dumps(asdict(s.config)))
             for s in specs
         )
-        todo_keys = set(db.restart_unfinished(s.key for s in specs))
-        todo = [s for s in specs if s.key in todo_keys]
-        summary = {"done_before": len(specs) - len(todo), "done_now": 0, "failed": 0}
-        if todo:
+        db.restart_failed(s.key for s in specs)
+        statuses = db.statuses(s.key for s in specs)
+        queue = deque(s for s in specs if statuses[s.key] != "done")
+        summary = {"done_before": len(specs) - len(queue), "done_now": 0, "failed": 0}
+        summary["done_elsewhere"] = 0
+        if queue:
             if backend == "ray":
                 pool: _LocalPool | _RayPool = _RayPool(workers, address)
             else:
@@ -420,21 +488,100 @@ def run_study(
                 file=sys.stderr,
             )
             try:
-                for spec, result, error in _completed(pool, todo, lambda s: db.mark_running(s.key)):
-                    if result is not None:
-                        try:
-                            db.record_done(spec.key, **vars(result))
-                            summary["done_now"] += 1
-                        except sqlite3.IntegrityError as exc:  # e.g. a NaN fitness
-                            result, error = None, f"{type(exc).__name__}: cannot store: {exc}"
-                    if result is None:
-                        db.record_failed(spec.key, error)
-                        summary["failed"] += 1
-                        name = "/".join(map(str, spec.key))
-                        bar.write(f"{name} failed: {error.splitlines()[-1]}")
-                    bar.update()
-                    bar.set_postfix(failed=summary["failed"], refresh=False)
+                _drive(db, pool, owner, queue, summary, bar, max_attempts, lease_s)
             finally:
                 bar.close()
                 pool.close()
+                db.release(owner)
     return StudySummary(planned=len(specs), **summary)
+
+
+def _drive(
+    db: Database,
+    pool: _LocalPool | _RayPool,
+    owner: str,
+    queue: deque[RunSpec],
+    summary: dict[str, int],
+    bar: tqdm,
+    max_attempts: int,
+    lease_s: float,
+) -> None:
+    """Claim, run and record the runs of ``queue`` until none is left."""
+    in_flight: dict[Any, RunSpec] = {}
+    held: list[RunSpec] = []  # runs another live driver holds: looked at again later
+    tries: dict[tuple[str, str, int], int] = {}
+    renewed = time.monotonic()
+    while queue or in_flight or held:
+        while queue and len(in_flight) < pool.slots:
+            spec = queue.popleft()
+            state = db.claim(spec.key, owner, lease_s)
+            if state == "claimed":
+                tries[spec.key] = tries.get(spec.key, 0) + 1
+                in_flight[pool.submit(spec)] = spec
+            elif state == "held":
+                held.append(spec)
+            else:  # another driver finished it meanwhile
+                summary["done_elsewhere" if state == "done" else "failed"] += 1
+                bar.update()
+        if not in_flight:
+            if held:
+                time.sleep(POLL_S)
+                queue.extend(held)
+                held.clear()
+            continue
+        ready = pool.wait(in_flight, timeout=LEASE_RENEW_S)
+        if time.monotonic() - renewed >= LEASE_RENEW_S / 2:
+            db.renew(owner, lease_s)
+            renewed = time.monotonic()
+        for handle in ready:
+            spec = in_flight.pop(handle)
+            _finish(db, pool, owner, handle, spec, tries, queue, held, summary, bar, max_attempts)
+
+
+def _finish(
+    db: Database,
+    pool: _LocalPool | _RayPool,
+    owner: str,
+    handle: Any,
+    spec: RunSpec,
+    tries: dict[tuple[str, str, int], int],
+    queue: deque[RunSpec],
+    held: list[RunSpec],
+    summary: dict[str, int],
+    bar: tqdm,
+    max_attempts: int,
+) -> None:
+    """Store a returned run, or record its failure and queue it again while tries remain."""
+    name = "/".join(map(str, spec.key))
+    error = None
+    try:
+        result = pool.result(handle)
+    except RuntimeError as exc:  # the run raised in its worker (its traceback), or it died
+        result, error = None, str(exc.args[0]) if exc.args else type(exc).__name__
+    except Exception:  # Ray's errors for a task that failed or whose worker died
+        result, error = None, traceback.format_exc()
+    if result is not None:
+        try:
+            if not db.record_done(spec.key, owner, **vars(result)):
+                bar.write(
+                    f"{name}: its lease ran out, another driver has it: not stored", sys.stderr
+                )
+                held.append(spec)
+                return
+            summary["done_now"] += 1
+        except sqlite3.IntegrityError as exc:  # e.g. a NaN fitness
+            error = f"{type(exc).__name__}: cannot store: {exc}"
+    if error is not None:
+        retry = tries[spec.key] < max_attempts
+        db.record_failed(spec.key, owner, error, retry=retry)
+        last = error.strip().splitlines()[-1] if error.strip() else "unknown error"
+        note = "; retrying" if retry else ""
+        bar.write(
+            f"{name} failed (try {tries[spec.key]} of {max_attempts}): {last}{note}", sys.stderr
+        )
+        if retry:
+            queue.append(spec)
+            return
+        summary["failed"] += 1
+    bar.update()
+    bar.set_postfix(failed=summary["failed"], refresh=False)

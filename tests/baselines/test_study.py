@@ -4,10 +4,12 @@ Ray gives the local fitness, a database with other settings is refused."""
 import csv
 import os
 import signal
+import socket
 import sqlite3
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -97,13 +99,15 @@ def make_database(path, budget=30):
             for i, r in enumerate(robots):
                 for k in range(4):
                     n = budget + (10 if (f, r, k) == ("ann-revde", "snake", 0) else 0)
+                    assert db.claim((f, r, k), "test", 60.0) == "claimed"
                     db.record_done(
-                        (f, r, k), fitness=rng.gamma(2.0, scale * (1 + i), n),
+                        (f, r, k), "test", fitness=rng.gamma(2.0, scale * (1 + i), n),
                         timesteps=5 * np.arange(1, n + 1), num_params=100 * (i + 1) * len(f),
                         hyperparameters={}, versions={"numpy": np.__version__}, host="test",
                         started_at=0.0, finished_at=1.0,
                     )  # fmt: skip
-                db.record_failed((f, r, 4), "RuntimeError: invented")
+                db.claim((f, r, 4), "test", 60.0)
+                db.record_failed((f, r, 4), "test", "RuntimeError: invented", retry=False)
     return path
 
 
@@ -210,3 +214,152 @@ def test_a_study_runs_on_a_generated_suite_folder(tmp_path, capsys):
         main([*argv[:-2], "--robots", "spider", "--db", str(tmp_path / "other.sqlite")])
     assert caught.value.code == 2
     assert "unknown --robots ['spider']; choose from tripod" in capsys.readouterr().err
+
+
+def study_argv(db, *extra):
+    return [sys.executable, "-m", "baselines.study", "run", "--frameworks", "cpg-revde",
+            "--db", str(db), "--quiet", *TINY, *extra]  # fmt: skip
+
+
+def test_two_drivers_on_one_database_compute_every_run_once(tmp_path):
+    db = tmp_path / "study.sqlite"
+    argv = study_argv(db, "--robots", "spider,gecko", "--repetitions", "2", "--workers", "1")
+    drivers = [subprocess.Popen(argv, stdout=subprocess.PIPE, text=True) for _ in range(2)]
+    outputs = [driver.communicate(timeout=300)[0] for driver in drivers]
+    assert [driver.returncode for driver in drivers] == [0, 0], outputs
+    assert all("4 of 4 runs done" in out for out in outputs)
+    rows = query(db, "SELECT status, attempts, lease_owner FROM runs")
+    assert rows == [("done", 1, None)] * 4  # each run handed to a worker exactly once
+    assert query(db, "SELECT COUNT(*) FROM evaluations") == [(40,)]
+
+
+def test_a_lease_keeps_a_run_from_other_drivers_until_it_expires(tmp_path):
+    key = ("cpg-revde", "spider", 0)
+    with Database(tmp_path / "study.sqlite") as db:
+        db.plan([(*key, 1, "{}")])
+        assert db.claim(key, "elsewhere:1:a", lease_s=0.5) == "claimed"
+        assert db.claim(key, "here:2:b", lease_s=60.0) == "held"
+        time.sleep(0.6)  # the first driver went silent: its lease ran out
+        assert db.claim(key, "here:2:b", lease_s=60.0) == "claimed"
+        result = {"fitness": np.ones(2), "timesteps": np.arange(1, 3), "num_params": 1,
+                  "hyperparameters": {}, "versions": {}, "host": "h", "started_at": 0.0,
+                  "finished_at": 1.0}  # fmt: skip
+        assert not db.record_done(key, "elsewhere:1:a", **result)  # late: not stored
+        assert db.record_done(key, "here:2:b", **result)
+    assert query(tmp_path / "study.sqlite", "SELECT status, attempts FROM runs") == [("done", 2)]
+
+
+def test_a_dead_drivers_lease_on_this_host_is_taken_over_at_once(tmp_path):
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True, check=True)  # fmt: skip
+    owner = f"{socket.gethostname()}:{dead.stdout.strip()}:gone"
+    key = ("cpg-revde", "spider", 0)
+    with Database(tmp_path / "study.sqlite") as db:
+        db.plan([(*key, 1, "{}")])
+        assert db.claim(key, owner, lease_s=3600.0) == "claimed"
+        assert db.claim(key, "here:2:b", lease_s=60.0) == "claimed"
+
+
+def descendants(pid: int) -> dict[int, int]:
+    """Every process below ``pid`` with its depth, from /proc (Linux)."""
+    parents = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        parents[int(stat.parent.name)] = int(fields[1])
+    depth = {pid: 0}
+    changed = True
+    while changed:
+        changed = False
+        for child, parent in parents.items():
+            if parent in depth and child not in depth:
+                depth[child] = depth[parent] + 1
+                changed = True
+    return {p: d for p, d in depth.items() if d > 0}
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc")
+def test_a_killed_worker_fails_only_its_run_which_is_retried(tmp_path):
+    db = tmp_path / "study.sqlite"
+    argv = study_argv(db, "--robots", "spider,gecko,snake", "--repetitions", "1", "--workers", "2")
+    argv[argv.index("10")] = "40"  # --evaluations: runs long enough to be caught running
+    driver = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline, killed = time.monotonic() + 120, None
+    while killed is None and time.monotonic() < deadline and driver.poll() is None:
+        # workers are the fork server's children: two levels below the driver
+        workers = sorted(p for p, d in descendants(driver.pid).items() if d == 2)
+        if len(workers) == 2:
+            time.sleep(0.5)  # both runs under way
+            os.kill(workers[0], signal.SIGKILL)
+            killed = workers[0]
+        time.sleep(0.05)
+    out, err = driver.communicate(timeout=300)
+    assert killed is not None and driver.returncode == 0, err
+    assert "3 of 3 runs done" in out and "Traceback" not in err
+    assert "killed by signal SIGKILL" in err and "retrying" in err
+    rows = query(db, "SELECT status, attempts, error FROM runs ORDER BY attempts")
+    assert [r[:2] for r in rows] == [("done", 1), ("done", 1), ("done", 2)]
+    assert "SIGKILL" in rows[2][2]
+
+
+def sqlite_file_of_something_else(path):
+    with sqlite3.connect(path) as conn:
+        conn.execute("CREATE TABLE people (name TEXT)")
+        conn.execute("INSERT INTO people VALUES ('ada')")
+    return path
+
+
+def damaged_study(path):
+    with Database(path) as db:
+        db.check_settings({"evaluations": 1, "filler": "x" * 20000})
+    data = bytearray(path.read_bytes())
+    data[4096 : 4096 + 200] = b"\xff" * 200  # a page of the database overwritten
+    path.write_bytes(bytes(data))
+    return path
+
+
+def older_study(path):
+    with Database(path) as db:
+        db.conn.execute("UPDATE meta SET value = '1' WHERE key = 'schema_version'")
+    return path
+
+
+@pytest.mark.parametrize(
+    ("make", "message"),
+    [
+        (sqlite_file_of_something_else, "an SQLite file of something else (tables people)"),
+        (damaged_study, "is damaged"),
+        (older_study, "another version of the study (schema 1"),
+        (lambda path: path.write_bytes(b"not a database at all" * 10) and path, "not an SQLite"),
+    ],
+)
+def test_a_foreign_damaged_or_older_database_is_refused_untouched(tmp_path, capsys, make, message):
+    db = make(tmp_path / "study.sqlite")
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    for argv in (
+        ["run", "--frameworks", "cpg-revde", "--robots", "spider", "--db", str(db), *TINY],
+        ["report", "--db", str(db), "--out", str(tmp_path / "report")],
+    ):
+        with pytest.raises(SystemExit) as caught:
+            cli.main(argv)
+        err = capsys.readouterr().err.strip()
+        assert caught.value.code == 2 and len(err.splitlines()) == 1 and message in err, err
+    after = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    assert after == before  # not a byte written, no journal or report left behind
+
+
+def test_a_suite_file_changed_after_the_study_started_is_refused(tmp_path, capsys):
+    suite = tmp_path / "suite"
+    suite.mkdir()
+    (suite / "tripod.txt").write_text("C[F:H0-B0,L:H90-B0,R:H90-B0]\n")
+    db = tmp_path / "suite.sqlite"
+    argv = ["run", "--frameworks", "cpg-revde", "--suite", str(suite), "--repetitions", "1",
+            "--workers", "1", "--quiet", "--db", str(db), *TINY]  # fmt: skip
+    assert cli.main(argv) == 0
+    (suite / "tripod.txt").write_text("C[F:H0-B0,L:H90-B0]\n")
+    with pytest.raises(SystemExit) as caught:
+        cli.main(argv)
+    assert caught.value.code == 2
+    assert "body/tripod" in capsys.readouterr().err
