@@ -141,7 +141,7 @@ def resolve(args: argparse.Namespace) -> TrainConfig:
     else:
         try:
             specs = zoo.load_suite(args.suite) if args.suite else modbot_gym.SUITE_SPECS
-        except (FileNotFoundError, BodySpecError) as exc:
+        except (FileNotFoundError, ValueError) as exc:  # BodySpecError is a ValueError
             raise ArgumentError(f"--suite: {exc}") from None
         robot = args.robot or ("spider" if not args.suite else next(iter(specs)))
         if robot not in specs:

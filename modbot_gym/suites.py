@@ -58,7 +58,9 @@ def register_suite(directory: str | Path, prefix: str = "Suite") -> list[str]:
     Raises:
         FileNotFoundError: if the folder does not exist or holds no ``*.txt`` spec.
         ValueError: for a bad prefix, an invalid spec (:class:`BodySpecError`, naming the
-            file), or an id already registered with another body.
+            file), a file that is not a regular file of at most 64 KiB inside the folder
+            or whose name is not letters, digits and ``_`` (see :func:`zoo.load_suite`),
+            or an id already registered with another body.
     """
     if not isinstance(prefix, str) or not _PREFIX.fullmatch(prefix):
         raise ValueError(f"prefix must be letters, digits and '_', not {prefix!r}")
@@ -76,13 +78,20 @@ def register_suite(directory: str | Path, prefix: str = "Suite") -> list[str]:
                 "use another prefix"
             )
         wanted[env_id] = spec
-    for env_id, spec in wanted.items():
-        if env_id not in registry:
-            register(
-                id=env_id,
-                entry_point=_ENTRY_POINT,
-                # Read here, not at import: modbot_gym/__init__ imports this module.
-                max_episode_steps=modbot_gym.MAX_EPISODE_STEPS,
-                kwargs={"body": spec},
-            )
+    added: list[str] = []
+    try:
+        for env_id, spec in wanted.items():
+            if env_id not in registry:
+                register(
+                    id=env_id,
+                    entry_point=_ENTRY_POINT,
+                    # Read here, not at import: modbot_gym/__init__ imports this module.
+                    max_episode_steps=modbot_gym.MAX_EPISODE_STEPS,
+                    kwargs={"body": spec},
+                )
+                added.append(env_id)
+    except Exception as exc:  # all or nothing: undo this call's registrations
+        for env_id in added:
+            del registry[env_id]
+        raise ValueError(f"{directory}: cannot register {env_id}: {exc}") from None
     return list(wanted)

@@ -90,7 +90,7 @@ def _check_run(args: argparse.Namespace) -> None:
     if args.suite is not None:
         try:
             names = list(zoo.load_suite(args.suite))
-        except FileNotFoundError as exc:
+        except (FileNotFoundError, ValueError) as exc:
             raise StudyError(f"--suite: {exc}") from None
         args.suite = str(Path(args.suite).resolve())
         if args.robots == list(modbot_gym.SUITE):  # "all": every body of the suite

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import gymnasium as gym
 import pytest
 
@@ -64,3 +66,41 @@ def test_a_folder_without_specs_or_a_bad_spec_or_prefix_is_refused(tmp_path):
         register_suite(tmp_path, prefix="TestBad")
     with pytest.raises(ValueError, match="prefix"):
         register_suite(zoo.SUITE_DIR, prefix="a/b")
+
+
+def test_a_fifo_is_refused_without_being_opened(tmp_path):
+    (tmp_path / "walker.txt").write_text(SPECS["walker"])
+    os.mkfifo(tmp_path / "pipe.txt")  # opening it for reading would block forever
+    with pytest.raises(ValueError, match=r"pipe\.txt is not a regular file"):
+        zoo.load_suite(tmp_path)
+
+
+def test_links_out_of_the_folder_are_refused_and_links_inside_followed(tmp_path):
+    suite = tmp_path / "suite"
+    suite.mkdir()
+    (suite / "walker.txt").write_text(SPECS["walker"])
+    (suite / "again.txt").symlink_to(suite / "walker.txt")
+    assert zoo.load_suite(suite) == {"again": SPECS["walker"], "walker": SPECS["walker"]}
+    (tmp_path / "outside.txt").write_text(SPECS["tripod"])
+    (suite / "out.txt").symlink_to(tmp_path / "outside.txt")
+    with pytest.raises(ValueError, match=r"out\.txt is a link out of the suite folder"):
+        zoo.load_suite(suite)
+    (suite / "out.txt").unlink()
+    (suite / "zero.txt").symlink_to("/dev/zero")
+    with pytest.raises(ValueError, match=r"zero\.txt is a link out"):
+        zoo.load_suite(suite)
+
+
+def test_a_file_larger_than_a_spec_is_refused_unread(tmp_path):
+    (tmp_path / "huge.txt").write_text("C" * (zoo.MAX_SPEC_BYTES + 1))
+    with pytest.raises(ValueError, match=r"huge\.txt has more than 65536 bytes"):
+        zoo.load_suite(tmp_path)
+
+
+@pytest.mark.parametrize("name", ["two words", "new\nline", "dot.ted", "Ω"])
+def test_names_that_cannot_be_an_id_are_refused_and_nothing_is_registered(tmp_path, name):
+    (tmp_path / "aaa.txt").write_text(SPECS["walker"])
+    (tmp_path / f"{name}.txt").write_text(SPECS["tripod"])
+    with pytest.raises(ValueError, match="letters, digits and '_' only"):
+        register_suite(tmp_path, prefix="TestNames")
+    assert not [id_ for id_ in gym.registry if id_.startswith("TestNames")]
