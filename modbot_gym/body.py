@@ -24,6 +24,11 @@ so ``C[F:H90-B-90[F:H0-B0]]`` is a core whose front face carries a hinge at 90 d
 which carries a brick at -90 degrees, whose front face carries a hinge at 0 degrees
 carrying a brick at 0 degrees.
 
+A body has at most :data:`MAX_MODULES` modules (core included), none deeper than
+:data:`MAX_DEPTH` faces from the core; the parser, :class:`Body` and the MuJoCo builder
+all refuse a larger one with a :class:`BodySpecError` naming the limit, before anything
+recursive runs.
+
 A module is addressed by its **path**: the faces taken from the core, written
 ``C.R.F.L`` (core, its right face, the front slot of what hangs there, then its left
 face). Every invalid body raises :class:`BodySpecError`, a :class:`ValueError`, whose
@@ -42,6 +47,8 @@ import numpy as np
 
 __all__ = [
     "FACES",
+    "MAX_DEPTH",
+    "MAX_MODULES",
     "ROTATIONS",
     "Body",
     "BodySpecError",
@@ -64,6 +71,17 @@ FACES: dict[str, tuple[str, ...]] = {
 ROTATIONS: tuple[int, ...] = (0, 90, -90, 180)
 #: Yaw of each face about the parent's up axis, in degrees (+90 turns +x into +y).
 FACE_YAW: dict[str, int] = {"F": 0, "L": 90, "Bk": 180, "R": -90}
+
+#: Most modules of a body, core included. The suite's largest robot has 25 and
+#: ``zoo.generate`` makes at most 30 by default; at 64 every body builds and steps in
+#: the arena :func:`modbot_gym.model.build_spec` sizes (a 63-hinge chain, the worst case:
+#: 191 geoms, 69 dofs, under 3 MB of arena while it walks), and a body's collision
+#: pairs (MuJoCo's memory grows with their square) stay a few thousand.
+MAX_MODULES = 64
+#: Deepest module, in faces from the core. The suite's deepest is 15. Each level costs
+#: the parser and the model builder a few Python frames (far from the recursion limit
+#: of 1000) and MuJoCo, where it is a hinge, one more nested body.
+MAX_DEPTH = 32
 
 _LETTER = {"core": "C", "brick": "B", "hinge": "H"}
 _KIND = {letter: kind for kind, letter in _LETTER.items()}
@@ -90,6 +108,38 @@ class BodySpecError(ValueError):
 
 def _path_str(path: Path) -> str:
     return ".".join(("C", *path))
+
+
+def _too_large() -> BodySpecError:
+    return BodySpecError(f"the body has more than MAX_MODULES = {MAX_MODULES} modules")
+
+
+def _too_deep(path: Path, position: int | None = None) -> BodySpecError:
+    return BodySpecError(
+        f"the body is deeper than MAX_DEPTH = {MAX_DEPTH} modules from the core",
+        position=position,
+        path=_path_str(path[: MAX_DEPTH + 1]) if position is None else None,
+    )
+
+
+def check_limits(root: Module) -> None:
+    """Refuse a tree of more than MAX_MODULES modules or deeper than MAX_DEPTH.
+
+    Iterative, so that a tree of any depth gets this error and not a RecursionError.
+
+    Raises:
+        BodySpecError: naming the limit.
+    """
+    stack: list[tuple[Module, Path]] = [(root, ())]
+    count = 0
+    while stack:
+        module, path = stack.pop()
+        count += 1
+        if count > MAX_MODULES:
+            raise _too_large()
+        if len(path) > MAX_DEPTH:
+            raise _too_deep(path)
+        stack.extend((child, (*path, face)) for face, child in module.children)
 
 
 @dataclass(frozen=True)
@@ -181,6 +231,7 @@ class Body:
     def __post_init__(self) -> None:
         if not isinstance(self.root, Module) or self.root.kind != "core":
             raise BodySpecError("the root of a body must be a core", path="C")
+        check_limits(self.root)
         occupied: dict[tuple[int, int, int], Path] = {}
         for path, (cell, _) in self._cells_and_orientations.items():
             if cell in occupied:
@@ -343,6 +394,11 @@ class _Parser:
 
     def module(self, path: Path, parent: str | None) -> Module:
         start = self.i
+        # The limits before the recursion goes deeper: no spec reaches a RecursionError.
+        if len(path) > MAX_DEPTH:
+            raise _too_deep(path, start)
+        if len(self.positions) >= MAX_MODULES:
+            raise BodySpecError(_too_large().args[0], position=start)
         letter = self.peek()
         if letter not in _KIND:
             found = repr(letter) if letter else "end of input"
@@ -423,6 +479,8 @@ def _module_to_dict(module: Module) -> dict[str, Any]:
 
 
 def _module_from_dict(data: Any, path: Path) -> Module:
+    if len(path) > MAX_DEPTH:
+        raise _too_deep(path)
     where = _path_str(path)
     if not isinstance(data, dict):
         raise BodySpecError(f"a module must be a dict, not {type(data).__name__}", path=where)

@@ -9,6 +9,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
+from modbot_gym.arguments import validate_env_kwargs
 from modbot_gym.body import Body
 from modbot_gym.model import Physics, build_model, diverged, resolve_physics
 
@@ -32,7 +33,9 @@ class ModBotEnv(gym.Env):
     ## Action space
 
     ``Box(-1, 1, (N,), float32)``: one target angle per hinge, rad, held for one
-    control period (0.2 s at the default 5 Hz). Values outside [-1, 1] are clipped.
+    control period (0.2 s at the default 5 Hz). Values outside [-1, 1] are clipped; an
+    action of any other shape than (N,) raises ``ValueError``, and ``step`` before the
+    first ``reset`` raises ``gymnasium.error.ResetNeeded``.
     Hinge ``i`` is ``body.hinges[i]``: depth-first from the core, faces in the order
     F, R, Bk, L (core) and F, R, L (brick).
 
@@ -50,7 +53,8 @@ class ModBotEnv(gym.Env):
     3N .. 3N+3       core orientation quaternion (w, x, y, z)
     ===============  ==========================================================  =====
 
-    No velocities, no normalisation (the paper's setting).
+    No velocities, no normalisation (the paper's setting). Observations are clipped to
+    the space: the joint limits are soft, and a coarse step can carry a hinge past pi.
 
     ## Rewards
 
@@ -95,6 +99,10 @@ class ModBotEnv(gym.Env):
     ``width``, ``height``   640, 480    size of rendered frames, px
     ======================  ==========  ===========================================
 
+    Every argument is checked first (:func:`~modbot_gym.arguments.validate_env_kwargs`):
+    a wrong type raises ``TypeError``, a value out of range (a NaN, a negative damping,
+    a time step under 1e-6 s) ``ValueError``, each naming the argument.
+
     ## Info
 
     ``x_position``, ``y_position`` (core, m), ``x_velocity``, ``y_velocity`` (over the
@@ -123,6 +131,21 @@ class ModBotEnv(gym.Env):
         width: int = 640,
         height: int = 480,
     ):
+        validate_env_kwargs(
+            physics=physics,
+            timestep=timestep,
+            integrator=integrator,
+            control_frequency=control_frequency,
+            kp=kp,
+            kv=kv,
+            damping=damping,
+            armature=armature,
+            torque_limit=torque_limit,
+            self_collision=self_collision,
+            reset_noise_scale=reset_noise_scale,
+            width=width,
+            height=height,
+        )
         self.body = body if isinstance(body, Body) else Body.parse(body)
         self.physics = resolve_physics(physics, timestep=timestep, integrator=integrator)
         if not control_frequency > 0:
@@ -174,10 +197,12 @@ class ModBotEnv(gym.Env):
         self._obs = np.zeros(3 * n + 4)
         self._renderer: mujoco.Renderer | None = None
         self._viewer = None
+        self._needs_reset = True
 
     # ----------------------------------------------------------------- gym API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
+        self._needs_reset = False
         mujoco.mj_resetData(self.model, self.data)
         if self.reset_noise_scale > 0:
             noise = self.np_random.uniform(
@@ -198,13 +223,24 @@ class ModBotEnv(gym.Env):
     def step(self, action):
         # Actions are float32, the action space's dtype, whatever the caller passes: a
         # batched evaluator rounds the same way and drives the very same targets.
-        action = np.asarray(action, dtype=np.float32).reshape(self.num_hinges)
+        if self._needs_reset:
+            raise gym.error.ResetNeeded("call reset() before step()")
+        action = np.asarray(action, dtype=np.float32)
+        if action.shape != (self.num_hinges,):
+            raise ValueError(
+                f"action must have shape ({self.num_hinges},), one target per hinge; "
+                f"got shape {action.shape}"
+            )
         self.data.ctrl[:] = np.clip(np.nan_to_num(action, nan=0.0), -1.0, 1.0)
         before = [self.data.warning[w].number for w in UNSTABLE_WARNINGS]
         xy_before = self._xy.copy()
-        mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
+        try:
+            mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
+            failed = False
+        except mujoco.FatalError:  # e.g. a blow-up's thousands of contacts fill the arena
+            failed = True
         warned = any(self.data.warning[w].number > b for w, b in zip(UNSTABLE_WARNINGS, before))
-        if warned or diverged(self.data.qpos, self.data.qvel):
+        if failed or warned or diverged(self.data.qpos, self.data.qvel):
             # The score of a diverged episode is 0: this reward cancels what came before.
             reward = -self._distance
             self._distance = 0.0
@@ -223,7 +259,10 @@ class ModBotEnv(gym.Env):
         return self._obs.copy(), reward, False, False, self._info(velocity, diverged=False)
 
     def _observation(self) -> np.ndarray:
-        return np.concatenate([self._history.ravel(), self.data.qpos[3:7]])
+        # Clipped to the observation space: the joint limits are soft, and a coarse step
+        # (implicitfast at 0.05 s) has returned a hinge angle beyond pi.
+        obs = np.concatenate([self._history.ravel(), self.data.qpos[3:7]])
+        return np.clip(obs, self.observation_space.low, self.observation_space.high)
 
     def _info(self, velocity: np.ndarray, *, diverged: bool) -> dict[str, Any]:
         elapsed = self.data.time

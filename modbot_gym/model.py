@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from modbot_gym.body import FACE_YAW, Body, Module
+from modbot_gym.body import FACE_YAW, Body, Module, check_limits
 
 __all__ = [
     "PHYSICS_PRESETS",
@@ -49,6 +49,14 @@ HINGE_SLOT = 0.083675
 JOINT_RANGE = 1.047197551
 #: MuJoCo's bound on any state value (mjMAXVAL).
 MAX_VALUE = 1e10
+#: MuJoCo's arena (its stack, contacts and constraints) for a body of G geoms, bytes:
+#: ARENA_BYTES + ARENA_BYTES_PER_GEOM_PAIR * G**2. The collision phase needs about 310
+#: bytes per geom pair (measured: a 100-hinge chain of 301 geoms asked for 28 MB on its
+#: first step and died, "mj_stackAlloc: out of memory", in MuJoCo's default arena of
+#: 20 MB); 512 leaves headroom, and the 16 MiB base what a walking 64-module body uses
+#: (under 3 MB) many times over. The spider gets 16.5 MiB, about MuJoCo's default.
+ARENA_BYTES = 16 << 20
+ARENA_BYTES_PER_GEOM_PAIR = 512
 #: A core faster than this (m/s) has been thrown by an instability, not by a gait: these
 #: robots walk at cm/s, and even falling from 1 m the core reaches only 4.4 m/s.
 MAX_CORE_SPEED = 10.0
@@ -321,6 +329,7 @@ def build_spec(
     """
     if isinstance(body, str):
         body = Body.parse(body)
+    check_limits(body.root)  # a Body made any other way is held to the same limits
     setting = resolve_physics(physics, timestep=timestep, integrator=integrator)
     spec = mujoco.MjSpec()
     spec.modelname = "modbot"
@@ -362,6 +371,7 @@ def build_spec(
         torque_limit=torque_limit,
         self_collision=self_collision,
     )
+    spec.memory = ARENA_BYTES + ARENA_BYTES_PER_GEOM_PAIR * len(spec.geoms) ** 2
     return spec
 
 

@@ -3,7 +3,7 @@ import re
 
 import pytest
 
-from modbot_gym.body import Body, BodySpecError, brick, core, hinge
+from modbot_gym.body import MAX_DEPTH, MAX_MODULES, Body, BodySpecError, brick, core, hinge
 from zoo import load_suite
 
 SUITE = load_suite()
@@ -126,3 +126,43 @@ def test_invalid_dicts_raise_naming_the_path_in_the_tree(data, message, path):
     with pytest.raises(BodySpecError, match=re.escape(message)) as caught:
         Body.from_dict(data)
     assert caught.value.path == path
+
+
+def chain(n: int) -> str:
+    """A core and ``n`` hinges in a line: depth n, n + 1 modules."""
+    return "C[F:" + "-".join(["H0"] * n) + "]"
+
+
+def bricks_nested(depth: int) -> str:
+    return "C[F:" + "B0[F:" * (depth - 1) + "B0" + "]" * depth
+
+
+@pytest.mark.parametrize(
+    "spec",
+    [bricks_nested(1000), chain(1000), "C[F:" + "B0[F:" * 5000],
+    ids=["bricks", "hinges", "open"],
+)
+def test_a_spec_deeper_than_the_limit_is_a_body_spec_error_not_a_recursion_error(spec):
+    with pytest.raises(BodySpecError, match=f"deeper than MAX_DEPTH = {MAX_DEPTH}"):
+        Body.parse(spec)
+
+
+def test_the_limits_hold_for_dicts_and_trees_built_in_code():
+    deep = brick(0)
+    for _ in range(3000):  # deeper than Python's recursion limit
+        deep = brick(0, F=deep)
+    with pytest.raises(BodySpecError, match="MAX_DEPTH"):
+        Body(core(F=deep))
+    data = {"module": "brick", "rotation": 0}
+    for _ in range(3000):
+        data = {"module": "brick", "rotation": 0, "children": {"F": data}}
+    with pytest.raises(BodySpecError, match="MAX_DEPTH"):
+        Body.from_dict({"module": "core", "children": {"F": data}})
+
+
+def test_a_body_of_more_than_max_modules_is_refused():
+    legs = ",".join(f"{face}:" + "-".join(["H0"] * 20) for face in ("F", "R", "Bk", "L"))
+    with pytest.raises(BodySpecError, match=f"more than MAX_MODULES = {MAX_MODULES} modules"):
+        Body.parse(f"C[{legs}]")  # 81 modules, none deeper than 20
+    largest = "C[F:" + "-".join(["H0"] * 31) + ",Bk:" + "-".join(["H0"] * 32) + "]"
+    assert len(Body.parse(largest).modules) == MAX_MODULES

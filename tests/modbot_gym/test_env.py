@@ -183,3 +183,65 @@ def test_a_robot_flung_off_by_an_instability_counts_as_diverged():
     stable = gym.make("ModBot-Linkin-v0")  # the paper's 0.5 ms
     stable.reset(seed=0)
     assert not stable.step(np.zeros(12, dtype=np.float32))[4]["diverged"]
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "name"),
+    [
+        ({"timestep": 1e-300}, ValueError, "timestep"),
+        ({"timestep": "0.001"}, TypeError, "timestep"),
+        ({"integrator": 3}, TypeError, "integrator"),
+        ({"physics": 1}, TypeError, "physics"),
+        ({"kp": "5"}, TypeError, "kp"),
+        ({"kp": float("nan")}, ValueError, "kp"),
+        ({"kp": 0.0}, ValueError, "kp"),
+        ({"kv": float("inf")}, ValueError, "kv"),
+        ({"damping": -0.05}, ValueError, "damping"),
+        ({"armature": -1.0}, ValueError, "armature"),
+        ({"torque_limit": 0}, ValueError, "torque_limit"),
+        ({"torque_limit": True}, TypeError, "torque_limit"),
+        ({"self_collision": "no"}, TypeError, "self_collision"),
+        ({"control_frequency": 0}, ValueError, "control_frequency"),
+        ({"reset_noise_scale": -0.1}, ValueError, "reset_noise_scale"),
+        ({"width": 0}, ValueError, "width"),
+        ({"height": 480.5}, TypeError, "height"),
+        ({"width": 10**6}, ValueError, "width"),
+    ],
+)
+def test_every_bad_keyword_argument_is_named_at_construction(kwargs, error, name):
+    with pytest.raises(error, match=rf"^{name} must"):
+        ModBotEnv("C[F:H0]", **kwargs)
+
+
+def test_an_action_of_the_wrong_shape_is_refused_naming_both_shapes():
+    env = ModBotEnv("C[F:H0-B0,Bk:H0-B0,L:H0]", physics="revolve2")  # 3 hinges
+    env.reset(seed=0)
+    for bad in (np.zeros((3, 1)), np.zeros(4), np.zeros((1, 3)), 0.5):
+        with pytest.raises(ValueError, match=r"shape \(3,\)"):
+            env.step(bad)
+    env.step(np.zeros(3))  # the right shape still steps
+
+
+def test_step_before_reset_is_refused():
+    env = ModBotEnv("C[F:H0]", physics="revolve2")
+    with pytest.raises(gym.error.ResetNeeded):
+        env.step(np.zeros(1))
+
+
+def test_observations_stay_inside_the_observation_space():
+    # Start angles of up to 4 rad lie beyond pi, the space's bound; so may a hinge after a
+    # coarse step (implicitfast at 0.05 s): the observation is clipped to the space.
+    env = ModBotEnv(
+        modbot_gym.SUITE_SPECS["spider"],
+        integrator="implicitfast",
+        timestep=0.05,
+        reset_noise_scale=4.0,
+    )
+    obs, _ = env.reset(seed=1)
+    assert np.abs(env.data.qpos[7:]).max() > np.pi and env.observation_space.contains(obs)
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        obs, _, terminated, _, _ = env.step(rng.choice([-1.0, 1.0], 8).astype(np.float32))
+        assert env.observation_space.contains(obs)
+        if terminated:
+            break

@@ -1,14 +1,18 @@
 import mujoco
+import mujoco.batch
 import numpy as np
 import pytest
 
-from modbot_gym.body import Body
+from modbot_gym.body import MAX_DEPTH, Body, BodySpecError, brick, core
+from modbot_gym.env import ModBotEnv
 from modbot_gym.model import (
     BRICK_MASS,
     CORE_MASS,
     PHYSICS_PRESETS,
     Physics,
     build_model,
+    build_spec,
+    diverged,
     resolve_physics,
 )
 from zoo import load_suite
@@ -102,3 +106,37 @@ def test_torque_limit_is_optional():
     assert not build_model(SUITE["gecko"]).actuator_forcelimited.any()
     limited = build_model(SUITE["gecko"], torque_limit=0.948013269)
     np.testing.assert_allclose(limited.actuator_forcerange[:, 1], 0.948013269)
+
+
+LARGEST = {
+    "deepest chain": "C[F:" + "-".join(["H90"] * MAX_DEPTH) + "]",
+    "most modules": "C[F:" + "-".join(["H90"] * 31) + ",Bk:" + "-".join(["H90"] * 32) + "]",
+}
+
+
+@pytest.mark.parametrize("spec", LARGEST.values(), ids=LARGEST)
+def test_the_largest_allowed_bodies_build_and_step_alone_and_in_mujoco_batch(spec):
+    # A 100-module chain used to die on its first step: "mj_stackAlloc: out of memory".
+    env = ModBotEnv(spec, physics="revolve2")
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    for _ in range(3):
+        obs, _, terminated, _, _ = env.step(rng.uniform(-1, 1, env.num_hinges).astype(np.float32))
+        assert np.isfinite(obs).all() and not terminated
+    batch = mujoco.batch.Batch(env.model, nsim=2, nthread=1)
+    batch.reset()
+    qpos, qvel, ctrl = batch.bind("qpos"), batch.bind("qvel"), batch.bind("ctrl")
+    for _ in range(3):
+        ctrl[:] = rng.uniform(-1, 1, ctrl.shape)
+        batch.step(nstep=env.frame_skip)
+    assert not diverged(qpos, qvel).any()
+
+
+def test_the_builder_enforces_the_body_limits_too():
+    deep = brick(0)
+    for _ in range(MAX_DEPTH + 1):
+        deep = brick(0, F=deep)
+    body = object.__new__(Body)  # a Body that skipped its own checks
+    object.__setattr__(body, "root", core(F=deep))
+    with pytest.raises(BodySpecError, match="MAX_DEPTH"):
+        build_spec(body)
