@@ -9,21 +9,42 @@ per run, the speed of every evaluation (dots) and the best so far (line), cm/s.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 from pathlib import Path
 
 import numpy as np
 
+from modbot_gym.cli import ArgumentError, Parser, image_path
+
 
 def read_run(run: Path) -> tuple[str, np.ndarray]:
-    """The run's label (framework and robot) and its speeds in evaluation order, cm/s."""
-    with open(run / "evaluations.csv") as f:
-        speeds = np.array([float(row["speed_cm_s"]) for row in csv.DictReader(f)])
-    config = json.loads((run / "config.json").read_text())["config"]
-    robot = config["robot"] or "custom body"
-    return f"{config['policy'].upper()}+{config['algo'].upper()} ({robot})", speeds
+    """The run's label (framework and robot) and its speeds in evaluation order, cm/s.
+
+    Raises:
+        ValueError: ``evaluations.csv`` or ``config.json`` is missing or not what
+            ``baselines.train`` writes; the message names the file.
+    """
+    path = run / "evaluations.csv"
+    try:
+        with open(path, newline="") as f:
+            speeds = np.array([float(row["speed_cm_s"]) for row in csv.DictReader(f)])
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        raise ValueError(f"{path} cannot be read ({exc})") from None
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ValueError(f"{path} is not an evaluations table of baselines.train ({exc})") from None
+    if speeds.size == 0:
+        raise ValueError(f"{path} holds no evaluation yet")
+    path = run / "config.json"
+    try:
+        config = json.loads(path.read_text())["config"]
+        robot = config["robot"] or "custom body"
+        label = f"{config['policy'].upper()}+{config['algo'].upper()} ({robot})"
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ValueError(f"{path} cannot be read as JSON ({exc})") from None
+    except (KeyError, TypeError, AttributeError) as exc:
+        raise ValueError(f"{path} is not a run's config ({exc!r})") from None
+    return label, speeds
 
 
 def plot_runs(runs: list[Path], out: Path) -> Path:
@@ -50,14 +71,20 @@ def plot_runs(runs: list[Path], out: Path) -> Path:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = Parser(prog="python -m baselines.plot", description=__doc__.splitlines()[0])
     parser.add_argument("runs", nargs="+", type=Path, help="run folders of baselines.train")
     parser.add_argument("--out", type=Path, default=Path("learning_curve.png"))
     args = parser.parse_args(argv)
     for run in args.runs:
         if not (run / "evaluations.csv").is_file():
             parser.error(f"{run} has no evaluations.csv: not a run folder of baselines.train")
-    print(f"wrote {plot_runs(args.runs, args.out)}")
+    image_path("--out", args.out)
+    try:
+        print(f"wrote {plot_runs(args.runs, args.out)}")
+    except ValueError as exc:
+        raise ArgumentError(str(exc)) from None
+    except OSError as exc:
+        raise ArgumentError(f"--out {args.out}: {exc.strerror or exc}") from None
 
 
 if __name__ == "__main__":

@@ -31,6 +31,7 @@ import argparse
 import ast
 import hashlib
 import json
+import math
 import sys
 import time
 from dataclasses import asdict, dataclass, field
@@ -78,6 +79,57 @@ class TrainConfig:
     total_timesteps: int
     params: dict[str, Any] = field(default_factory=dict)
     env_kwargs: dict[str, Any] = field(default_factory=dict)
+
+
+#: The scalar hyperparameters checked on the command line: (types, lowest, highest,
+#: lowest excluded). Others go to the algorithm as they are, which names what it refuses.
+PARAM_CHECKS: dict[str, tuple[tuple[type, ...], float, float, bool]] = {
+    "population_size": ((int,), 3, math.inf, False),
+    "f": ((int, float), -math.inf, math.inf, False),
+    "cr": ((int, float), 0.0, 1.0, False),
+    "popsize": ((int,), 2, math.inf, False),
+    "sigma0": ((int, float), 0.0, math.inf, True),
+    "n_eval_episodes": ((int,), 1, math.inf, False),
+    "nthread": ((int,), 0, math.inf, False),
+    "batched": ((bool,), 0, 1, False),
+    "n_envs": ((int,), 1, math.inf, False),
+    "n_steps": ((int,), 1, math.inf, False),
+    "batch_size": ((int,), 2, math.inf, False),
+    "n_epochs": ((int,), 1, math.inf, False),
+    "gamma": ((int, float), 0.0, 1.0, False),
+    "gae_lambda": ((int, float), 0.0, 1.0, False),
+    "clip_range": ((int, float), 0.0, math.inf, True),
+    "ent_coef": ((int, float), 0.0, math.inf, False),
+    "vf_coef": ((int, float), 0.0, math.inf, False),
+    "max_grad_norm": ((int, float), 0.0, math.inf, True),
+    "learning_rate": ((int, float), 0.0, math.inf, True),
+}
+
+
+#: The hyperparameters that are dicts of keyword arguments.
+DICT_PARAMS = ("policy_kwargs", "cma_options")
+
+
+def check_params(params: dict[str, Any]) -> None:
+    """Refuse a known hyperparameter of the wrong type or out of range, in one line."""
+    for key, value in params.items():
+        if key in DICT_PARAMS and not isinstance(value, dict):
+            raise ArgumentError(f"-params {key}:{value!r} must be a dict, e.g. {key}:{{}}")
+        pair = isinstance(value, tuple | list) and len(value) == 2
+        if key == "bounds" and value is not None and not pair:
+            raise ArgumentError(f"-params bounds:{value!r} must be (low, high) or None")
+        if key not in PARAM_CHECKS:
+            continue
+        types, low, high, open_low = PARAM_CHECKS[key]
+        is_bool = isinstance(value, bool)
+        if (is_bool and bool not in types) or not isinstance(value, types):
+            names = " or ".join(t.__name__ for t in types)
+            raise ArgumentError(f"-params {key}:{value!r} must be a {names}")
+        if not is_bool and not (low <= value <= high and not (open_low and value == low)):
+            bound = f"{'>' if open_low else '>='} {low}" + (
+                f" and <= {high}" if high < math.inf else ""
+            )
+            raise ArgumentError(f"-params {key}:{value!r} must be {bound}")
 
 
 def parse_params(items: list[str]) -> dict[str, Any]:
@@ -143,13 +195,14 @@ def resolve(args: argparse.Namespace) -> TrainConfig:
             specs = zoo.load_suite(args.suite) if args.suite else modbot_gym.SUITE_SPECS
         except (FileNotFoundError, ValueError) as exc:  # BodySpecError is a ValueError
             raise ArgumentError(f"--suite: {exc}") from None
-        robot = args.robot or ("spider" if not args.suite else next(iter(specs)))
+        default = "spider" if not args.suite else next(iter(specs))
+        robot = args.robot if args.robot is not None else default
         if robot not in specs:
             raise ArgumentError(f"unknown robot {robot!r}; choose one of {', '.join(specs)}")
         try:
             body = str(Body.parse(specs[robot]))
         except BodySpecError as exc:
-            raise ArgumentError(f"--suite {args.suite}, {robot}: {exc}") from None
+            raise ArgumentError(f"--suite {args.suite}, {robot}.txt: {exc}") from None
     if args.physics not in PHYSICS_PRESETS:
         raise ArgumentError(
             f"unknown --physics {args.physics!r}; choose one of {', '.join(PHYSICS_PRESETS)}"
@@ -162,10 +215,16 @@ def resolve(args: argparse.Namespace) -> TrainConfig:
         resolve_physics(**env_kwargs)
     except ValueError as exc:
         raise ArgumentError(str(exc)) from None
+    if Body.parse(body).num_hinges == 0:
+        raise ArgumentError(f"the body {body} has no hinge: there is nothing to control")
     if args.evaluations < 1:
         raise ArgumentError(f"--evaluations must be >= 1, got {args.evaluations}")
+    if not 0 <= args.seed < 2**32:
+        raise ArgumentError(f"--seed must be in [0, 2**32), got {args.seed}")
     if args.max_episode_steps < 1:
         raise ArgumentError(f"--max-episode-steps must be >= 1, got {args.max_episode_steps}")
+    params = parse_params(args.params)
+    check_params(params)
     return TrainConfig(
         algo=args.algo,
         policy=policy,
@@ -176,7 +235,7 @@ def resolve(args: argparse.Namespace) -> TrainConfig:
         physics=args.physics,
         max_episode_steps=args.max_episode_steps,
         total_timesteps=args.evaluations * args.max_episode_steps,
-        params=parse_params(args.params),
+        params=params,
         env_kwargs=env_kwargs,
     )
 
@@ -218,7 +277,17 @@ def make_env(config: TrainConfig, render_mode: str | None = None) -> gym.Env:
 
 
 def build_model(config: TrainConfig):
-    """The algorithm of a config, on a fresh environment."""
+    """The algorithm of a config, on a fresh environment.
+
+    Raises:
+        ArgumentError: the environment cannot be made as configured (a time step that
+            does not divide the control period), or the algorithm refuses a
+            hyperparameter; one line.
+    """
+    try:
+        make_env(config).close()  # here, not in a worker process: the error reads clearly
+    except (TypeError, ValueError) as exc:
+        raise ArgumentError(f"the environment: {exc}") from None
     params = dict(config.params)
     try:
         if config.algo == "ppo":
@@ -242,8 +311,9 @@ def build_model(config: TrainConfig):
             return make_paper_ppo(env, seed=config.seed, **params)
         algo = ALGORITHMS[config.algo]
         return algo(POLICIES[config.policy], make_env(config), seed=config.seed, **params)
-    except TypeError as exc:  # an unknown hyperparameter name
-        raise ArgumentError(f"-params: {exc}") from None
+    except (TypeError, ValueError, AssertionError) as exc:  # e.g. an unknown name
+        message = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ArgumentError(f"-params: {message}") from None
 
 
 def hyperparameters(model: Any) -> dict[str, Any]:
@@ -278,7 +348,10 @@ def train(
 ) -> Path:
     """Run one training as configured; returns the run folder."""
     model = build_model(config)
-    run = new_run_dir(log_dir, config)
+    try:
+        run = new_run_dir(log_dir, config)
+    except OSError as exc:
+        raise ArgumentError(f"--log-dir {log_dir}: {exc.strerror or exc}") from None
     model.set_logger(configure(str(run), ["csv", "tensorboard"] + (["stdout"] if verbose else [])))
     hparams = hyperparameters(model)
     (run / "config.json").write_text(

@@ -4,8 +4,12 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
-__all__ = ["ArgumentError", "Parser"]
+__all__ = ["IMAGE_SUFFIXES", "ArgumentError", "Parser", "image_path"]
+
+#: What an image written by a command may end in: formats matplotlib writes by itself.
+IMAGE_SUFFIXES = frozenset({".png", ".pdf", ".svg", ".jpg", ".jpeg", ".eps", ".ps", ".tif"})
 
 
 class ArgumentError(SystemExit):
@@ -27,3 +31,14 @@ class Parser(argparse.ArgumentParser):
 
     def error(self, message: str):
         raise ArgumentError(message, self.prog.split()[-1].rsplit(".", 1)[-1])
+
+
+def image_path(flag: str, value: str | Path) -> Path:
+    """``value`` as the path of an image to write, or one line naming ``flag``."""
+    path = Path(value)
+    if path.suffix.lower() not in IMAGE_SUFFIXES:
+        shown = ", ".join(sorted(IMAGE_SUFFIXES))
+        raise ArgumentError(f"{flag} {value} must end in one of {shown}")
+    if path.is_dir():
+        raise ArgumentError(f"{flag} {value} is a folder, not an image file")
+    return path

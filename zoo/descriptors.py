@@ -235,13 +235,27 @@ def markdown_table(specs: dict[str, str], max_modules: int = MAX_MODULES) -> str
     return "\n".join([head, rule, *rows])
 
 
-if __name__ == "__main__":
-    import argparse
-
+def main(argv: list[str] | None = None) -> str:
+    """``python -m zoo.descriptors [--suite DIR]``: print the suite's descriptor table."""
+    from modbot_gym.cli import ArgumentError, Parser
     from zoo import SUITE_DIR, load_suite
 
-    parser = argparse.ArgumentParser(description="Print the descriptors of a suite as Markdown.")
+    parser = Parser(
+        prog="python -m zoo.descriptors",
+        description="Print the descriptors of a suite as Markdown.",
+    )
     parser.add_argument("--suite", default=str(SUITE_DIR), help="folder of *.txt body specs")
     parser.add_argument("--max-modules", type=int, default=MAX_MODULES)
-    args = parser.parse_args()
-    print(markdown_table(load_suite(args.suite), args.max_modules))
+    args = parser.parse_args(argv)
+    if args.max_modules < 1:
+        parser.error(f"--max-modules must be >= 1, got {args.max_modules}")
+    try:
+        table = markdown_table(load_suite(args.suite), args.max_modules)
+    except (FileNotFoundError, ValueError) as exc:
+        raise ArgumentError(f"--suite {args.suite}: {exc}") from None
+    print(table)
+    return table
+
+
+if __name__ == "__main__":
+    main()

@@ -9,7 +9,6 @@ from the same angle, framed by its own size.
 
 from __future__ import annotations
 
-import argparse
 import math
 from collections.abc import Mapping
 from pathlib import Path
@@ -19,6 +18,7 @@ import numpy as np
 
 import modbot_gym  # noqa: F401  (chooses a headless OpenGL back end before mujoco loads)
 from modbot_gym.body import Body
+from modbot_gym.cli import ArgumentError, Parser, image_path
 from modbot_gym.model import build_model
 from zoo import SUITE_DIR, load_suite
 
@@ -66,12 +66,27 @@ def contact_sheet(specs: Mapping[str, str], out: str | Path, *, columns: int = 5
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = Parser(prog="python -m zoo.draw", description=__doc__.splitlines()[0])
     parser.add_argument("--suite", default=str(SUITE_DIR), help="folder of *.txt body specs")
     parser.add_argument("--out", default="zoo.png", help="PNG file to write")
     parser.add_argument("--columns", type=int, default=5)
     args = parser.parse_args(argv)
-    path = contact_sheet(load_suite(args.suite), args.out, columns=args.columns)
+    if args.columns < 1:
+        parser.error(f"--columns must be >= 1, got {args.columns}")
+    out = image_path("--out", args.out)
+    try:
+        specs = load_suite(args.suite)
+    except (FileNotFoundError, ValueError) as exc:
+        raise ArgumentError(f"--suite {args.suite}: {exc}") from None
+    for name, spec in specs.items():  # every spec checked before any is drawn
+        try:
+            Body.parse(spec)
+        except ValueError as exc:
+            raise ArgumentError(f"--suite {args.suite}, {name}.txt: {exc}") from None
+    try:
+        path = contact_sheet(specs, out, columns=args.columns)
+    except OSError as exc:
+        raise ArgumentError(f"--out {out}: {exc.strerror or exc}") from None
     print(f"wrote {path}")
 
 

@@ -100,6 +100,7 @@ from tqdm import tqdm
 
 from baselines.controllers.cpg import CpgController
 from baselines.evaluation import BatchEvaluator
+from modbot_gym.body import MAX_MODULES as MAX_BODY_MODULES
 from modbot_gym.body import Body
 from modbot_gym.cli import ArgumentError, Parser
 from modbot_gym.env import ModBotEnv
@@ -126,6 +127,8 @@ __all__ = [
 DEFAULT_PHYSICS = "paper"
 #: Control steps per simulated second: ModBotEnv's default, which the speed test uses.
 CONTROL_FREQUENCY = 5.0
+#: The longest speed test, control steps (an hour): a bound, so that a typo is an error.
+MAX_SPEED_STEPS = 18_000
 
 
 class SettingsError(ValueError):
@@ -600,11 +603,16 @@ def resolve(args: argparse.Namespace) -> GeneratorSettings:
         raise ArgumentError(
             f"unknown --physics {args.physics!r}; choose one of {', '.join(PHYSICS_PRESETS)}"
         )
+    if args.max_modules > MAX_BODY_MODULES:
+        raise ArgumentError(
+            f"--max-modules must be <= {MAX_BODY_MODULES} (modbot_gym's MAX_MODULES), "
+            f"got {args.max_modules}"
+        )
     steps = args.speed_seconds * CONTROL_FREQUENCY
-    if not (steps >= 1 and abs(steps - round(steps)) < 1e-9):
+    if not (1 <= steps <= MAX_SPEED_STEPS and abs(steps - round(steps)) < 1e-9):
         raise ArgumentError(
             f"--speed-seconds must be a positive multiple of {1 / CONTROL_FREQUENCY} s, "
-            f"got {args.speed_seconds}"
+            f"at most {MAX_SPEED_STEPS / CONTROL_FREQUENCY:.0f} s, got {args.speed_seconds}"
         )
     if not args.speed_limit > 0:
         raise ArgumentError(f"--speed-limit must be > 0 cm/s, got {args.speed_limit}")
@@ -624,7 +632,11 @@ def main(argv: list[str] | None = None) -> dict[str, str]:
     args = build_parser().parse_args(argv)
     settings = resolve(args)
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "evolution.csv").touch()
+    except OSError as exc:
+        raise ArgumentError(f"--out {out}: {exc.strerror or exc}") from None
     with open(out / "evolution.csv", "w", newline="") as f:
         writer = csv.DictWriter(
             f,

@@ -249,6 +249,8 @@ def _encode(value: Any, memo: dict[int, int]) -> Any:
         return value
     if isinstance(value, np.generic):
         return {"scalar": value.dtype.str, "value": value.item()}
+    if isinstance(value, range):  # cma keeps some index sets as ranges
+        return {"range": [value.start, value.stop, value.step]}
     kind = type(value)
     ours = kind.__module__.split(".")[0] == "cma" and hasattr(value, "__dict__")
     if kind.__name__ in _SKIPPED_TYPES or (callable(value) and not ours):
@@ -315,6 +317,8 @@ def _decode(node: Any, fresh: Any, memo: dict[int, Any]) -> Any:
         return memo[node["ref"]]
     if "scalar" in node:
         return np.dtype(node["scalar"]).type(node["value"])
+    if "range" in node:
+        return range(*(int(v) for v in node["range"]))
     key = node["id"]
     if "view" in node:
         base = _decode(node["view"], None, memo)

@@ -118,10 +118,18 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "report":
         if not Path(args.db).is_file():
             raise StudyError(f"no database {args.db}")
+        if args.bootstrap < 1:
+            raise StudyError(f"--bootstrap must be >= 1 resample, got {args.bootstrap}")
+        if args.seed < 0:
+            raise StudyError(f"--seed must be >= 0, got {args.seed}")
+        if Path(args.out).exists() and not Path(args.out).is_dir():
+            raise StudyError(f"--out {args.out} is a file, not a folder")
         try:
             report = write_report(args.db, args.out, n_boot=args.bootstrap, seed=args.seed)
         except (ValueError, DatabaseError) as exc:
             raise StudyError(str(exc)) from None
+        except OSError as exc:
+            raise StudyError(f"--out {args.out}: {exc.strerror or exc}") from None
         print(f"report: {report}")
         return 0
     _check_run(args)

@@ -241,13 +241,19 @@ class Database:
         check_file(self.path, must_hold_study=readonly)
         if readonly:  # the report: never a write, not even the journal mode
             uri = _read_only_uri(self.path)
-            self.conn = sqlite3.connect(uri, uri=True, isolation_level=None, timeout=30.0)
+            try:
+                self.conn = sqlite3.connect(uri, uri=True, isolation_level=None, timeout=30.0)
+            except sqlite3.Error as exc:
+                raise DatabaseError(f"{self.path} cannot be opened ({exc})") from None
             return
-        # Autocommit mode: every write happens inside an explicit BEGIN ... COMMIT.
-        self.conn = sqlite3.connect(self.path, isolation_level=None, timeout=30.0)
-        self.conn.execute("PRAGMA foreign_keys = ON")
-        # WAL lets a report (or a test) read while the driver writes.
-        self.conn.execute("PRAGMA journal_mode = WAL")
+        try:
+            # Autocommit mode: every write happens inside an explicit BEGIN ... COMMIT.
+            self.conn = sqlite3.connect(self.path, isolation_level=None, timeout=30.0)
+            self.conn.execute("PRAGMA foreign_keys = ON")
+            # WAL lets a report (or a test) read while the driver writes.
+            self.conn.execute("PRAGMA journal_mode = WAL")
+        except sqlite3.Error as exc:  # e.g. a folder that does not exist, no permission
+            raise DatabaseError(f"{self.path} cannot be opened for writing ({exc})") from None
         with self.transaction():
             # One statement at a time: executescript would COMMIT the open transaction.
             for statement in filter(str.strip, SCHEMA.split(";")):
