@@ -277,8 +277,9 @@ class BlackBoxAlgorithm(BaseAlgorithm):
             model.observation_space, model.action_space = observation_space, action_space
         elif model.observation_space != observation_space or model.action_space != action_space:
             raise ValueError(
-                f"the environment's spaces {model.observation_space}, {model.action_space} "
-                f"are not the model's {observation_space}, {action_space}"
+                "the environment's observation and action spaces, of shapes "
+                f"{model.observation_space.shape} and {model.action_space.shape}, are not the "
+                f"model's, {observation_space.shape} and {action_space.shape}"
             )
         model.policy_kwargs = dict(state["policy_kwargs"])
         model._setup_model()

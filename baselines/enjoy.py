@@ -60,7 +60,7 @@ def read_config(run: Path) -> TrainConfig:
     return config
 
 
-def load_model(config: TrainConfig, run: Path):
+def load_model(config: TrainConfig, run: Path, env):
     """The run's final model, loaded without unpickling anything from the run folder.
 
     A black-box model file holds only arrays and JSON (:mod:`baselines.archive`). For PPO
@@ -70,8 +70,8 @@ def load_model(config: TrainConfig, run: Path):
     """
     path = run / "model.zip"
     if config.algo != "ppo":
-        try:
-            return ALGORITHMS[config.algo].load(path, device="cpu")
+        try:  # with the run's env: a model of other spaces than its body's is refused
+            return ALGORITHMS[config.algo].load(path, env=env, device="cpu")
         except ValueError as exc:
             raise ArgumentError(str(exc)) from None
     try:
@@ -119,12 +119,12 @@ def main(argv: list[str] | None = None) -> float:
     if args.video and Path(args.video).suffix.lower() not in (".gif", ".mp4"):
         raise ArgumentError(f"--video must end in .gif or .mp4, got {args.video!r}")
     config = read_config(run)
-    model = load_model(config, run)
-    load_best(model, read_best(config, model, run))
     try:
         env = make_env(config, render_mode="rgb_array" if args.video else None)
     except (TypeError, ValueError) as exc:
         raise ArgumentError(f"{run / 'config.json'}: {exc}") from None
+    model = load_model(config, run, env)
+    load_best(model, read_best(config, model, run))
     info, frames = replay(model, env, render=bool(args.video))
     speed = info["speed_cm_s"]
     seconds = env.unwrapped.data.time

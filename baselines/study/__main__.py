@@ -148,6 +148,8 @@ def main(argv: list[str] | None = None) -> int:
         )
     except (SettingsMismatch, DatabaseError) as exc:
         raise StudyError(str(exc)) from None
+    except ConnectionError as exc:  # Ray's, for a cluster it cannot reach
+        raise StudyError(f"--address {args.address}: {exc}") from None
     done = summary.done_before + summary.done_now + summary.done_elsewhere
     elsewhere = f", {summary.done_elsewhere} by another driver" if summary.done_elsewhere else ""
     print(

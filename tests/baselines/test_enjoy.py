@@ -50,6 +50,13 @@ def rewrite_member(zip_path, name, data: bytes):
             archive.writestr(n, content)
 
 
+def other_body(run, body: str) -> None:
+    """config.json says another body than the one model.zip was trained on."""
+    config = json.loads((run / "config.json").read_text())
+    config["config"]["body"] = body
+    (run / "config.json").write_text(json.dumps(config))
+
+
 def enjoy_fails(run, capsys) -> str:
     with pytest.raises(SystemExit) as caught:
         enjoy.main(["--run", str(run)])
@@ -113,6 +120,7 @@ def test_a_pickled_best_params_is_refused_without_running_it(runs, tmp_path, cap
         (lambda run: np.save(run / "best_params.npy", np.full(18, np.nan)), "non-finite values"),
         (lambda run: np.save(run / "best_params.npy", np.zeros(3)), "not the policy's 18"),
         (lambda run: (run / "model.zip").write_bytes(b"PK\x03\x04broken"), "not a readable zip"),
+        (lambda run: other_body(run, "C[F:H0-B0]"), "spaces"),
     ],
 )
 def test_a_damaged_run_folder_gets_one_line_naming_the_file(
