@@ -176,9 +176,6 @@ class BlackBoxAlgorithm(BaseAlgorithm):
         if self.best_params is not None:
             self.policy.set_vector(self.best_params)
 
-    def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "evaluator"]
-
     # ------------------------------------------------------------- save / load
     #: Constructor arguments of the subclass saved with the model (RevDE's f, cr, ...).
     _hyperparameter_names: ClassVar[tuple[str, ...]] = ()
