@@ -9,6 +9,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
+from modbot_gym.arguments import validate_env_kwargs
 from modbot_gym.body import Body
 from modbot_gym.model import DEFAULT_PHYSICS, Physics, build_model, diverged, resolve_physics
 
@@ -38,10 +39,13 @@ def observation(history: np.ndarray, quaternion: np.ndarray) -> np.ndarray:
         quaternion: (..., 4) the core's orientation (w, x, y, z).
 
     Returns:
-        (..., 3N + 4) float64: the three rows of ``history``, then ``quaternion``.
+        (..., 3N + 4) float64: the three rows of ``history``, then ``quaternion``,
+        clipped to the observation space (angles to +-pi, the quaternion to +-1): the
+        joint limits are soft, and a coarse step (implicitfast at 0.05 s) has carried a
+        hinge past pi.
     """
-    flat = history.reshape(*history.shape[:-2], -1)
-    return np.concatenate([flat, quaternion], axis=-1)
+    flat = np.clip(history.reshape(*history.shape[:-2], -1), -np.pi, np.pi)
+    return np.concatenate([flat, np.clip(quaternion, -1.0, 1.0)], axis=-1)
 
 
 class ModBotEnv(gym.Env):
@@ -54,7 +58,9 @@ class ModBotEnv(gym.Env):
     ## Action space
 
     ``Box(-1, 1, (N,), float32)``: one target angle per hinge, rad, held for one
-    control period (0.2 s at the default 5 Hz). Values outside [-1, 1] are clipped.
+    control period (0.2 s at the default 5 Hz). Values outside [-1, 1] are clipped; an
+    action of any other shape than (N,) raises ``ValueError``, and ``step`` before the
+    first ``reset`` raises ``gymnasium.error.ResetNeeded``.
     Hinge ``i`` is ``body.hinges[i]``: depth-first from the core, faces in the order
     F, R, Bk, L (core) and F, R, L (brick).
 
@@ -75,7 +81,8 @@ class ModBotEnv(gym.Env):
     No velocities, no normalisation (the paper's setting). ``env.observation_structure``
     gives the size of each part, in order, as Gymnasium's MuJoCo environments do; the
     hinges' addresses in ``data.qpos`` and ``data.qvel`` are ``env.hinge_qposadr`` and
-    ``env.hinge_qveladr``.
+    ``env.hinge_qveladr``. Observations are clipped to the space: the joint limits are
+    soft, and a coarse step can carry a hinge past pi.
 
     ## Rewards
 
@@ -126,6 +133,10 @@ class ModBotEnv(gym.Env):
                                         and no camera named, frames use the free camera
     ======================  ==========  ===========================================
 
+    Every argument is checked first (:func:`~modbot_gym.arguments.validate_env_kwargs`):
+    a wrong type raises ``TypeError``, a value out of range (a NaN, a negative damping,
+    a time step under 1e-6 s) ``ValueError``, each naming the argument.
+
     ## Rendering
 
     As Gymnasium's MuJoCo environments: ``"rgb_array"`` gives (height, width, 3) uint8,
@@ -168,6 +179,21 @@ class ModBotEnv(gym.Env):
         camera_id: int | None = None,
         default_camera_config: dict[str, Any] | None = None,
     ):
+        validate_env_kwargs(
+            physics=physics,
+            timestep=timestep,
+            integrator=integrator,
+            control_frequency=control_frequency,
+            kp=kp,
+            kv=kv,
+            damping=damping,
+            armature=armature,
+            torque_limit=torque_limit,
+            self_collision=self_collision,
+            reset_noise_scale=reset_noise_scale,
+            width=width,
+            height=height,
+        )
         self.body = body if isinstance(body, Body) else Body.parse(body)
         self.physics = resolve_physics(
             physics,
@@ -237,10 +263,12 @@ class ModBotEnv(gym.Env):
         self._obs = np.zeros(3 * n + 4)
         self._renderer: mujoco.Renderer | None = None
         self._viewer = None
+        self._needs_reset = True
 
     # ----------------------------------------------------------------- gym API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
+        self._needs_reset = False
         mujoco.mj_resetData(self.model, self.data)
         if self.reset_noise_scale > 0:
             noise = self.np_random.uniform(
@@ -261,13 +289,24 @@ class ModBotEnv(gym.Env):
     def step(self, action):
         # Actions are float32, the action space's dtype, whatever the caller passes: a
         # batched evaluator rounds the same way and drives the very same targets.
-        action = np.asarray(action, dtype=np.float32).reshape(self.num_hinges)
+        if self._needs_reset:
+            raise gym.error.ResetNeeded("call reset() before step()")
+        action = np.asarray(action, dtype=np.float32)
+        if action.shape != (self.num_hinges,):
+            raise ValueError(
+                f"action must have shape ({self.num_hinges},), one target per hinge; "
+                f"got shape {action.shape}"
+            )
         self.data.ctrl[:] = np.clip(np.nan_to_num(action, nan=0.0), -1.0, 1.0)
         before = [self.data.warning[w].number for w in UNSTABLE_WARNINGS]
         xy_before = self._xy.copy()
-        mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
+        try:
+            mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
+            failed = False
+        except mujoco.FatalError:  # e.g. a blow-up's thousands of contacts fill the arena
+            failed = True
         warned = any(self.data.warning[w].number > b for w, b in zip(UNSTABLE_WARNINGS, before))
-        if warned or diverged(self.data.qpos, self.data.qvel):
+        if failed or warned or diverged(self.data.qpos, self.data.qvel):
             # The score of a diverged episode is 0: this reward cancels what came before.
             reward = -self._distance
             self._distance = 0.0

@@ -10,7 +10,7 @@ from pathlib import Path
 import modbot_gym
 import zoo
 from baselines import study, train
-from baselines.study.database import SettingsMismatch
+from baselines.study.database import DatabaseError, SettingsMismatch
 from baselines.study.report import write_report
 from baselines.study.runner import (
     DEFAULT_FRAMEWORKS,
@@ -101,7 +101,7 @@ def _check_run(args: argparse.Namespace) -> None:
     if args.suite is not None:
         try:
             names = list(zoo.load_suite(args.suite))
-        except FileNotFoundError as exc:
+        except (FileNotFoundError, ValueError) as exc:
             raise StudyError(f"--suite: {exc}") from None
         args.suite = str(Path(args.suite).resolve())
         if args.robots == list(modbot_gym.SUITE):  # "all": every body of the suite
@@ -146,10 +146,18 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "report":
         if not Path(args.db).is_file():
             raise StudyError(f"no database {args.db}")
+        if args.bootstrap < 1:
+            raise StudyError(f"--bootstrap must be >= 1 resample, got {args.bootstrap}")
+        if args.seed < 0:
+            raise StudyError(f"--seed must be >= 0, got {args.seed}")
+        if Path(args.out).exists() and not Path(args.out).is_dir():
+            raise StudyError(f"--out {args.out} is a file, not a folder")
         try:
             report = write_report(args.db, args.out, n_boot=args.bootstrap, seed=args.seed)
-        except ValueError as exc:
+        except (ValueError, DatabaseError) as exc:
             raise StudyError(str(exc)) from None
+        except OSError as exc:
+            raise StudyError(f"--out {args.out}: {exc.strerror or exc}") from None
         print(f"report: {report}")
         return 0
     _check_run(args)
@@ -169,11 +177,15 @@ def main(argv: list[str] | None = None) -> int:
             address=args.address,
             progress=not args.quiet,
         )
-    except SettingsMismatch as exc:
+    except (SettingsMismatch, DatabaseError) as exc:
         raise StudyError(str(exc)) from None
+    except ConnectionError as exc:  # Ray's, for a cluster it cannot reach
+        raise StudyError(f"--address {args.address}: {exc}") from None
+    done = summary.done_before + summary.done_now + summary.done_elsewhere
+    elsewhere = f", {summary.done_elsewhere} by another driver" if summary.done_elsewhere else ""
     print(
-        f"{args.db}: {summary.done_before + summary.done_now} of {summary.planned} runs done "
-        f"({summary.done_now} now), {summary.failed} failed"
+        f"{args.db}: {done} of {summary.planned} runs done "
+        f"({summary.done_now} now{elsewhere}), {summary.failed} failed"
         + ("; run the same command again to redo them" if summary.failed else "")
     )
     return 1 if summary.failed else 0
