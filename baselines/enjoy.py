@@ -118,15 +118,15 @@ def main(argv: list[str] | None = None) -> float:
         raise ArgumentError(f"--run {run} is not a run folder (no config.json)")
     config = read_config(run)  # one line for a damaged file, before anything reads it
     ran = json.loads((run / "config.json").read_text()).get("ran", {})
-    if not (run / "model.zip").is_file() or not (run / "best_params.npy").is_file():
+    if args.video and Path(args.video).suffix.lower() not in (".gif", ".mp4"):
+        raise ArgumentError(f"--video must end in .gif or .mp4, got {args.video!r}")
+    if not (run / "model.zip").exists() or not (run / "best_params.npy").exists():
         why = (
             "it was interrupted before any evaluation finished"
             if ran.get("status") == "interrupted"
             else "it is still running or was killed"
         )
         raise ArgumentError(f"--run {run} holds no best_params.npy to replay: {why}")
-    if args.video and Path(args.video).suffix.lower() not in (".gif", ".mp4"):
-        raise ArgumentError(f"--video must end in .gif or .mp4, got {args.video!r}")
     if ran.get("status") == "interrupted":
         print(
             f"{run} was interrupted after {ran.get('evaluations', 0)} evaluations: "

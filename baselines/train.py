@@ -284,8 +284,8 @@ def resolve(args: argparse.Namespace) -> TrainConfig:
             specs = zoo.load_suite(args.suite) if args.suite else modbot_gym.SUITE_SPECS
         except (FileNotFoundError, ValueError) as exc:  # BodySpecError is a ValueError
             raise ArgumentError(f"--suite: {exc}") from None
-        robot = args.robot or ("spider" if not args.suite else next(iter(specs)))
-        robot = find_robot(robot, specs)
+        default = "spider" if not args.suite else next(iter(specs))
+        robot = find_robot(args.robot if args.robot is not None else default, specs)
         try:
             body = str(Body.parse(specs[robot]))
         except BodySpecError as exc:
@@ -322,11 +322,11 @@ def resolve(args: argparse.Namespace) -> TrainConfig:
     if args.max_episode_steps < 1:
         raise ArgumentError(f"--max-episode-steps must be >= 1, got {args.max_episode_steps}")
     params = parse_params(args.params)
+    check_params(params)
     if args.algo == "ppo":
         check_ppo_budget(args.evaluations, args.max_episode_steps, params)
     if args.name is not None and (not args.name or "/" in args.name or args.name.startswith(".")):
         raise ArgumentError(f"--name {args.name!r} must be a plain folder name")
-    check_params(params)
     return TrainConfig(
         algo=args.algo,
         policy=policy,

@@ -17,7 +17,7 @@ import pytest
 from baselines import train
 from baselines.study.database import Database
 
-TINY = ["--physics", "revolve2", "--max-episode-steps", "1", "--evaluations", "1"]
+TINY = ["--physics", "fast", "--max-episode-steps", "1", "--evaluations", "1"]
 COMMANDS = {
     "train": "baselines.train",
     "enjoy": "baselines.enjoy",

@@ -358,7 +358,7 @@ def test_a_loaded_cmaes_continues_identically_in_another_process(tmp_path):
     script = (
         "import sys, gymnasium as gym, numpy as np, modbot_gym\n"
         "from baselines import CMAES\n"
-        "env = gym.make('ModBot-Spider-v0', physics='revolve2', max_episode_steps=5)\n"
+        "env = gym.make('ModBot-Spider-v0', physics='fast', max_episode_steps=5)\n"
         "m = CMAES.load(sys.argv[1], env=env)\n"
         "m.learn(5 * 36, reset_num_timesteps=False)\n"
         "np.save(sys.argv[2], m.best_params)\n"

@@ -11,7 +11,7 @@ import pytest
 from baselines import enjoy, train
 from baselines.ppo import PaperPPO
 
-TINY = ["--physics", "revolve2", "--max-episode-steps", "8"]
+TINY = ["--physics", "fast", "--max-episode-steps", "8"]
 
 
 def evil_pickle(marker) -> bytes:
@@ -116,7 +116,7 @@ def test_a_pickled_best_params_is_refused_without_running_it(runs, tmp_path, cap
             "not readable JSON",
         ),
         (lambda run: (run / "config.json").write_text('{"config": {}}'), "is not a run's config"),
-        (lambda run: (run / "best_params.npy").unlink(), "best_params.npy is not a readable array"),
+        (lambda run: (run / "best_params.npy").unlink(), "holds no best_params.npy"),
         (lambda run: np.save(run / "best_params.npy", np.full(18, np.nan)), "non-finite values"),
         (lambda run: np.save(run / "best_params.npy", np.zeros(3)), "not the policy's 18"),
         (lambda run: (run / "model.zip").write_bytes(b"PK\x03\x04broken"), "not a readable zip"),

@@ -1,5 +1,6 @@
 """RevDE and CMA-ES inside RL Zoo's experiment manager, with this package's files."""
 
+import importlib.util
 import subprocess
 import sys
 from pathlib import Path
@@ -13,6 +14,13 @@ from baselines import rl_zoo
 REPO = Path(__file__).resolve().parents[2]
 
 
+def skip_without_rl_zoo() -> None:
+    # not pytest.importorskip: importing rl_zoo3 patches Gymnasium's TimeLimit for the
+    # whole test session, so RL Zoo runs in processes of its own
+    if importlib.util.find_spec("rl_zoo3") is None:
+        pytest.skip("rl_zoo3 is not installed")
+
+
 @pytest.mark.parametrize("algo", ["ppo", "paper_ppo", "revde", "cmaes"])
 def test_every_hyperparameter_file_covers_every_modbot_robot(algo):
     yaml = pytest.importorskip("yaml")
@@ -23,8 +31,7 @@ def test_every_hyperparameter_file_covers_every_modbot_robot(algo):
 
 
 def test_register_adds_the_algorithms_to_rl_zoo():
-    pytest.importorskip("rl_zoo3")
-    # in a process of its own: importing rl_zoo3 patches Gymnasium's TimeLimit for good
+    skip_without_rl_zoo()
     code = (
         "from baselines import rl_zoo; rl_zoo.register(); from rl_zoo3.utils import ALGOS; "
         "print(ALGOS['revde'].__name__, ALGOS['cmaes'].__name__)"
@@ -36,7 +43,7 @@ def test_register_adds_the_algorithms_to_rl_zoo():
 
 @pytest.mark.parametrize("algo", ["revde", "cmaes"])
 def test_rl_zoo_trains_and_its_eval_freq_fires(tmp_path, algo):
-    pytest.importorskip("rl_zoo3")
+    skip_without_rl_zoo()
     argv = [sys.executable, "-m", "baselines.rl_zoo", "--algo", algo, "--env"]
     argv += ["ModBot-Gecko-v0", "-n", "24", "--eval-freq", "8", "--eval-episodes", "1"]
     argv += ["-f", str(tmp_path), "--seed", "0", "--env-kwargs", "max_episode_steps:3"]

@@ -290,7 +290,8 @@ def descendants(pid: int) -> dict[int, int]:
 def test_a_killed_worker_fails_only_its_run_which_is_retried(tmp_path):
     db = tmp_path / "study.sqlite"
     argv = study_argv(db, "--robots", "spider,gecko,snake", "--repetitions", "1", "--workers", "2")
-    argv[argv.index("10")] = "40"  # --evaluations: runs long enough to be caught running
+    argv[argv.index("10")] = "40"  # --evaluations, and the paper's physics: runs long
+    argv[argv.index("fast")] = "paper"  # enough (seconds) to be caught running
     driver = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline, killed = time.monotonic() + 120, None
     while killed is None and time.monotonic() < deadline and driver.poll() is None:
@@ -298,7 +299,10 @@ def test_a_killed_worker_fails_only_its_run_which_is_retried(tmp_path):
         workers = sorted(p for p, d in descendants(driver.pid).items() if d == 2)
         if len(workers) == 2:
             time.sleep(0.5)  # both runs under way
-            os.kill(workers[0], signal.SIGKILL)
+            try:
+                os.kill(workers[0], signal.SIGKILL)
+            except ProcessLookupError:  # that run ended meanwhile: catch the next pair
+                continue
             killed = workers[0]
         time.sleep(0.05)
     out, err = driver.communicate(timeout=300)

@@ -100,7 +100,7 @@ def test_make_vec_env_takes_ids_names_specs_and_bodies():
         (Body.parse(spec), {}),
         ("ModBot-v0", {"body": spec}),
     ]:
-        venv = make_vec_env(source, 2, seed=0, physics="revolve2", **kwargs)
+        venv = make_vec_env(source, 2, seed=0, physics="fast", **kwargs)
         assert venv.observation_space.shape == (3 * 6 + 4,)
         assert venv.venv.max_episode_steps == 150
         assert venv.reset().shape == (2, 22)

@@ -247,7 +247,7 @@ def test_a_robot_flung_off_by_an_instability_counts_as_diverged():
 
 
 def test_observation_structure_and_hinge_addresses_describe_the_observation():
-    env = ModBotEnv(modbot_gym.SUITE_SPECS["spider"], physics="revolve2")
+    env = ModBotEnv(modbot_gym.SUITE_SPECS["spider"], physics="fast")
     n = env.num_hinges
     assert list(env.observation_structure.values()) == [n, n, n, 4]
     assert sum(env.observation_structure.values()) == env.observation_space.shape[0]
@@ -295,7 +295,7 @@ def test_every_bad_keyword_argument_is_named_at_construction(kwargs, error, name
 
 
 def test_an_action_of_the_wrong_shape_is_refused_naming_both_shapes():
-    env = ModBotEnv("C[F:H0-B0,Bk:H0-B0,L:H0]", physics="revolve2")  # 3 hinges
+    env = ModBotEnv("C[F:H0-B0,Bk:H0-B0,L:H0]", physics="fast")  # 3 hinges
     env.reset(seed=0)
     for bad in (np.zeros((3, 1)), np.zeros(4), np.zeros((1, 3)), 0.5):
         with pytest.raises(ValueError, match=r"shape \(3,\)"):
@@ -304,7 +304,7 @@ def test_an_action_of_the_wrong_shape_is_refused_naming_both_shapes():
 
 
 def test_step_before_reset_is_refused():
-    env = ModBotEnv("C[F:H0]", physics="revolve2")
+    env = ModBotEnv("C[F:H0]", physics="fast")
     with pytest.raises(gym.error.ResetNeeded):
         env.step(np.zeros(1))
 

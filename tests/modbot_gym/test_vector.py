@@ -162,7 +162,7 @@ def test_every_modbot_id_builds_the_batched_vector_env(tmp_path):
         ("ModBot-v0", {"body": BODY}),
         (suite_id, {}),
     ]:
-        env = gym.make_vec(id_, num_envs=2, physics="revolve2", **kwargs)  # the default mode
+        env = gym.make_vec(id_, num_envs=2, physics="fast", **kwargs)  # the default mode
         assert isinstance(env, ModBotVectorEnv)
         assert env.max_episode_steps == modbot_gym.MAX_EPISODE_STEPS
         assert env.observation_space.shape == (2, *env.single_observation_space.shape)
@@ -198,7 +198,7 @@ def test_bad_arguments_are_refused_with_their_name():
         ModBotVectorEnv(2, BODY, autoreset_mode="sometimes")
     with pytest.raises(ValueError, match="rgb_array"):
         ModBotVectorEnv(2, BODY, render_mode="human")
-    env = ModBotVectorEnv(2, BODY, physics="revolve2")
+    env = ModBotVectorEnv(2, BODY, physics="fast")
     with pytest.raises(RuntimeError, match="before reset"):
         env.step(np.zeros((2, 2)))
     env.reset(seed=0)
