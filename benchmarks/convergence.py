@@ -51,6 +51,7 @@ from baselines.evaluation import BatchEvaluator
 from modbot_gym import PHYSICS_PRESETS, SUITE, SUITE_SPECS, ModBotEnv
 
 CANDIDATES = [
+    "implicitfast:0.002",
     "euler:0.002",
     "euler:0.004",
     "implicitfast:0.004",

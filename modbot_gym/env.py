@@ -106,6 +106,18 @@ class ModBotEnv(gym.Env):
     ``speed_cm_s``) is 0: an evaluation that blew up never ranks above one that stood
     still. No NaN ever reaches the caller.
 
+    ## Physics
+
+    The default preset, ``"fast"``, models the real servo: the armature its gearbox
+    reflects onto the hinge (0.002 kg·m²) and its rated torque as a limit (0.948 N·m),
+    integrated by implicitfast at 2 ms, the cheapest integration that agrees with RK4 at
+    0.25 ms of the same model on all 20 robots (``benchmarks/convergence.py``). An
+    evaluation costs about an eleventh of one under ``physics="paper"``, the paper's own
+    model (no armature, no torque limit, RK4 at 0.5 ms); the model change reorders random
+    gaits on some robots (rank correlation 0.61-0.98 against ``"paper"``) and moves their
+    median speed by up to about a third (``benchmarks/model_change.py``). See
+    :data:`~modbot_gym.model.PHYSICS_PRESETS`.
+
     ## Arguments
 
     ======================  ==========  ===========================================

@@ -141,7 +141,7 @@ class Physics:
 #:   in): armature, no torque limit, RK4 at 1 ms.
 PHYSICS_PRESETS: dict[str, Physics] = {
     "fast": Physics(
-        "implicitfast", 0.005, armature=SERVO_ARMATURE, torque_limit=SERVO_RATED_TORQUE
+        "implicitfast", 0.002, armature=SERVO_ARMATURE, torque_limit=SERVO_RATED_TORQUE
     ),
     "paper": Physics("rk4", 0.0005),
     "revolve2": Physics("rk4", 0.001, armature=SERVO_ARMATURE),
