@@ -56,7 +56,6 @@ from stable_baselines3.common.utils import LinearSchedule
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
 import modbot_gym
-import zoo
 from baselines.black_box import BlackBoxAlgorithm
 from baselines.callbacks import FitnessLogger
 from baselines.cmaes import CMAES
@@ -281,7 +280,7 @@ def resolve(args: argparse.Namespace) -> TrainConfig:
         robot = None
     else:
         try:
-            specs = zoo.load_suite(args.suite) if args.suite else modbot_gym.SUITE_SPECS
+            specs = modbot_gym.load_suite(args.suite) if args.suite else modbot_gym.SUITE_SPECS
         except (FileNotFoundError, ValueError) as exc:  # BodySpecError is a ValueError
             raise ArgumentError(f"--suite: {exc}") from None
         default = "spider" if not args.suite else next(iter(specs))

@@ -11,15 +11,16 @@ from __future__ import annotations
 
 from gymnasium.envs.registration import register, registry
 
-import zoo  # first of the project's imports: it picks a headless OpenGL back end
+from modbot_gym import _opengl  # noqa: F401  (first: picks the OpenGL back end before mujoco)
 from modbot_gym.body import Body, BodySpecError, Module, brick, core, hinge
 from modbot_gym.env import ModBotEnv
 from modbot_gym.model import PHYSICS_PRESETS, Physics, build_model, build_spec
-from modbot_gym.suites import register_suite
+from modbot_gym.suites import SUITE_DIR, load_suite, register_suite
 
 __all__ = [
     "PHYSICS_PRESETS",
     "SUITE",
+    "SUITE_DIR",
     "Body",
     "BodySpecError",
     "ModBotEnv",
@@ -31,6 +32,7 @@ __all__ = [
     "core",
     "env_id",
     "hinge",
+    "load_suite",
     "register_suite",
 ]
 __version__ = "0.1.0"
@@ -40,7 +42,7 @@ MAX_EPISODE_STEPS = 150
 #: What ``gym.make_vec`` builds for every ModBot id: all environments in one MuJoCo batch.
 VECTOR_ENTRY_POINT = "modbot_gym.vector:ModBotVectorEnv"
 #: The bodies of the paper's suite: name -> one-line spec.
-SUITE_SPECS: dict[str, str] = zoo.load_suite()
+SUITE_SPECS: dict[str, str] = load_suite()
 #: The names of the 20 robots of the paper's suite, in alphabetical order.
 SUITE: tuple[str, ...] = tuple(SUITE_SPECS)
 

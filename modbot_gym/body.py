@@ -14,7 +14,7 @@ Core faces point front = +x, right = -y, back = -x, left = +y; a brick's faces a
 front (straight on), right and left, its back being where it hangs; a hinge has one
 slot straight ahead, called ``F`` here.
 
-The one-line notation (that of ``zoo/bodies/*.txt``)::
+The one-line notation (that of ``modbot_gym/bodies/*.txt``)::
 
     module   := "C" children? | "B" rotation children? | "H" rotation ("-" module)?
     children := "[" face ":" module ("," face ":" module)* "]"

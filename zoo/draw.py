@@ -14,7 +14,7 @@ import math
 from collections.abc import Mapping
 from pathlib import Path
 
-import mujoco  # zoo/__init__.py, imported first, has picked the OpenGL back end
+import mujoco  # zoo/__init__.py imports modbot_gym first: the OpenGL back end is picked
 import numpy as np
 
 from modbot_gym.body import Body

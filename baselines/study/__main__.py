@@ -8,7 +8,6 @@ import sys
 from pathlib import Path
 
 import modbot_gym
-import zoo
 from baselines import study, train
 from baselines.study.database import DatabaseError, SettingsMismatch
 from baselines.study.report import write_report
@@ -100,7 +99,7 @@ def _check_run(args: argparse.Namespace) -> None:
     names = list(modbot_gym.SUITE)
     if args.suite is not None:
         try:
-            names = list(zoo.load_suite(args.suite))
+            names = list(modbot_gym.load_suite(args.suite))
         except (FileNotFoundError, ValueError) as exc:
             raise StudyError(f"--suite: {exc}") from None
         args.suite = str(Path(args.suite).resolve())

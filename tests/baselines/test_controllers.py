@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 import torch
 
-import zoo
+import modbot_gym
 from baselines.controllers import AnnController, AnnNetwork, AnnWeights, CpgController
 from modbot_gym.body import Body
 
-SUITE = {name: Body.parse(spec) for name, spec in zoo.load_suite().items()}
+SUITE = {name: Body.parse(spec) for name, spec in modbot_gym.load_suite().items()}
 SQRT_HALF = math.sqrt(2) / 2
 
 

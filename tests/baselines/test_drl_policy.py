@@ -12,7 +12,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnvWrapper
 
-import zoo
+import modbot_gym
 from baselines import ModBotVecEnv
 from baselines.controllers import AnnNetwork
 from baselines.policies.drl import DrlPolicy
@@ -26,7 +26,7 @@ from baselines.ppo import (
 )
 from modbot_gym.body import Body
 
-SUITE = {name: Body.parse(spec) for name, spec in zoo.load_suite().items()}
+SUITE = {name: Body.parse(spec) for name, spec in modbot_gym.load_suite().items()}
 SPIDER_HINGES = 8
 FAST = {"physics": "fast"}
 
@@ -274,7 +274,7 @@ def test_a_short_learn_collects_one_full_episode_per_env_and_update():
 
 
 def test_make_vec_env_for_builds_a_suite_robot_a_body_spec_and_subprocess_envs():
-    spec = zoo.load_suite()["gecko"]
+    spec = modbot_gym.load_suite()["gecko"]
     for source in ("gecko", "ModBot-Gecko-v0", spec, SUITE["gecko"]):
         env = make_vec_env_for(source, n_envs=1, seed=0, env_kwargs=FAST)
         assert isinstance(env, ModBotVecEnv)  # the default: one MuJoCo batch

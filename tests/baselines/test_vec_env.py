@@ -10,7 +10,7 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-import zoo
+import modbot_gym
 from baselines import ModBotVecEnv, make_vec_env
 from baselines.ppo import make_vec_env_for
 from modbot_gym.body import Body
@@ -91,7 +91,7 @@ def test_ppo_with_mlp_policy_trains_on_it_deterministically():
 
 
 def test_make_vec_env_takes_ids_names_specs_and_bodies():
-    spec = zoo.load_suite()["gecko"]
+    spec = modbot_gym.load_suite()["gecko"]
     for source, kwargs in [
         ("gecko", {}),
         ("ModBot-Gecko-v0", {}),

@@ -8,7 +8,6 @@ import gymnasium as gym
 import pytest
 
 import modbot_gym
-import zoo
 from modbot_gym import env_id
 from modbot_gym.body import Body, BodySpecError
 from modbot_gym.suites import register_suite
@@ -40,7 +39,7 @@ def test_registering_the_same_folder_again_is_a_no_op(suite_dir):
     first = register_suite(suite_dir, prefix="TestAgain")
     assert register_suite(suite_dir, prefix="TestAgain") == first
     # The paper's suite under its own prefix names the ids import modbot_gym made.
-    assert register_suite(zoo.SUITE_DIR, prefix="ModBot") == [
+    assert register_suite(modbot_gym.SUITE_DIR, prefix="ModBot") == [
         modbot_gym.env_id(name) for name in modbot_gym.SUITE
     ]
 
@@ -65,14 +64,14 @@ def test_a_folder_without_specs_or_a_bad_spec_or_prefix_is_refused(tmp_path):
     with pytest.raises(BodySpecError, match=r"bad\.txt"):
         register_suite(tmp_path, prefix="TestBad")
     with pytest.raises(ValueError, match="prefix"):
-        register_suite(zoo.SUITE_DIR, prefix="a/b")
+        register_suite(modbot_gym.SUITE_DIR, prefix="a/b")
 
 
 def test_a_fifo_is_refused_without_being_opened(tmp_path):
     (tmp_path / "walker.txt").write_text(SPECS["walker"])
     os.mkfifo(tmp_path / "pipe.txt")  # opening it for reading would block forever
     with pytest.raises(ValueError, match=r"pipe\.txt is not a regular file"):
-        zoo.load_suite(tmp_path)
+        modbot_gym.load_suite(tmp_path)
 
 
 def test_links_out_of_the_folder_are_refused_and_links_inside_followed(tmp_path):
@@ -80,21 +79,21 @@ def test_links_out_of_the_folder_are_refused_and_links_inside_followed(tmp_path)
     suite.mkdir()
     (suite / "walker.txt").write_text(SPECS["walker"])
     (suite / "again.txt").symlink_to(suite / "walker.txt")
-    assert zoo.load_suite(suite) == {"again": SPECS["walker"], "walker": SPECS["walker"]}
+    assert modbot_gym.load_suite(suite) == {"again": SPECS["walker"], "walker": SPECS["walker"]}
     (tmp_path / "outside.txt").write_text(SPECS["tripod"])
     (suite / "out.txt").symlink_to(tmp_path / "outside.txt")
     with pytest.raises(ValueError, match=r"out\.txt is a link out of the suite folder"):
-        zoo.load_suite(suite)
+        modbot_gym.load_suite(suite)
     (suite / "out.txt").unlink()
     (suite / "zero.txt").symlink_to("/dev/zero")
     with pytest.raises(ValueError, match=r"zero\.txt is a link out"):
-        zoo.load_suite(suite)
+        modbot_gym.load_suite(suite)
 
 
 def test_a_file_larger_than_a_spec_is_refused_unread(tmp_path):
-    (tmp_path / "huge.txt").write_text("C" * (zoo.MAX_SPEC_BYTES + 1))
+    (tmp_path / "huge.txt").write_text("C" * (modbot_gym.suites.MAX_SPEC_BYTES + 1))
     with pytest.raises(ValueError, match=r"huge\.txt has more than 65536 bytes"):
-        zoo.load_suite(tmp_path)
+        modbot_gym.load_suite(tmp_path)
 
 
 @pytest.mark.parametrize("name", ["two words", "new\nline", "dot.ted", "Ω"])

@@ -3,7 +3,7 @@ import sys
 import zipfile
 from pathlib import Path
 
-import zoo
+import modbot_gym
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -28,9 +28,9 @@ def test_the_wheel_ships_the_twenty_body_specs(tmp_path):
     (wheel,) = tmp_path.glob("modbot_gym-*.whl")
     names = zipfile.ZipFile(wheel).namelist()
     shipped = sorted(
-        Path(n).stem for n in names if n.startswith("zoo/bodies/") and n.endswith(".txt")
+        Path(n).stem for n in names if n.startswith("modbot_gym/bodies/") and n.endswith(".txt")
     )
-    assert shipped == sorted(zoo.load_suite())
+    assert shipped == sorted(modbot_gym.load_suite())
     assert len(shipped) == 20
     for package in ("modbot_gym/env.py", "baselines/black_box.py", "zoo/draw.py"):
         assert package in names
