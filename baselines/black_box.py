@@ -54,13 +54,12 @@ from baselines.evaluation import BatchEvaluator, Evaluation
 from baselines.optimisers import Optimiser
 from baselines.policies.blackbox import AnnPolicy, BlackBoxPolicy, CpgPolicy, MlpPolicy
 from modbot_gym.env import CORE_QUATERNION, ModBotEnv, observation
+from modbot_gym.task import MAX_EPISODE_STEPS, speed_cm_s
 
 __all__ = ["BlackBoxAlgorithm"]
 
 SelfBlackBox = TypeVar("SelfBlackBox", bound="BlackBoxAlgorithm")
 
-#: Episode length of a ModBot environment without a time limit wrapper (30 s at 5 Hz).
-DEFAULT_EPISODE_STEPS = 150
 #: The ``format`` of a saved black-box model (``state.json``): raised when it changes.
 MODEL_FORMAT = "modbot-gym black-box model 1"
 
@@ -157,7 +156,7 @@ class BlackBoxAlgorithm(BaseAlgorithm):
         spec = self.env.envs[0].spec if isinstance(self.env, DummyVecEnv) else None
         if spec is not None and spec.max_episode_steps is not None:
             return int(spec.max_episode_steps)
-        return DEFAULT_EPISODE_STEPS
+        return MAX_EPISODE_STEPS  # a ModBot environment without a time limit wrapper
 
     def _setup_model(self) -> None:
         self.set_random_seed(self.seed)
@@ -401,7 +400,7 @@ class BlackBoxAlgorithm(BaseAlgorithm):
                     "x_velocity": float(velocity[0]),
                     "y_velocity": float(velocity[1]),
                     "distance_from_origin": 0.0 if blew_up else float(distance[k]),
-                    "speed_cm_s": 0.0 if blew_up else 100.0 * float(distance[k]) / (k * period),
+                    "speed_cm_s": 0.0 if blew_up else speed_cm_s(float(distance[k]), k * period),
                     "diverged": blew_up,
                 }
                 reward = -float(distance[t]) if blew_up else float(rewards[t])
@@ -552,7 +551,7 @@ class BlackBoxAlgorithm(BaseAlgorithm):
         """A ModBot fitness (displacement, m) as the paper's speed, cm/s."""
         if self.episode_seconds is None:
             raise ValueError("speed is defined for ModBot environments only")
-        return 100.0 * np.asarray(fitness) / self.episode_seconds
+        return speed_cm_s(np.asarray(fitness), self.episode_seconds)
 
     def _log_generation(self, evaluation: Evaluation, start_steps: int, start_ns: int) -> None:
         fitness = evaluation.fitness

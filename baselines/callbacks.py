@@ -18,6 +18,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import TensorBoardOutputFormat
 
 from baselines.black_box import BlackBoxAlgorithm
+from modbot_gym.task import speed_cm_s
 
 __all__ = ["FitnessLogger"]
 
@@ -63,7 +64,7 @@ class FitnessLogger(BaseCallback):
         self._pending: list[float] = []
 
     def speed(self, fitness: float) -> float:
-        return 100.0 * fitness / self.episode_seconds
+        return speed_cm_s(fitness, self.episode_seconds)
 
     def _on_training_start(self) -> None:
         if self.csv_path is not None:

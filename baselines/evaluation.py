@@ -24,27 +24,62 @@ is 0, and stops being stepped.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Literal, Protocol, TypeAlias
 
 import numpy as np
 
 from modbot_gym.batch import ModBotBatch
 from modbot_gym.env import ModBotEnv
+from modbot_gym.task import MAX_EPISODE_STEPS
 
-__all__ = ["BatchController", "BatchEvaluator", "Evaluation"]
+__all__ = [
+    "BatchController",
+    "BatchEvaluator",
+    "ClosedLoopController",
+    "Evaluation",
+    "OpenLoopController",
+]
 
 
-class BatchController(Protocol):
-    """What the evaluator needs of a controller (both CPG and ANN provide it).
+class OpenLoopController(Protocol):
+    """A controller whose targets depend on time only, such as the CPG.
 
-    An open-loop controller (``open_loop = True``) gives ``targets(params, num_steps)``
-    of shape (B, num_steps, N); a closed-loop one gives ``unpack(params)`` once per
-    episode and ``forward(weights, obs)`` of shape (B, N) at every control step.
+    The evaluator computes a whole episode's targets before the first step.
     """
 
-    open_loop: bool
+    open_loop: Literal[True]
+    #: N, the hinges it drives.
     num_hinges: int
+
+    def targets(self, params: np.ndarray, num_steps: int) -> np.ndarray:
+        """(B, num_steps, N) target angles, rad, for the (B, P) parameter vectors."""
+        ...
+
+
+class ClosedLoopController(Protocol):
+    """A controller that maps the observation to targets, such as the ANN.
+
+    The evaluator unpacks the parameters once per episode and, at every control step,
+    feeds every simulation's observation (:func:`modbot_gym.env.observation`) forward.
+    """
+
+    open_loop: Literal[False]
+    #: N, the hinges it drives.
+    num_hinges: int
+
+    def unpack(self, params: np.ndarray) -> Any:
+        """The (B, P) parameter vectors in the form :meth:`forward` takes."""
+        ...
+
+    def forward(self, weights: Any, obs: np.ndarray) -> np.ndarray:
+        """(B, N) target angles, rad: candidate ``b``'s for observation ``b``, (B, 3N + 4)."""
+        ...
+
+
+#: What :meth:`BatchEvaluator.evaluate` runs: ``open_loop`` tells which of the two it is.
+BatchController: TypeAlias = OpenLoopController | ClosedLoopController
 
 
 @dataclass(frozen=True)
@@ -76,11 +111,12 @@ class BatchEvaluator:
     Args:
         env: the environment whose model, control period and observation to use (its
             own simulation is not touched).
-        episode_steps: control steps per episode (150 = 30 s at 5 Hz).
+        episode_steps: control steps per episode (default: the registered environments'
+            :data:`~modbot_gym.MAX_EPISODE_STEPS`, 30 s at 5 Hz).
         nthread: MuJoCo threads; 0 uses every core.
     """
 
-    def __init__(self, env: ModBotEnv, episode_steps: int = 150, nthread: int = 0):
+    def __init__(self, env: ModBotEnv, episode_steps: int = MAX_EPISODE_STEPS, nthread: int = 0):
         if not isinstance(env, ModBotEnv):
             raise TypeError(f"BatchEvaluator needs a ModBotEnv, not {type(env).__name__}")
         if episode_steps < 1:
@@ -120,20 +156,12 @@ class BatchEvaluator:
         ctrl_log = np.zeros((size, steps, n)) if record else None
         if record:
             qpos_log[:, 0] = core.qpos
-        if controller.open_loop:
-            targets = controller.targets(params, steps)
-        else:
-            weights = controller.unpack(params)
-
+        act = _policy(controller, params, steps, core)
         alive = np.ones(size, dtype=bool)
         ran = np.zeros(size, dtype=np.int64)
         for t in range(steps):
             ids = np.flatnonzero(alive)
-            if controller.open_loop:
-                action = targets[ids, t]
-            else:
-                action = controller.forward(weights, core.observations())[ids]
-            result = core.step(action, ids)
+            result = core.step(act(t, ids), ids)
             ran[ids] += 1
             if record:
                 qpos_log[:, t + 1] = core.qpos
@@ -142,3 +170,14 @@ class BatchEvaluator:
             if not alive.any():
                 break
         return Evaluation(core.distance.copy(), ran, ~alive, qpos_log, ctrl_log)
+
+
+def _policy(
+    controller: BatchController, params: np.ndarray, steps: int, core: ModBotBatch
+) -> Callable[[int, np.ndarray], np.ndarray]:
+    """``act(t, ids)``: the targets of simulations ``ids`` at control step ``t``."""
+    if controller.open_loop:
+        targets = controller.targets(params, steps)
+        return lambda t, ids: targets[ids, t]
+    weights = controller.unpack(params)
+    return lambda t, ids: controller.forward(weights, core.observations())[ids]

@@ -72,7 +72,6 @@ ALGORITHMS: dict[str, type] = {"revde": RevDE, "cmaes": CMAES, "ppo": PaperPPO}
 POLICIES = {"cpg": "CpgPolicy", "ann": "AnnPolicy", "mlp": "MlpPolicy", "drl": "DrlPolicy"}
 #: The policies each algorithm can train, the first its default.
 VALID_POLICIES = {"revde": ("cpg", "ann", "mlp"), "cmaes": ("cpg", "ann", "mlp"), "ppo": ("drl",)}
-EPISODE_STEPS = modbot_gym.MAX_EPISODE_STEPS
 #: PPO's ``-params vec_env:...``: its environments in one MuJoCo batch (the default; with
 #: ``nthread:K`` MuJoCo threads, 0 = every core), one after another in this process, or
 #: one process each.
@@ -240,7 +239,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--max-episode-steps",
         type=int,
-        default=EPISODE_STEPS,
+        default=modbot_gym.MAX_EPISODE_STEPS,
         help="control steps per evaluation (default 150 = 30 s; shorter only for smoke tests)",
     )
     p.add_argument(

@@ -16,14 +16,13 @@ import time
 
 import numpy as np
 
-from modbot_gym import PHYSICS_PRESETS, SUITE, SUITE_SPECS, ModBotEnv
+from modbot_gym import MAX_EPISODE_STEPS, PHYSICS_PRESETS, SUITE, SUITE_SPECS, ModBotEnv
+from modbot_gym.task import CONTROL_PERIOD
 
-EPISODE_STEPS = 150
 
-
-def sine_gait(num_hinges: int, steps: int = EPISODE_STEPS) -> np.ndarray:
+def sine_gait(num_hinges: int, steps: int = MAX_EPISODE_STEPS) -> np.ndarray:
     """Targets (steps, num_hinges), rad: a 0.8 Hz sine with a phase shift per hinge."""
-    t = np.arange(steps)[:, None] * 0.2
+    t = np.arange(steps)[:, None] * CONTROL_PERIOD
     return np.sin(2 * np.pi * 0.8 * t + np.arange(num_hinges)[None, :])
 
 
@@ -70,7 +69,7 @@ def main(argv: list[str] | None = None) -> None:
                 f"{name:<11}{preset:<10}{times.min():8.3f}{med:10.3f}{times.max():8.3f}"
                 f"{ran * env.frame_skip / med:10.0f}"
             )
-            if ran < EPISODE_STEPS:  # not a 30 s evaluation: left out of the mean
+            if ran < MAX_EPISODE_STEPS:  # not a 30 s evaluation: left out of the mean
                 line += f"  diverged at control step {ran}"
                 diverged[preset].append(name)
             else:

@@ -51,7 +51,8 @@ def main(argv: list[str] | None = None) -> None:
         times["ModBotEnv.step"].append(time_episode(env, actions)[0])
         times["gym.make env"].append(time_episode(wrapped, actions)[0])
     print(
-        f"{args.robot}, physics={args.physics}: 150 control steps x {env.frame_skip} MuJoCo steps"
+        f"{args.robot}, physics={args.physics}: {len(actions)} control steps x "
+        f"{env.frame_skip} MuJoCo steps"
     )
     print(f"{'path':<16}{'min s':>8}{'median s':>10}{'max s':>8}{'overhead':>10}")
     base = float(np.median(times["bare mj_step"]))

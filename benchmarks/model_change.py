@@ -26,9 +26,7 @@ from scipy.stats import spearmanr
 
 from baselines.controllers import CpgController
 from baselines.evaluation import BatchEvaluator
-from modbot_gym import PHYSICS_PRESETS, SUITE, SUITE_SPECS, ModBotEnv
-
-EPISODE_SECONDS = 30.0
+from modbot_gym import EPISODE_SECONDS, PHYSICS_PRESETS, SUITE, SUITE_SPECS, ModBotEnv, speed_cm_s
 
 
 def displacements(name: str, physics: str, count: int) -> np.ndarray:
@@ -61,7 +59,9 @@ def main(argv: list[str] | None = None) -> dict:
         rows[name] = {
             "spearman": float(spearmanr(moved, base).statistic),
             "median_ratio": float(np.median(moved) / np.median(base)),
-            "mean_speed_cm_s": [float(100 * d.mean() / EPISODE_SECONDS) for d in (moved, base)],
+            "mean_speed_cm_s": [
+                float(speed_cm_s(d.mean(), EPISODE_SECONDS)) for d in (moved, base)
+            ],
         }
         row = rows[name]
         print(

@@ -26,7 +26,7 @@ import numpy as np
 
 import modbot_gym  # noqa: F401
 from baselines import RevDE
-from modbot_gym import env_id
+from modbot_gym import MAX_EPISODE_STEPS, env_id
 
 POPULATION = 30
 
@@ -83,7 +83,8 @@ def main(argv: list[str] | None = None) -> None:
         line = f"{policy}: batched is {ratio:.2f}x the sequential path"
         if policy == "CpgPolicy":
             unwrapped = env.unwrapped
-            targets = batched.policy.controller.targets(candidates, 150).astype(np.float32)
+            controller = batched.policy.controller
+            targets = controller.targets(candidates, MAX_EPISODE_STEPS).astype(np.float32)
             bare = timed(
                 args.repeats, bare_generation, unwrapped.model, unwrapped.frame_skip, targets
             )

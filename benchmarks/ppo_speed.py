@@ -32,7 +32,7 @@ from baselines.ppo import make_paper_ppo, make_vec_env_for
 from baselines.vec_env import ModBotVecEnv
 from benchmarks.cost_table import sine_gait
 from benchmarks.vector_speed import bare_batch, physics_kwargs
-from modbot_gym import SUITE, SUITE_SPECS, ModBotEnv
+from modbot_gym import MAX_EPISODE_STEPS, SUITE, SUITE_SPECS, ModBotEnv
 from modbot_gym.cli import Parser
 
 VEC_ENVS = {"dummy": DummyVecEnv, "subproc": SubprocVecEnv, "batched": ModBotVecEnv}
@@ -45,7 +45,7 @@ def bare_seconds(env: ModBotEnv, vec: str, n_envs: int, steps: int) -> float:
     if vec == "dummy":  # one environment after another, on one core
         data = mujoco.MjData(env.model)
         for t in range(steps):
-            if t % 150 == 0:
+            if t % MAX_EPISODE_STEPS == 0:
                 mujoco.mj_resetData(env.model, data)
             data.ctrl[:] = actions[t % len(actions)]
             mujoco.mj_step(env.model, data, nstep=env.frame_skip)
@@ -68,7 +68,7 @@ def main(argv: list[str] | None = None) -> None:
     if args.torch_threads > 0:
         torch.set_num_threads(args.torch_threads)
     kwargs = physics_kwargs(args.physics)
-    steps = args.updates * 150 * args.n_envs
+    steps = args.updates * MAX_EPISODE_STEPS * args.n_envs
     env = ModBotEnv(SUITE_SPECS[args.robot], **kwargs)
 
     for vec in args.vec:

@@ -12,7 +12,7 @@ timed, alternating, ``--repeats`` times each (median shown):
 path               what steps the N environments
 =================  ===============================================================
 bare batch         ``mujoco.batch.Batch(model, N)``: write ``ctrl``, ``step(nstep=
-                   frame_skip)``, reset every 150 control steps; the simulator alone
+                   frame_skip)``, reset every episode (150 control steps); the simulator alone
 ModBotVectorEnv    ``gym.make_vec(id, N)`` (the vector entry point, same-step reset)
 SyncVectorEnv      ``gym.make_vec(id, N, vectorization_mode="sync")``
 AsyncVectorEnv     ``gym.make_vec(id, N, vectorization_mode="async")``, one process each
@@ -27,9 +27,8 @@ all N simulations, as SB3's do. A measurement steps for at least ``--seconds`` a
 environment reset, before the clock starts. The paths with a process per environment
 run only up to ``--max-processes`` environments (each process holds its own Python,
 MuJoCo and, for SB3, torch: about 0.3 GB). MuJoCo's batch uses every core
-(``nthread=0``). The physics is a preset name (``paper``, ``revolve2``, and ``fast``
-once it exists) with optional overrides, ``name:key=value,...``; ``fast`` falls back to
-:data:`FAST_LIKE` while no preset of that name exists.
+(``nthread=0``). The physics is a preset name (``fast``, ``paper``, ...) with optional
+overrides, ``name:key=value,...``.
 """
 
 from __future__ import annotations
@@ -47,17 +46,9 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
 from baselines import make_vec_env
 from baselines.ppo import make_vec_env_for
-from modbot_gym import PHYSICS_PRESETS, SUITE, SUITE_SPECS, ModBotEnv, env_id
+from modbot_gym import MAX_EPISODE_STEPS, PHYSICS_PRESETS, SUITE, SUITE_SPECS, ModBotEnv, env_id
 from modbot_gym.cli import ArgumentError, Parser
 
-EPISODE_STEPS = 150
-#: A cheap physics with the real servo, standing in for the ``fast`` preset until it lands.
-FAST_LIKE = {
-    "armature": 0.002,
-    "torque_limit": 0.948013269,
-    "integrator": "euler",
-    "timestep": 0.002,
-}
 PROCESS_PATHS = ("AsyncVectorEnv", "SubprocVecEnv")
 PATHS = (
     "bare batch",
@@ -71,14 +62,11 @@ PATHS = (
 
 
 def physics_kwargs(text: str) -> dict[str, object]:
-    """``"paper"``, ``"fast"`` or ``"name:key=value,..."`` as ModBotEnv keyword arguments."""
+    """A preset name or ``"name:key=value,..."`` as ModBotEnv keyword arguments."""
     name, _, overrides = text.partition(":")
-    if name == "fast" and "fast" not in PHYSICS_PRESETS:
-        kwargs: dict[str, object] = dict(FAST_LIKE)
-    elif name in PHYSICS_PRESETS:
-        kwargs = {"physics": name}
-    else:
+    if name not in PHYSICS_PRESETS:
         raise ArgumentError(f"--physics {text!r}: choose a preset, {', '.join(PHYSICS_PRESETS)}")
+    kwargs: dict[str, object] = {"physics": name}
     for item in filter(None, overrides.split(",")):
         key, sep, value = item.partition("=")
         if not sep:
@@ -112,7 +100,7 @@ def bare_batch(env: ModBotEnv, n: int) -> tuple[Callable, Callable]:
     calls = [0]
 
     def step(action: np.ndarray) -> None:
-        if calls[0] % EPISODE_STEPS == 0:
+        if calls[0] % MAX_EPISODE_STEPS == 0:
             batch.reset()
         calls[0] += 1
         ctrl[:] = action
@@ -177,7 +165,7 @@ def main(argv: list[str] | None = None) -> None:
         print(f"{'N':>4}  {header}")
         for n in args.num_envs:
             rng = np.random.default_rng(0)
-            targets = rng.uniform(-1, 1, (EPISODE_STEPS, n, env.num_hinges)).astype(np.float32)
+            targets = rng.uniform(-1, 1, (MAX_EPISODE_STEPS, n, env.num_hinges)).astype(np.float32)
             paths = [p for p in args.paths if n <= args.max_processes or p not in PROCESS_PATHS]
             built = {p: build(p, args.robot, n, kwargs) for p in paths}
             for _, reset, _ in built.values():

@@ -16,8 +16,17 @@ from modbot_gym.body import Body, BodySpecError, Module, brick, core, hinge
 from modbot_gym.env import ModBotEnv
 from modbot_gym.model import PHYSICS_PRESETS, Physics, build_model, build_spec
 from modbot_gym.suites import SUITE_DIR, load_suite, register_suite
+from modbot_gym.task import (
+    CONTROL_FREQUENCY,
+    EPISODE_SECONDS,
+    MAX_EPISODE_STEPS,
+    speed_cm_s,
+)
 
 __all__ = [
+    "CONTROL_FREQUENCY",
+    "EPISODE_SECONDS",
+    "MAX_EPISODE_STEPS",
     "PHYSICS_PRESETS",
     "SUITE",
     "SUITE_DIR",
@@ -34,11 +43,10 @@ __all__ = [
     "hinge",
     "load_suite",
     "register_suite",
+    "speed_cm_s",
 ]
 __version__ = "0.1.0"
 
-#: Episode length of every registered environment: 30 s at 5 Hz.
-MAX_EPISODE_STEPS = 150
 #: What ``gym.make_vec`` builds for every ModBot id: all environments in one MuJoCo batch.
 VECTOR_ENTRY_POINT = "modbot_gym.vector:ModBotVectorEnv"
 #: The bodies of the paper's suite: name -> one-line spec.

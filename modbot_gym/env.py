@@ -11,9 +11,28 @@ from gymnasium import spaces
 
 from modbot_gym.arguments import validate_env_kwargs
 from modbot_gym.body import Body
-from modbot_gym.model import DEFAULT_PHYSICS, Physics, build_model, diverged, resolve_physics
+from modbot_gym.model import (
+    DEFAULT_PHYSICS,
+    HINGE_DAMPING,
+    SERVO_KP,
+    SERVO_KV,
+    Physics,
+    build_model,
+    diverged,
+    resolve_physics,
+)
+from modbot_gym.task import CONTROL_FREQUENCY, speed_cm_s
 
-__all__ = ["CORE_QUATERNION", "CORE_XY", "UNSTABLE_WARNINGS", "ModBotEnv", "observation"]
+__all__ = [
+    "CORE_QUATERNION",
+    "CORE_XY",
+    "UNSTABLE_WARNINGS",
+    "ModBotEnv",
+    "observation",
+    "observation_size",
+    "observation_structure",
+    "split_observation",
+]
 
 #: MuJoCo warnings that mean the simulation blew up.
 UNSTABLE_WARNINGS = (
@@ -27,12 +46,42 @@ CORE_XY = slice(0, 2)
 CORE_QUATERNION = slice(3, 7)
 
 
+def observation_structure(num_hinges: int) -> dict[str, int]:
+    """The parts of the observation of a body of ``num_hinges`` hinges, and their sizes.
+
+    In order, as Gymnasium's MuJoCo environments give them (``env.observation_structure``):
+    the hinge angles now, one and two control steps ago (``num_hinges`` each, in action
+    order), then the core's orientation quaternion (w, x, y, z).
+    """
+    return {
+        "hinge_angles": num_hinges,
+        "hinge_angles_1_step_ago": num_hinges,
+        "hinge_angles_2_steps_ago": num_hinges,
+        "core_quaternion": 4,
+    }
+
+
+def observation_size(num_hinges: int) -> int:
+    """``3N + 4``: the length of the observation of a body of ``num_hinges`` hinges."""
+    return sum(observation_structure(num_hinges).values())
+
+
+def split_observation(obs: Any, num_hinges: int) -> tuple[Any, Any]:
+    """The hinge-angle history ``(..., 3N)`` and the core quaternion ``(..., 4)`` of ``obs``.
+
+    Views of ``obs`` (numpy arrays and torch tensors alike), ``(..., 3N + 4)``: how the
+    controllers and policies read the observation that :func:`observation` builds.
+    """
+    angles = 3 * num_hinges
+    return obs[..., :angles], obs[..., angles : angles + 4]
+
+
 def observation(history: np.ndarray, quaternion: np.ndarray) -> np.ndarray:
     """The observation of :class:`ModBotEnv`, for one environment or a batch of them.
 
-    The one place the layout is written down (``ModBotEnv.observation_structure`` names
-    its parts); the environment, the vector environments and the batched evaluator all
-    build their observations here.
+    The one place the layout is built (:func:`observation_structure` names its parts,
+    :func:`split_observation` reads them back); the environment, the vector
+    environments and the batched evaluator all build their observations here.
 
     Args:
         history: (..., 3, N) hinge angles, rad: now, one and two control steps ago.
@@ -166,7 +215,7 @@ class ModBotEnv(gym.Env):
 
     metadata = {
         "render_modes": ["human", "rgb_array", "depth_array", "rgbd_tuple"],
-        "render_fps": 5,
+        "render_fps": CONTROL_FREQUENCY,
     }
 
     def __init__(
@@ -176,10 +225,10 @@ class ModBotEnv(gym.Env):
         physics: str | Physics = DEFAULT_PHYSICS,
         timestep: float | None = None,
         integrator: str | None = None,
-        control_frequency: float = 5.0,
-        kp: float = 5.0,
-        kv: float = 0.05,
-        damping: float = 0.05,
+        control_frequency: float = CONTROL_FREQUENCY,
+        kp: float = SERVO_KP,
+        kv: float = SERVO_KV,
+        damping: float = HINGE_DAMPING,
         armature: float | None = None,
         torque_limit: float | None = None,
         self_collision: bool = True,
@@ -254,12 +303,7 @@ class ModBotEnv(gym.Env):
         #: (N,) index of each hinge's angular velocity in ``data.qvel``, in action order.
         self.hinge_qveladr: np.ndarray = self.model.jnt_dofadr[joint_ids]
         #: The parts of the observation and their sizes, in order.
-        self.observation_structure: dict[str, int] = {
-            "hinge_angles": n,
-            "hinge_angles_1_step_ago": n,
-            "hinge_angles_2_steps_ago": n,
-            "core_quaternion": 4,
-        }
+        self.observation_structure: dict[str, int] = observation_structure(n)
         self.metadata = {**self.metadata, "render_fps": control_frequency}
 
         self.action_space = spaces.Box(-1.0, 1.0, shape=(n,), dtype=np.float32)
@@ -272,7 +316,7 @@ class ModBotEnv(gym.Env):
         self._start_xy = np.zeros(2)
         self._xy = np.zeros(2)
         self._distance = 0.0
-        self._obs = np.zeros(3 * n + 4)
+        self._obs = np.zeros(observation_size(n))
         self._renderer: mujoco.Renderer | None = None
         self._viewer = None
         self._needs_reset = True
@@ -347,7 +391,7 @@ class ModBotEnv(gym.Env):
             "x_velocity": float(velocity[0]),
             "y_velocity": float(velocity[1]),
             "distance_from_origin": self._distance,
-            "speed_cm_s": 100.0 * self._distance / elapsed if elapsed > 0 else 0.0,
+            "speed_cm_s": speed_cm_s(self._distance, elapsed) if elapsed > 0 else 0.0,
             "diverged": diverged,
         }
 

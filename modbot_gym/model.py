@@ -73,6 +73,12 @@ _INTEGRATORS = {
 }
 
 
+#: Position gain of each hinge servo by default, N·m/rad.
+SERVO_KP = 5.0
+#: Velocity gain of each hinge servo by default, N·m·s/rad (its target velocity is 0).
+SERVO_KV = 0.05
+#: Passive damping of each hinge by default, N·m·s/rad.
+HINGE_DAMPING = 0.05
 #: The real servo's rated torque, N·m (the v1 hinge's servo).
 SERVO_RATED_TORQUE = 0.948013269
 #: Rotor inertia a v1 servo's gearbox reflects onto its hinge, kg·m² (Revolve2 1.2.4).
@@ -356,9 +362,9 @@ def build_spec(
     physics: str | Physics = DEFAULT_PHYSICS,
     timestep: float | None = None,
     integrator: str | None = None,
-    kp: float = 5.0,
-    kv: float = 0.05,
-    damping: float = 0.05,
+    kp: float = SERVO_KP,
+    kv: float = SERVO_KV,
+    damping: float = HINGE_DAMPING,
     armature: float | None = None,
     torque_limit: float | None = None,
     self_collision: bool = True,

@@ -22,6 +22,7 @@ from gymnasium.vector.utils import batch_space
 from modbot_gym.batch import BatchStep, ModBotBatch
 from modbot_gym.body import Body
 from modbot_gym.env import ModBotEnv
+from modbot_gym.task import CONTROL_FREQUENCY, speed_cm_s
 
 __all__ = ["ModBotVectorEnv"]
 
@@ -88,7 +89,7 @@ class ModBotVectorEnv(VectorEnv):
     MuJoCo's positions of one MuJoCo step before).
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 5}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": CONTROL_FREQUENCY}
 
     def __init__(
         self,
@@ -191,7 +192,7 @@ class ModBotVectorEnv(VectorEnv):
         core = self.core
         time = core.time
         elapsed = np.where(time > 0, time, 1.0)
-        speed = np.where(time > 0, 100.0 * core.distance / elapsed, 0.0)
+        speed = np.where(time > 0, speed_cm_s(core.distance, elapsed), 0.0)
         values = {
             "x_position": core.xy[:, 0].copy(),
             "y_position": core.xy[:, 1].copy(),

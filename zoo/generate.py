@@ -107,6 +107,7 @@ from modbot_gym.body import Body
 from modbot_gym.cli import ArgumentError, Parser
 from modbot_gym.env import ModBotEnv
 from modbot_gym.model import DEFAULT_PHYSICS, PHYSICS_PRESETS
+from modbot_gym.task import CONTROL_FREQUENCY, speed_cm_s
 from zoo.descriptors import DESCRIPTOR_NAMES, MAX_MODULES, descriptor_vector
 from zoo.variation import crossover, mutate, random_body
 
@@ -126,9 +127,6 @@ __all__ = [
 ]
 
 #: The physics preset of the speed evaluation (see the module docstring).
-
-#: Control steps per simulated second: ModBotEnv's default, which the speed test uses.
-CONTROL_FREQUENCY = 5.0
 #: The longest speed test, control steps (an hour): a bound, so that a typo is an error.
 MAX_SPEED_STEPS = 18_000
 
@@ -290,7 +288,7 @@ def body_speed(
     controller = CpgController.from_body(body, control_period=env.control_period)
     params = controller.sample_initial_population(np.random.default_rng(seed), random_cpgs)
     distance = evaluator.evaluate(controller, params).fitness
-    speeds = 100.0 * distance / (steps * env.control_period)
+    speeds = speed_cm_s(distance, steps * env.control_period)
     return float(np.where(speeds > speed_limit, 0.0, speeds).max())
 
 

@@ -37,18 +37,33 @@ each flat vector into views once per episode (:meth:`AnnController.unpack`).
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, Literal, NamedTuple
 
 import numpy as np
 import torch
 from torch import nn
 
 from baselines.controllers.cpg import check_params
+from modbot_gym.env import observation_size, split_observation
 
 if TYPE_CHECKING:
     from modbot_gym.body import Body
 
-__all__ = ["AnnController", "AnnNetwork", "AnnWeights", "ObservationEncoder"]
+__all__ = [
+    "HIDDEN_WIDTH",
+    "HINGE_WIDTH",
+    "ORIENTATION_WIDTH",
+    "AnnController",
+    "AnnNetwork",
+    "AnnWeights",
+    "ObservationEncoder",
+]
+
+#: The paper's layer widths, the default of every ANN encoder here and in the policies:
+#: outputs of the hinge encoder, of the orientation encoder, and of the hidden layer.
+HINGE_WIDTH = 32
+ORIENTATION_WIDTH = 32
+HIDDEN_WIDTH = 32
 
 
 class ObservationEncoder(nn.Module):
@@ -69,9 +84,9 @@ class ObservationEncoder(nn.Module):
     def __init__(
         self,
         num_hinges: int,
-        hinge_width: int = 32,
-        orientation_width: int = 32,
-        hidden_width: int = 32,
+        hinge_width: int = HINGE_WIDTH,
+        orientation_width: int = ORIENTATION_WIDTH,
+        hidden_width: int = HIDDEN_WIDTH,
         dtype: torch.dtype = torch.float32,
         activation_fn: type[nn.Module] = nn.Tanh,
     ):
@@ -88,9 +103,9 @@ class ObservationEncoder(nn.Module):
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         """``(..., 3N + 4)`` observations -> ``(..., hidden_width)`` features."""
-        split = 3 * self.num_hinges
-        h = self.activation(self.hinge_encoder(obs[..., :split]))
-        o = self.activation(self.orientation_encoder(obs[..., split:]))
+        angles, quaternion = split_observation(obs, self.num_hinges)
+        h = self.activation(self.hinge_encoder(angles))
+        o = self.activation(self.orientation_encoder(quaternion))
         return self.activation(self.hidden(torch.cat([h, o], dim=-1)))
 
 
@@ -108,9 +123,9 @@ class AnnNetwork(nn.Module):
     def __init__(
         self,
         num_hinges: int,
-        hinge_width: int = 32,
-        orientation_width: int = 32,
-        hidden_width: int = 32,
+        hinge_width: int = HINGE_WIDTH,
+        orientation_width: int = ORIENTATION_WIDTH,
+        hidden_width: int = HIDDEN_WIDTH,
         dtype: torch.dtype = torch.float64,
     ):
         super().__init__()
@@ -153,14 +168,14 @@ class AnnController:
             :class:`AnnNetwork` (paper: 32 each).
     """
 
-    open_loop = False
+    open_loop: Literal[False] = False
 
     def __init__(
         self,
         num_hinges: int,
-        hinge_width: int = 32,
-        orientation_width: int = 32,
-        hidden_width: int = 32,
+        hinge_width: int = HINGE_WIDTH,
+        orientation_width: int = ORIENTATION_WIDTH,
+        hidden_width: int = HIDDEN_WIDTH,
     ):
         self.num_hinges = num_hinges
         self.widths = {
@@ -185,7 +200,7 @@ class AnnController:
     @property
     def obs_size(self) -> int:
         """``3N + 4``: three steps of hinge angles, then the core quaternion."""
-        return 3 * self.num_hinges + 4
+        return observation_size(self.num_hinges)
 
     def network(
         self, params: np.ndarray | None = None, dtype: torch.dtype = torch.float64
@@ -221,15 +236,11 @@ class AnnController:
         obs = np.asarray(obs, dtype=float)
         if obs.shape[-1] != self.obs_size:
             raise ValueError(f"obs must end in {self.obs_size} values, got {obs.shape}")
-        split = 3 * self.num_hinges
-        h = np.tanh(
-            _linear(weights.hinge_encoder_weight, weights.hinge_encoder_bias, obs[..., :split])
-        )
+        angles, quaternion = split_observation(obs, self.num_hinges)
+        h = np.tanh(_linear(weights.hinge_encoder_weight, weights.hinge_encoder_bias, angles))
         o = np.tanh(
             _linear(
-                weights.orientation_encoder_weight,
-                weights.orientation_encoder_bias,
-                obs[..., split:],
+                weights.orientation_encoder_weight, weights.orientation_encoder_bias, quaternion
             )
         )
         z = np.tanh(

@@ -53,6 +53,8 @@ from typing import TYPE_CHECKING, Literal
 import numpy as np
 import scipy.linalg
 
+from modbot_gym.task import CONTROL_PERIOD
+
 if TYPE_CHECKING:
     from modbot_gym.body import Body
 
@@ -95,13 +97,13 @@ class CpgController:
             (target = clip(x, -1, 1), the published code). Targets are in rad.
     """
 
-    open_loop = True
+    open_loop: Literal[True] = True
 
     def __init__(
         self,
         num_hinges: int,
         pairs: Sequence[tuple[int, int]],
-        control_period: float = 0.2,
+        control_period: float = CONTROL_PERIOD,
         integrator: Integrator = "expm",
         initial_state: float = math.sqrt(2) / 2,
         output: Output = "tanh",

@@ -36,7 +36,10 @@ from torch import nn
 from torch.nn.utils import parameters_to_vector, vector_to_parameters
 
 from baselines.controllers import AnnController, AnnNetwork, CpgController
+from baselines.controllers.ann import HIDDEN_WIDTH, HINGE_WIDTH, ORIENTATION_WIDTH
 from modbot_gym.body import Body
+from modbot_gym.env import observation_size
+from modbot_gym.task import CONTROL_PERIOD
 
 __all__ = ["AnnPolicy", "BlackBoxPolicy", "CpgPolicy", "MlpPolicy"]
 
@@ -115,7 +118,7 @@ class CpgPolicy(BlackBoxPolicy):
         observation_space: spaces.Space,
         action_space: spaces.Box,
         body: str,
-        control_period: float = 0.2,
+        control_period: float = CONTROL_PERIOD,
         integrator: str = "expm",
         initial_state: float = math.sqrt(2) / 2,
         output: str = "tanh",
@@ -206,16 +209,17 @@ class AnnPolicy(BlackBoxPolicy):
         self,
         observation_space: spaces.Box,
         action_space: spaces.Box,
-        hinge_width: int = 32,
-        orientation_width: int = 32,
-        hidden_width: int = 32,
+        hinge_width: int = HINGE_WIDTH,
+        orientation_width: int = ORIENTATION_WIDTH,
+        hidden_width: int = HIDDEN_WIDTH,
         **kwargs,
     ):
         super().__init__(observation_space, action_space, **kwargs)
         n = action_space.shape[0]
-        if observation_space.shape != (3 * n + 4,):
+        size = observation_size(n)
+        if observation_space.shape != (size,):
             raise ValueError(
-                f"AnnPolicy reads the ModBot observation (3N + 4 = {3 * n + 4} values for "
+                f"AnnPolicy reads the ModBot observation (3N + 4 = {size} values for "
                 f"{n} hinges), got an observation space of shape {observation_space.shape}"
             )
         self.widths = {

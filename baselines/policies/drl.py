@@ -63,7 +63,13 @@ from stable_baselines3.common.policies import ActorCriticPolicy
 from stable_baselines3.common.type_aliases import Schedule
 from torch import nn
 
-from baselines.controllers import ObservationEncoder
+from baselines.controllers.ann import (
+    HIDDEN_WIDTH,
+    HINGE_WIDTH,
+    ORIENTATION_WIDTH,
+    ObservationEncoder,
+)
+from modbot_gym.env import observation_size
 
 __all__ = ["DrlExtractor", "DrlPolicy"]
 
@@ -117,9 +123,9 @@ class DrlPolicy(ActorCriticPolicy):
         observation_space: spaces.Space,
         action_space: spaces.Space,
         lr_schedule: Schedule,
-        hinge_width: int = 32,
-        orientation_width: int = 32,
-        hidden_width: int = 32,
+        hinge_width: int = HINGE_WIDTH,
+        orientation_width: int = ORIENTATION_WIDTH,
+        hidden_width: int = HIDDEN_WIDTH,
         actor_lr_scale: float = 1.0,
         critic_lr_scale: float = 1.0,
         **kwargs: Any,
@@ -127,9 +133,10 @@ class DrlPolicy(ActorCriticPolicy):
         if not isinstance(action_space, spaces.Box) or len(action_space.shape) != 1:
             raise ValueError(f"DrlPolicy needs a Box((N,)) action space, got {action_space}")
         num_hinges = action_space.shape[0]
-        if observation_space.shape != (3 * num_hinges + 4,):
+        size = observation_size(num_hinges)
+        if observation_space.shape != (size,):
             raise ValueError(
-                f"DrlPolicy needs a ({3 * num_hinges + 4},) observation (3N hinge angles, then "
+                f"DrlPolicy needs a ({size},) observation (3N hinge angles, then "
                 f"a quaternion) for N = {num_hinges} hinges, got {observation_space.shape}"
             )
         self.num_hinges = num_hinges

@@ -40,7 +40,7 @@ column             value
 ``evaluation`` counted from 1, ``timestep`` the run's environment steps at its end and
 ``fitness`` the xy displacement after the episode, m. The view ``evaluation_speeds``
 adds the framework, robot and repetition and ``speed_cm_s = 100 * fitness /
-episode_seconds``.
+episode_seconds`` (:func:`modbot_gym.speed_cm_s`).
 
 A run's evaluations are inserted in the same transaction that marks it ``done``; a run
 that is handed out again first loses any evaluation rows in the transaction that claims
@@ -80,6 +80,9 @@ __all__ = ["SCHEMA_VERSION", "Database", "DatabaseError", "RunRecord", "Settings
 SCHEMA_VERSION = 2
 _SQLITE_HEADER = b"SQLite format 3\x00"
 
+# The view evaluation_speeds is modbot_gym.speed_cm_s written in SQL, in the same order
+# (100.0 * fitness, then / seconds): the view is stored in the file, for readers of it
+# without Python (sqlite3 and the like), so it cannot call a registered Python function.
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (
     key TEXT PRIMARY KEY,

@@ -113,7 +113,8 @@ def load(db_path: str | Path) -> StudyData:
     if not runs:
         raise ValueError(f"{db_path} holds no done runs")
     budget = min([int(settings["evaluations"]), *(len(run.fitness) for run in runs)])
-    to_speed = 100.0 / float(settings["episode_seconds"])
+    # cm/s per m of fitness
+    to_speed = modbot_gym.speed_cm_s(1.0, float(settings["episode_seconds"]))
     grouped: dict[tuple[str, str], list] = {}
     for run in runs:
         grouped.setdefault((run.framework, run.robot), []).append(run)

@@ -132,7 +132,7 @@ class StudySettings:
 
     evaluations: int = 1000
     physics: str = DEFAULT_PHYSICS
-    max_episode_steps: int = train.EPISODE_STEPS
+    max_episode_steps: int = modbot_gym.MAX_EPISODE_STEPS
     suite: str | None = None
     env_kwargs: tuple[str, ...] = ()
 

@@ -8,6 +8,7 @@ import torch
 
 import modbot_gym
 from baselines.controllers import AnnController, AnnNetwork, AnnWeights, CpgController
+from baselines.evaluation import ClosedLoopController, OpenLoopController
 from modbot_gym.body import Body
 
 SUITE = {name: Body.parse(spec) for name, spec in modbot_gym.load_suite().items()}
@@ -254,3 +255,12 @@ def test_ann_rejects_observations_of_the_wrong_size():
     ann = AnnController(2)
     with pytest.raises(ValueError, match="10 values"):
         ann.actions(np.zeros(ann.num_params), np.zeros(9))
+
+
+def test_the_cpg_is_an_open_loop_controller_and_the_ann_a_closed_loop_one():
+    cpg, ann = _spider_cpg(), AnnController(SUITE["spider"].num_hinges)
+    for controller, protocol in ((cpg, OpenLoopController), (ann, ClosedLoopController)):
+        declared = [name for name in dir(protocol) if not name.startswith("_")]
+        assert {"open_loop", "num_hinges"} < set(declared) | set(protocol.__annotations__)
+        assert all(callable(getattr(controller, name)) for name in declared)
+        assert controller.open_loop == (protocol is OpenLoopController)

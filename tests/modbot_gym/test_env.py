@@ -266,6 +266,40 @@ def test_observation_structure_and_hinge_addresses_describe_the_observation():
     assert batch.shape == (2, 3 * n + 4)
 
 
+def test_observation_helpers_give_the_layout_and_read_it_back_for_numpy_and_torch():
+    torch = pytest.importorskip("torch")
+    n = 5
+    assert (
+        modbot_gym.env.observation_structure(n)
+        == ModBotEnv("C[F:H0-H0-H0-H0-H0]").observation_structure
+    )
+    assert modbot_gym.env.observation_size(n) == 3 * n + 4
+    history = np.arange(2 * 3 * n, dtype=float).reshape(2, 3, n) / 100
+    quaternion = np.array([[1.0, 0.0, 0.0, 0.0], [0.5, 0.5, 0.5, 0.5]])
+    obs = modbot_gym.env.observation(history, quaternion)
+    angles, quat = modbot_gym.env.split_observation(obs, n)
+    np.testing.assert_array_equal(angles, history.reshape(2, -1))
+    np.testing.assert_array_equal(quat, quaternion)
+    angles_t, quat_t = modbot_gym.env.split_observation(torch.as_tensor(obs[0]), n)
+    np.testing.assert_array_equal(angles_t.numpy(), angles[0])
+    np.testing.assert_array_equal(quat_t.numpy(), quaternion[0])
+
+
+def test_speed_is_one_function_of_distance_and_time_for_floats_and_arrays():
+    distance = np.array([0.0, 0.1234567, 3.3])
+    seconds = np.array([30.0, 7.0, 0.2])
+    expected = 100.0 * distance / seconds
+    np.testing.assert_array_equal(modbot_gym.speed_cm_s(distance, seconds), expected)
+    assert modbot_gym.speed_cm_s(0.1234567, 7.0) == expected[1]
+    assert isinstance(modbot_gym.speed_cm_s(0.5, 30.0), float)
+    assert modbot_gym.EPISODE_SECONDS == modbot_gym.MAX_EPISODE_STEPS / modbot_gym.CONTROL_FREQUENCY
+    env = ModBotEnv(modbot_gym.SUITE_SPECS["gecko"])
+    env.reset(seed=0)
+    for action in sine_actions(env.num_hinges, 3):
+        *_, info = env.step(action)
+    assert info["speed_cm_s"] == modbot_gym.speed_cm_s(info["distance_from_origin"], env.data.time)
+
+
 @pytest.mark.parametrize(
     ("kwargs", "error", "name"),
     [
