@@ -37,16 +37,9 @@ the 10 environments are one ``mujoco.batch`` stepped on every core (``nthread``)
 the transitions of ``DummyVecEnv`` over the same environments and no process per
 environment (``benchmarks/vector_speed.py`` and ``benchmarks/ppo_speed.py`` measure it;
 the README has the figures). ``vec_env_cls=DummyVecEnv`` or ``SubprocVecEnv`` (``-params
-vec_env:dummy`` or ``vec_env:subproc`` on the command line) gives SB3's. Before it,
-``SubprocVecEnv`` was the default, measured on the project's 2-core machine (shared with
-other work, load average 3-6) with 10 ``ModBot-Spider-v0`` environments at the default
-physics (400 MuJoCo steps per env step), 3000 env steps (2 rollouts of 10 x 150) with
-random actions, three alternating runs: DummyVecEnv 48.0, 50.7, 48.7 s; SubprocVecEnv
-27.6, 29.2, 27.3 s, after 8-20 s to start its 10 worker processes.
-``make_paper_ppo(venv).learn(3000)``, two alternating runs: DummyVecEnv 53.7, 55.3 s;
-SubprocVecEnv 38.6, 33.3 s. A paper run of 150_000 timesteps is then about 30 min
-against 45 min. While another process kept one core busy, the two were even (DummyVecEnv
-49-65 s, SubprocVecEnv 53-61 s). Scripts that use ``SubprocVecEnv`` need the ``if
+vec_env:dummy`` or ``vec_env:subproc`` on the command line) gives SB3's (the figures
+from before the batched VecEnv, when ``SubprocVecEnv`` was the default, are in
+``benchmarks/results/notes.md``). Scripts that use ``SubprocVecEnv`` need the ``if
 __name__ == "__main__":`` guard (workers start by forkserver).
 """
 

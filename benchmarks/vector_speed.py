@@ -12,7 +12,7 @@ timed, alternating, ``--repeats`` times each (median shown):
 path               what steps the N environments
 =================  ===============================================================
 bare batch         ``mujoco.batch.Batch(model, N)``: write ``ctrl``, ``step(nstep=
-                   frame_skip)``, reset every episode (150 control steps); the simulator alone
+                   frame_skip)``, reset every 150 control steps; the simulator alone
 ModBotVectorEnv    ``gym.make_vec(id, N)`` (the vector entry point, same-step reset)
 SyncVectorEnv      ``gym.make_vec(id, N, vectorization_mode="sync")``
 AsyncVectorEnv     ``gym.make_vec(id, N, vectorization_mode="async")``, one process each

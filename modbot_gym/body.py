@@ -342,10 +342,6 @@ class Body:
         """
         return {p: c for p, (c, _) in self._cells_and_orientations.items()}
 
-    def orientation(self, path: Path) -> np.ndarray:
-        """3x3 integer rotation matrix of a module's frame (x outward, z up at rotation 0)."""
-        return self._cells_and_orientations[tuple(path)][1].copy()
-
 
 # ------------------------------------------------------------------------- notation
 def _format(module: Module) -> str:

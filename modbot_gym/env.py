@@ -161,10 +161,11 @@ class ModBotEnv(gym.Env):
     reflects onto the hinge (0.002 kg·m²) and its rated torque as a limit (0.948 N·m),
     integrated by implicitfast at 2 ms, the cheapest integration that agrees with RK4 at
     0.25 ms of the same model on all 20 robots (``benchmarks/convergence.py``). An
-    evaluation costs about an eleventh of one under ``physics="paper"``, the paper's own
-    model (no armature, no torque limit, RK4 at 0.5 ms); the model change reorders random
-    gaits on some robots (rank correlation 0.61-0.98 against ``"paper"``) and moves their
-    median speed by up to about a third (``benchmarks/model_change.py``). See
+    evaluation costs a fraction of one under ``physics="paper"``, the paper's own model
+    (no armature, no torque limit, RK4 at 0.5 ms; ``benchmarks/cost_table.py`` measures
+    both, the README has the figures); the model change reorders random gaits on some
+    robots (rank correlation 0.61-0.98 against ``"paper"``) and moves their median speed
+    by up to about a third (``benchmarks/model_change.py``). See
     :data:`~modbot_gym.model.PHYSICS_PRESETS`.
 
     ## Arguments

@@ -77,14 +77,10 @@ paper's 20, off within a second (cores at 10 to 700 m/s); the real servo's armat
 torque limit remove that stiffness, and no episode of random CPGs on random bodies
 diverges under it (``tests/zoo/test_generate.py`` checks 60 episodes on 20 bodies).
 
-**Cost**, measured on 2 cores shared with other work (load about 3.5, so about one core
-free): ``--population 50 --generations 2 --offspring 25`` with the other defaults (K = 3
-CPGs, 5 s, paper physics) simulated 100 distinct bodies in 177 s, 1.8 s a body. So
-``--population 500 --generations 10`` (500 + 10 x 100 = 1500 bodies) takes about 45
-minutes there, and less on idle cores; more if evolution grows the bodies (up to 30
-modules). The cost is proportional to population + generations x offspring, to
-``--speed-seconds`` and (less than linearly on 2 cores: K = 2, 3, 4 took 1 : 1.2 : 1.5)
-to K; a faster physics preset cuts it in proportion.
+**Cost** is proportional to the bodies simulated, population + generations x offspring
+(more if evolution grows the bodies, up to 30 modules), to ``--speed-seconds``, to the
+physics preset's cost per step and, less than linearly on a few cores, to K, the random
+CPGs per body. ``benchmarks/results/notes.md`` has a measured run.
 """
 
 from __future__ import annotations

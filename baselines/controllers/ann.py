@@ -248,10 +248,6 @@ class AnnController:
         )
         return np.clip(_linear(weights.head_weight, weights.head_bias, z), -1.0, 1.0)
 
-    def actions(self, params: np.ndarray, obs: np.ndarray) -> np.ndarray:
-        """``forward(unpack(params), obs)``: the same, straight from flat vectors."""
-        return self.forward(self.unpack(params), obs)
-
     def sample_initial_population(self, rng: np.random.Generator, size: int) -> np.ndarray:
         """``(size, P)`` parameter vectors drawn from U(-1, 1), the paper's initial population."""
         return rng.uniform(-1.0, 1.0, (size, self.num_params))

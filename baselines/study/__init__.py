@@ -29,11 +29,10 @@ option of ``run``     meaning
 ``--address``         the Ray cluster to join; without it a local Ray is started
 ====================  =====================================================================
 
-Cost, measured on the project's 2-core machine while other work loaded it (load average
-4-8, so upper bounds): one evaluation takes 1.2-1.9 s of one core at the ``revolve2``
-physics (30 000 RK4 steps) and 3-4 s at ``paper`` (60 000), for each framework alike; a
-paper run of 1000 evaluations is about an hour of one core and the paper's 1200 runs about
-1200 core-hours: a cluster's work (``--backend ray``).
+Cost: an evaluation costs the same for each framework, the MuJoCo steps of one 30 s
+episode (``benchmarks/cost_table.py`` times them per robot and preset; the README and
+``benchmarks/results/`` hold the figures). At the paper's physics the paper's 1200 runs of
+1000 evaluations are a cluster's work (``--backend ray``).
 
 A reduced study that fits a laptop: 3 robots, 2 repetitions, 20 evaluations (RevDE
 completes its second generation, so 40; PPO 2 updates of 10 episodes), the ``revolve2``

@@ -462,10 +462,6 @@ class Database:
                 ("pending" if retry else "failed", error, time.time(), run_id),
             )
 
-    def status_counts(self) -> dict[str, int]:
-        rows = self.conn.execute("SELECT status, COUNT(*) FROM runs GROUP BY status")
-        return dict(rows.fetchall())
-
     # ----------------------------------------------------------------- reading
     def done_runs(self) -> list[RunRecord]:
         """Every done run with its fitness (m) in evaluation order."""

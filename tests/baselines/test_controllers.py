@@ -183,7 +183,7 @@ def test_numpy_ann_matches_the_torch_module_for_a_population():
     rng = np.random.default_rng(4)
     params = ann.sample_initial_population(rng, 30)
     obs = _random_obs(ann, rng, 30)
-    actions = ann.actions(params, obs)
+    actions = ann.forward(ann.unpack(params), obs)
     assert actions.shape == (30, ann.num_hinges)
     expected = np.stack(
         [_torch_actions(ann.network(p), o) for p, o in zip(params, obs, strict=True)]
@@ -199,10 +199,12 @@ def test_numpy_ann_matches_torch_for_one_vector_on_a_batch_and_on_one_observatio
     params = 0.3 * ann.sample_initial_population(rng, 1)[0]
     net = ann.network(params)
     obs = _random_obs(ann, rng, 7)
-    np.testing.assert_allclose(ann.actions(params, obs), _torch_actions(net, obs), atol=1e-6)
-    np.testing.assert_allclose(ann.actions(params, obs[0]), _torch_actions(net, obs[0]), atol=1e-6)
-    weights = ann.unpack(params)
-    np.testing.assert_allclose(ann.forward(weights, obs), ann.actions(params, obs), rtol=0)
+    np.testing.assert_allclose(
+        ann.forward(ann.unpack(params), obs), _torch_actions(net, obs), atol=1e-6
+    )
+    np.testing.assert_allclose(
+        ann.forward(ann.unpack(params), obs[0]), _torch_actions(net, obs[0]), atol=1e-6
+    )
 
 
 def test_numpy_ann_matches_a_float32_torch_module_to_float32_precision():
@@ -213,7 +215,7 @@ def test_numpy_ann_matches_a_float32_torch_module_to_float32_precision():
     net = ann.network(params, dtype=torch.float32)
     with torch.no_grad():
         expected = net(torch.as_tensor(obs, dtype=torch.float32)).numpy()
-    np.testing.assert_allclose(ann.actions(params, obs), expected, atol=1e-5)
+    np.testing.assert_allclose(ann.forward(ann.unpack(params), obs), expected, atol=1e-5)
 
 
 def test_ann_unpack_gives_views_in_the_torch_layout():
@@ -231,7 +233,7 @@ def test_ann_unpack_gives_views_in_the_torch_layout():
 def test_ann_outputs_are_clipped_to_one_radian():
     ann = AnnController(3)
     params = 50 * ann.sample_initial_population(np.random.default_rng(7), 10)
-    actions = ann.actions(params, _random_obs(ann, np.random.default_rng(8), 10))
+    actions = ann.forward(ann.unpack(params), _random_obs(ann, np.random.default_rng(8), 10))
     assert np.abs(actions).max() == 1.0
 
 
@@ -254,7 +256,7 @@ def test_initial_populations_follow_the_paper():
 def test_ann_rejects_observations_of_the_wrong_size():
     ann = AnnController(2)
     with pytest.raises(ValueError, match="10 values"):
-        ann.actions(np.zeros(ann.num_params), np.zeros(9))
+        ann.forward(ann.unpack(np.zeros(ann.num_params)), np.zeros(9))
 
 
 def test_the_cpg_is_an_open_loop_controller_and_the_ann_a_closed_loop_one():
