@@ -59,6 +59,7 @@ from torch import optim
 from baselines.policies.drl import DrlPolicy
 from baselines.vec_env import ModBotVecEnv, is_modbot, make_vec_env, resolve_env
 from modbot_gym.body import Body
+from modbot_gym.task import MAX_EPISODE_STEPS
 
 __all__ = [
     "ACTOR_LEARNING_RATE",
@@ -78,8 +79,8 @@ ACTOR_LEARNING_RATE = 1e-2
 CRITIC_LEARNING_RATE = 5e-4
 #: Parallel environments, one episode each per update ("10 agents").
 PAPER_N_ENVS = 10
-#: 1000 evaluations of 150 control steps: 100 updates of 10 x 150 timesteps.
-PAPER_TOTAL_TIMESTEPS = 150_000
+#: 1000 evaluations of 150 control steps: 100 updates of 10 x 150 timesteps (150 000).
+PAPER_TOTAL_TIMESTEPS = 1000 * MAX_EPISODE_STEPS
 #: The vectorisation of ModBot environments: all of them in one MuJoCo batch (module
 #: docstring).
 DEFAULT_VEC_ENV_CLS: type[VecEnv] = ModBotVecEnv
@@ -87,7 +88,7 @@ DEFAULT_VEC_ENV_CLS: type[VecEnv] = ModBotVecEnv
 #: The paper's PPO hyperparameters, for ``PaperPPO("DrlPolicy", env, **PAPER_PPO_KWARGS)``
 #: with ``env`` of :data:`PAPER_N_ENVS` environments.
 PAPER_PPO_KWARGS: dict[str, Any] = {
-    "n_steps": 150,
+    "n_steps": MAX_EPISODE_STEPS,  # one whole episode per environment and update
     "batch_size": 750,
     "n_epochs": 4,
     "gamma": 0.99,

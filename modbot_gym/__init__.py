@@ -2,9 +2,12 @@
 
 ``import modbot_gym`` registers ``ModBot-<Name>-v0`` for the 20 robots of the suite
 (:data:`SUITE`) and ``ModBot-v0``, which takes any body: ``gym.make("ModBot-v0",
-body="C[F:H0-B0,Bk:H0-B0]")``. Every one truncates at 150 control steps (30 s at 5 Hz),
-and ``gym.make_vec`` of any of them gives :class:`~modbot_gym.vector.ModBotVectorEnv`,
-all environments stepped in one MuJoCo batch.
+body="C[F:H0-B0,Bk:H0-B0]")``. Every one truncates at :data:`MAX_EPISODE_STEPS` = 150
+control steps (30 s at 5 Hz), and ``gym.make_vec`` of any of them gives
+:class:`~modbot_gym.vector.ModBotVectorEnv`, all environments stepped in one MuJoCo
+batch. The task's constants and its score, :func:`speed_cm_s`, are in
+:mod:`modbot_gym.task`; the 20 bodies are package data (``modbot_gym/bodies``, read by
+:func:`load_suite`). This package imports nothing of ``baselines`` or ``zoo``.
 """
 
 from __future__ import annotations
