@@ -56,7 +56,6 @@ from stable_baselines3.common.utils import LinearSchedule
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
 import modbot_gym
-import zoo
 from baselines.black_box import BlackBoxAlgorithm
 from baselines.callbacks import FitnessLogger
 from baselines.cmaes import CMAES
@@ -73,7 +72,6 @@ ALGORITHMS: dict[str, type] = {"revde": RevDE, "cmaes": CMAES, "ppo": PaperPPO}
 POLICIES = {"cpg": "CpgPolicy", "ann": "AnnPolicy", "mlp": "MlpPolicy", "drl": "DrlPolicy"}
 #: The policies each algorithm can train, the first its default.
 VALID_POLICIES = {"revde": ("cpg", "ann", "mlp"), "cmaes": ("cpg", "ann", "mlp"), "ppo": ("drl",)}
-EPISODE_STEPS = modbot_gym.MAX_EPISODE_STEPS
 #: PPO's ``-params vec_env:...``: its environments in one MuJoCo batch (the default; with
 #: ``nthread:K`` MuJoCo threads, 0 = every core), one after another in this process, or
 #: one process each.
@@ -241,7 +239,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--max-episode-steps",
         type=int,
-        default=EPISODE_STEPS,
+        default=modbot_gym.MAX_EPISODE_STEPS,
         help="control steps per evaluation (default 150 = 30 s; shorter only for smoke tests)",
     )
     p.add_argument(
@@ -281,7 +279,7 @@ def resolve(args: argparse.Namespace) -> TrainConfig:
         robot = None
     else:
         try:
-            specs = zoo.load_suite(args.suite) if args.suite else modbot_gym.SUITE_SPECS
+            specs = modbot_gym.load_suite(args.suite) if args.suite else modbot_gym.SUITE_SPECS
         except (FileNotFoundError, ValueError) as exc:  # BodySpecError is a ValueError
             raise ArgumentError(f"--suite: {exc}") from None
         default = "spider" if not args.suite else next(iter(specs))

@@ -14,7 +14,7 @@ Core faces point front = +x, right = -y, back = -x, left = +y; a brick's faces a
 front (straight on), right and left, its back being where it hangs; a hinge has one
 slot straight ahead, called ``F`` here.
 
-The one-line notation (that of ``zoo/bodies/*.txt``)::
+The one-line notation (that of ``modbot_gym/bodies/*.txt``)::
 
     module   := "C" children? | "B" rotation children? | "H" rotation ("-" module)?
     children := "[" face ":" module ("," face ":" module)* "]"
@@ -341,10 +341,6 @@ class Body:
         hangs on (which the parent's rotations may turn up or down).
         """
         return {p: c for p, (c, _) in self._cells_and_orientations.items()}
-
-    def orientation(self, path: Path) -> np.ndarray:
-        """3x3 integer rotation matrix of a module's frame (x outward, z up at rotation 0)."""
-        return self._cells_and_orientations[tuple(path)][1].copy()
 
 
 # ------------------------------------------------------------------------- notation

@@ -77,14 +77,10 @@ paper's 20, off within a second (cores at 10 to 700 m/s); the real servo's armat
 torque limit remove that stiffness, and no episode of random CPGs on random bodies
 diverges under it (``tests/zoo/test_generate.py`` checks 60 episodes on 20 bodies).
 
-**Cost**, measured on 2 cores shared with other work (load about 3.5, so about one core
-free): ``--population 50 --generations 2 --offspring 25`` with the other defaults (K = 3
-CPGs, 5 s, paper physics) simulated 100 distinct bodies in 177 s, 1.8 s a body. So
-``--population 500 --generations 10`` (500 + 10 x 100 = 1500 bodies) takes about 45
-minutes there, and less on idle cores; more if evolution grows the bodies (up to 30
-modules). The cost is proportional to population + generations x offspring, to
-``--speed-seconds`` and (less than linearly on 2 cores: K = 2, 3, 4 took 1 : 1.2 : 1.5)
-to K; a faster physics preset cuts it in proportion.
+**Cost** is proportional to the bodies simulated, population + generations x offspring
+(more if evolution grows the bodies, up to 30 modules), to ``--speed-seconds``, to the
+physics preset's cost per step and, less than linearly on a few cores, to K, the random
+CPGs per body. ``benchmarks/results/notes.md`` has a measured run.
 """
 
 from __future__ import annotations
@@ -107,6 +103,7 @@ from modbot_gym.body import Body
 from modbot_gym.cli import ArgumentError, Parser
 from modbot_gym.env import ModBotEnv
 from modbot_gym.model import DEFAULT_PHYSICS, PHYSICS_PRESETS
+from modbot_gym.task import CONTROL_FREQUENCY, speed_cm_s
 from zoo.descriptors import DESCRIPTOR_NAMES, MAX_MODULES, descriptor_vector
 from zoo.variation import crossover, mutate, random_body
 
@@ -126,9 +123,6 @@ __all__ = [
 ]
 
 #: The physics preset of the speed evaluation (see the module docstring).
-
-#: Control steps per simulated second: ModBotEnv's default, which the speed test uses.
-CONTROL_FREQUENCY = 5.0
 #: The longest speed test, control steps (an hour): a bound, so that a typo is an error.
 MAX_SPEED_STEPS = 18_000
 
@@ -290,7 +284,7 @@ def body_speed(
     controller = CpgController.from_body(body, control_period=env.control_period)
     params = controller.sample_initial_population(np.random.default_rng(seed), random_cpgs)
     distance = evaluator.evaluate(controller, params).fitness
-    speeds = 100.0 * distance / (steps * env.control_period)
+    speeds = speed_cm_s(distance, steps * env.control_period)
     return float(np.where(speeds > speed_limit, 0.0, speeds).max())
 
 
