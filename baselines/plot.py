@@ -4,7 +4,9 @@
         logs/ppo_drl/Spider_1 --out docs/learning_curve.png
 
 Reads each run folder's ``evaluations.csv`` (written by ``baselines.train``) and draws,
-per run, the speed of every evaluation (dots) and the best so far (line), cm/s.
+per run, the speed of every evaluation (dots) and the best so far (line), cm/s, labelled
+and coloured as its framework is in the study's figures (:mod:`baselines.frameworks`;
+runs of one framework in matplotlib's colours instead, to tell them apart).
 """
 
 from __future__ import annotations
@@ -15,11 +17,12 @@ from pathlib import Path
 
 import numpy as np
 
+from baselines.frameworks import Framework, find
 from modbot_gym.cli import ArgumentError, Parser, image_path
 
 
-def read_run(run: Path) -> tuple[str, np.ndarray]:
-    """The run's label (framework, robot, seed, folder) and its speeds in order, cm/s.
+def read_run(run: Path) -> tuple[Framework, str, np.ndarray]:
+    """The run's framework, label (framework, robot, seed, folder) and speeds, cm/s.
 
     The folder name tells apart runs of the same framework and robot; an interrupted
     run says so.
@@ -42,19 +45,17 @@ def read_run(run: Path) -> tuple[str, np.ndarray]:
     try:
         written = json.loads(path.read_text())
         config = written["config"]
+        framework = find(config["algo"], config["policy"])
         robot = config["robot"] or "custom body"
-        label = (
-            f"{config['policy'].upper()}+{config['algo'].upper()} ({robot}, "
-            f"seed {config['seed']}, {run.name})"
-        )
+        label = f"{framework.label} ({robot}, seed {config['seed']}, {run.name})"
         status = written.get("ran", {}).get("status", "complete")
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise ValueError(f"{path} cannot be read as JSON ({exc})") from None
-    except (KeyError, TypeError, AttributeError) as exc:
+    except (KeyError, TypeError, AttributeError, ValueError) as exc:
         raise ValueError(f"{path} is not a run's config ({exc!r})") from None
     if status != "complete":
         label += f", {status}"
-    return label, speeds
+    return framework, label, speeds
 
 
 def plot_runs(runs: list[Path], out: Path) -> Path:
@@ -63,11 +64,13 @@ def plot_runs(runs: list[Path], out: Path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    curves = [read_run(run) for run in runs]
+    distinct = len({framework for framework, *_ in curves}) == len(curves)
     fig, ax = plt.subplots(figsize=(7, 4))
-    for run in runs:
-        label, speeds = read_run(run)
+    for framework, label, speeds in curves:
         x = np.arange(1, len(speeds) + 1)
-        (line,) = ax.plot(x, np.maximum.accumulate(speeds), label=label, lw=2)
+        colour = framework.colour if distinct else None
+        (line,) = ax.plot(x, np.maximum.accumulate(speeds), label=label, lw=2, color=colour)
         ax.scatter(x, speeds, s=3, alpha=0.25, color=line.get_color())
     ax.set_xlabel("evaluations (30 s episodes)")
     ax.set_ylabel("speed (cm/s): each evaluation, and best so far")

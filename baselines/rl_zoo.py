@@ -21,14 +21,16 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from baselines.cmaes import CMAES
-from baselines.ppo import PaperPPO
-from baselines.revde import RevDE
+from baselines import frameworks
 
 __all__ = ["ALGORITHMS", "HYPERPARAMS", "hyperparams_file", "main", "register"]
 
-#: The algorithms this project adds to RL Zoo, by RL Zoo's ``--algo`` name.
-ALGORITHMS = {"revde": RevDE, "cmaes": CMAES, "paper_ppo": PaperPPO}
+#: The algorithms this project adds to RL Zoo, by RL Zoo's ``--algo`` name: those of
+#: :data:`baselines.frameworks.ALGORITHMS`, PPO as ``paper_ppo`` beside RL Zoo's ``ppo``.
+ALGORITHMS = {
+    "paper_ppo" if name == "ppo" else name: algorithm
+    for name, algorithm in frameworks.ALGORITHMS.items()
+}
 #: The folder of the RL Zoo hyperparameter files shipped with the package.
 HYPERPARAMS = Path(__file__).resolve().parent / "hyperparams"
 

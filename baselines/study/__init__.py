@@ -17,7 +17,8 @@ writes the paper's figures and tables and the KPIs (:mod:`baselines.study.report
 option of ``run``     meaning
 ====================  =====================================================================
 ``--frameworks``      comma-separated: ``cpg-revde,ann-revde,drl-ppo`` (default), also
-                      ``cpg-cmaes``, ``ann-cmaes``
+                      ``cpg-cmaes``, ``ann-cmaes``, ``mlp-revde``, ``mlp-cmaes``
+                      (:mod:`baselines.frameworks`)
 ``--robots``          comma-separated suite robots (default all 20 of ``modbot_gym.SUITE``)
 ``--repetitions``     runs per framework and robot (default 20)
 ``--evaluations``     30 s episodes per run (default 1000)
@@ -54,16 +55,10 @@ Several drivers may run on one database at once (each run is leased to one of th
 a worker that dies fails only its own run, which is retried (3 tries in all).
 """
 
+from baselines.frameworks import DEFAULT_FRAMEWORKS, FRAMEWORKS
 from baselines.study.database import Database, SettingsMismatch
 from baselines.study.report import write_report
-from baselines.study.runner import (
-    DEFAULT_FRAMEWORKS,
-    FRAMEWORKS,
-    StudySettings,
-    execute_run,
-    run_seed,
-    run_study,
-)
+from baselines.study.runner import StudySettings, execute_run, run_seed, run_study
 
 __all__ = [
     "DEFAULT_FRAMEWORKS",

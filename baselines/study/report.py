@@ -55,19 +55,12 @@ from matplotlib.figure import Figure
 from scipy import stats as scipy_stats
 
 import modbot_gym
+from baselines.frameworks import FRAMEWORKS
 from baselines.study import stats
 from baselines.study.database import Database
-from baselines.study.runner import FRAMEWORKS
 
 __all__ = ["StudyData", "checkpoints", "load", "write_report"]
 
-COLOURS = {
-    "cpg-revde": "tab:green",
-    "ann-revde": "tab:purple",
-    "drl-ppo": "tab:blue",
-    "cpg-cmaes": "tab:olive",
-    "ann-cmaes": "tab:pink",
-}
 ALPHA = 0.05
 Z95 = 1.96
 
@@ -77,7 +70,7 @@ class StudyData:
     """The done runs of a database as best-so-far speed curves (cm/s).
 
     Attributes:
-        frameworks: those with done runs, in :data:`~baselines.study.runner.FRAMEWORKS` order.
+        frameworks: those with done runs, in :data:`~baselines.frameworks.FRAMEWORKS` order.
         robots: robots with a done run of every framework, in suite order.
         left_out: robots with done runs of some frameworks only (per-robot figures only).
         budget: evaluations per curve: the study's budget, or the shortest run if shorter.
@@ -205,6 +198,10 @@ def _label(name: str) -> str:
     return FRAMEWORKS[name].label
 
 
+def _colour(name: str) -> str:
+    return FRAMEWORKS[name].colour
+
+
 def _sd(values: np.ndarray, axis: int = 0) -> np.ndarray:
     values = np.asarray(values, float)
     if values.shape[axis] < 2:
@@ -232,8 +229,8 @@ def _curves_section(w: _Writer, data: StudyData, aggregate: dict) -> None:
     ax = fig.subplots()
     for f in data.frameworks:
         mean, sd = aggregate[f]
-        ax.plot(x, mean, color=COLOURS[f], label=_label(f))
-        ax.fill_between(x, mean - sd, mean + sd, color=COLOURS[f], alpha=0.2, linewidth=0)
+        ax.plot(x, mean, color=_colour(f), label=_label(f))
+        ax.fill_between(x, mean - sd, mean + sd, color=_colour(f), alpha=0.2, linewidth=0)
     best = max(data.frameworks, key=lambda f: aggregate[f][0][-1])
     for other in data.frameworks:
         level = aggregate[other][0][-1]
@@ -256,8 +253,8 @@ def _curves_section(w: _Writer, data: StudyData, aggregate: dict) -> None:
                 continue
             curves = data.curves[f, robot]
             mean, half = curves.mean(axis=0), Z95 * _se(curves)
-            ax_r.plot(x, mean, color=COLOURS[f], label=_label(f))
-            ax_r.fill_between(x, mean - half, mean + half, color=COLOURS[f], alpha=0.2, lw=0)
+            ax_r.plot(x, mean, color=_colour(f), label=_label(f))
+            ax_r.fill_between(x, mean - half, mean + half, color=_colour(f), alpha=0.2, lw=0)
         ax_r.set_title(robot, fontsize=9)
         ax_r.tick_params(labelsize=7)
     for ax_r in axes[grid:]:
@@ -429,12 +426,12 @@ def _aggregate_section(w: _Writer, data: StudyData, n_boot: int, seed: int) -> N
     ax_iqm, ax_poi = fig.subplots(1, 2, gridspec_kw={"width_ratios": (1, 1.4)})
     for i, (f, point, low, high) in enumerate(iqm_rows):
         ax_iqm.errorbar(point, i, xerr=[[point - low], [high - point]], fmt="o",
-                        color=COLOURS[f], capsize=4)  # fmt: skip
+                        color=_colour(f), capsize=4)  # fmt: skip
     ax_iqm.set(yticks=range(len(iqm_rows)), yticklabels=[_label(r[0]) for r in iqm_rows])
     ax_iqm.set(xlabel="IQM of normalised score", xlim=(0, 1))
     for i, (a, _, point, low, high) in enumerate(poi_rows):
         ax_poi.errorbar(point, i, xerr=[[point - low], [high - point]], fmt="o",
-                        color=COLOURS[a], capsize=4)  # fmt: skip
+                        color=_colour(a), capsize=4)  # fmt: skip
     ax_poi.axvline(0.5, color="grey", linestyle="--", linewidth=1)
     ax_poi.set(yticks=range(len(poi_rows)), xlim=(0, 1), xlabel="P(X > Y)")
     ax_poi.set_yticklabels([f"{_label(a)} > {_label(b)}" for a, b, *_ in poi_rows])
@@ -554,7 +551,7 @@ def _parameters_section(w: _Writer, data: StudyData) -> None:
     for ax, f in zip(axes, data.frameworks):
         x = np.array([data.num_params[f, r] for r in data.robots], float)
         y = np.array([data.efficacy(f, r) for r in data.robots])
-        ax.scatter(x, y, color=COLOURS[f], s=16)
+        ax.scatter(x, y, color=_colour(f), s=16)
         if len(np.unique(x)) >= 2:
             fit = scipy_stats.linregress(x, y)
             line = np.array([x.min(), x.max()])

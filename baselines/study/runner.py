@@ -55,13 +55,11 @@ from tqdm.auto import tqdm
 import modbot_gym
 from baselines import train
 from baselines.callbacks import FitnessLogger
+from baselines.frameworks import DEFAULT_FRAMEWORKS, FRAMEWORKS
 from baselines.study.database import Database, driver_id
 from modbot_gym.model import DEFAULT_PHYSICS, resolve_physics
 
 __all__ = [
-    "DEFAULT_FRAMEWORKS",
-    "FRAMEWORKS",
-    "Framework",
     "RunResult",
     "RunSpec",
     "StudySettings",
@@ -73,29 +71,6 @@ __all__ = [
     "study_settings",
 ]
 
-
-@dataclass(frozen=True)
-class Framework:
-    """A controller and its learner: ``cpg-revde`` is the CPG policy trained by RevDE."""
-
-    name: str
-    algo: str
-    policy: str
-    label: str
-
-
-FRAMEWORKS: dict[str, Framework] = {
-    f.name: f
-    for f in (
-        Framework("cpg-revde", "revde", "cpg", "CPG+RevDE"),
-        Framework("ann-revde", "revde", "ann", "ANN+RevDE"),
-        Framework("drl-ppo", "ppo", "drl", "DRL+PPO"),
-        Framework("cpg-cmaes", "cmaes", "cpg", "CPG+CMA-ES"),
-        Framework("ann-cmaes", "cmaes", "ann", "ANN+CMA-ES"),
-    )
-}
-#: The paper's three frameworks.
-DEFAULT_FRAMEWORKS: tuple[str, ...] = ("cpg-revde", "ann-revde", "drl-ppo")
 
 #: Environment of every worker: the BLAS libraries and OpenMP on one thread.
 SINGLE_THREAD_ENV = {
@@ -451,7 +426,7 @@ def run_study(
 
     Args:
         db_path: the SQLite file (created if missing).
-        frameworks: names of :data:`FRAMEWORKS`.
+        frameworks: names of :data:`baselines.frameworks.FRAMEWORKS`.
         robots: names of :data:`modbot_gym.SUITE`.
         repetitions: runs per framework and robot.
         settings: the study's settings.

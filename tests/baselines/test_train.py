@@ -5,10 +5,14 @@ import json
 
 import numpy as np
 import pytest
+from google.protobuf.json_format import MessageToDict
 from stable_baselines3.common.vec_env import DummyVecEnv
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+from tensorboard.backend.event_processing.event_file_loader import EventFileLoader
+from tensorboard.plugins.hparams.plugin_data_pb2 import HParamsPluginData
 
 from baselines import ModBotVecEnv, enjoy, train
+from baselines.frameworks import FRAMEWORKS
 
 TINY = ["--physics", "fast", "--max-episode-steps", "8"]
 FILES = ["config.json", "model.zip", "best_params.npy", "evaluations.csv", "progress.csv"]
@@ -162,12 +166,28 @@ def test_enjoy_reproduces_the_logged_best_fitness_of_a_revde_run(tmp_path, capsy
     assert f"{best:.3f} cm/s" in capsys.readouterr().out
 
 
-def test_hparams_reach_tensorboard(tmp_path):
-    run = train.main(["--algo", "revde", "--evaluations", "10", "--log-dir", str(tmp_path), *TINY])
-    hparam_events = [p for p in run.rglob("events.out.tfevents.*")]
-    content = b"".join(p.read_bytes() for p in hparam_events)
-    assert b"_hparams_/session_start_info" in content
-    assert b"population_size" in content
+@pytest.mark.parametrize(
+    ("algo", "extra"), [("revde", []), ("cmaes", []), ("ppo", ["-params", "n_envs:2"])]
+)
+def test_hparams_reach_tensorboard_as_config_json_has_them(tmp_path, algo, extra):
+    argv = ["--algo", algo, "--evaluations", "10", "--log-dir", str(tmp_path), *TINY, *extra]
+    run = train.main(argv)
+    starts = [
+        value.metadata.plugin_data.content
+        for path in run.glob("events.out.tfevents.*")
+        for event in EventFileLoader(str(path)).Load()
+        for value in event.summary.value
+        if value.tag == "_hparams_/session_start_info"
+    ]
+    assert len(starts) == 1
+    hparams = HParamsPluginData.FromString(starts[0]).session_start_info.hparams
+    logged = {key: MessageToDict(value) for key, value in hparams.items()}
+    config = json.loads((run / "config.json").read_text())
+    written = {**config["hyperparameters"], "algo": algo, "policy": config["config"]["policy"]}
+    written["seed"] = 0
+    assert logged.keys() == {k for k, v in written.items() if v is not None}  # None: no HParam
+    for key, value in logged.items():
+        assert value == (float(written[key]) if not isinstance(written[key], str) else written[key])
 
 
 @pytest.mark.parametrize(
@@ -267,7 +287,7 @@ def test_ctrl_c_ends_a_run_cleanly_and_enjoy_and_plot_take_the_folder(tmp_path):
     assert enjoy.main(["--run", str(run)]) == pytest.approx(best, rel=1e-6)
     from baselines import plot
 
-    assert plot.read_run(run)[0].endswith(", interrupted")
+    assert plot.read_run(run)[1].endswith(", interrupted")
 
 
 def test_enjoy_rejects_a_folder_that_is_not_a_run(tmp_path, capsys):
@@ -281,7 +301,8 @@ def test_plot_draws_the_learning_curves_of_runs(tmp_path):
     from baselines import plot
 
     run = train.main(["--algo", "revde", "--evaluations", "10", "--log-dir", str(tmp_path), *TINY])
-    label, speeds = plot.read_run(run)
-    assert label == "CPG+REVDE (spider, seed 0, Spider_1)" and len(speeds) == 10
+    framework, label, speeds = plot.read_run(run)
+    assert framework is FRAMEWORKS["cpg-revde"]
+    assert label == "CPG+RevDE (spider, seed 0, Spider_1)" and len(speeds) == 10
     out = plot.plot_runs([run], tmp_path / "curve.png")
     assert out.stat().st_size > 5000

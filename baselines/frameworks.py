@@ -1,0 +1,117 @@
+"""The frameworks: which algorithm trains which policy, under which name, label and colour.
+
+A framework is a controller and its learner: ``cpg-revde`` is the CPG policy trained by
+RevDE. Every pair of ``--algo`` and ``--policy`` that ``baselines.train`` accepts is one of
+them, and ``baselines.train``, ``baselines.enjoy``, ``baselines.rl_zoo``, the study (its
+runs, report and figures) and ``baselines.plot`` read them here.
+
+=============  ==========  ============  ============  ============  ======================
+framework      ``--algo``  ``--policy``  label         colour        policy alias
+=============  ==========  ============  ============  ============  ======================
+``cpg-revde``  revde       cpg           CPG+RevDE     tab:green     ``CpgPolicy``
+``ann-revde``  revde       ann           ANN+RevDE     tab:purple    ``AnnPolicy``
+``drl-ppo``    ppo         drl           DRL+PPO       tab:blue      ``DrlPolicy``
+``cpg-cmaes``  cmaes       cpg           CPG+CMA-ES    tab:olive     ``CpgPolicy``
+``ann-cmaes``  cmaes       ann           ANN+CMA-ES    tab:pink      ``AnnPolicy``
+``mlp-revde``  revde       mlp           MLP+RevDE     tab:brown     ``MlpPolicy``
+``mlp-cmaes``  cmaes       mlp           MLP+CMA-ES    tab:cyan      ``MlpPolicy``
+=============  ==========  ============  ============  ============  ======================
+
+The first three are the paper's (:data:`DEFAULT_FRAMEWORKS`). An algorithm's first
+framework names its default policy. The policy alias is the name the algorithm's class
+knows the policy by (SB3's ``policy_aliases``): ``RevDE("CpgPolicy", env)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from stable_baselines3.common.base_class import BaseAlgorithm
+
+from baselines.cmaes import CMAES
+from baselines.ppo import PaperPPO
+from baselines.revde import RevDE
+
+__all__ = [
+    "ALGORITHMS",
+    "DEFAULT_FRAMEWORKS",
+    "FRAMEWORKS",
+    "POLICIES",
+    "VALID_POLICIES",
+    "Framework",
+    "find",
+]
+
+#: ``--algo`` name -> the algorithm's class.
+ALGORITHMS: dict[str, type[BaseAlgorithm]] = {"revde": RevDE, "cmaes": CMAES, "ppo": PaperPPO}
+#: ``--policy`` name -> the policy alias of the algorithms' ``policy_aliases``.
+POLICIES: dict[str, str] = {
+    "cpg": "CpgPolicy",
+    "ann": "AnnPolicy",
+    "mlp": "MlpPolicy",
+    "drl": "DrlPolicy",
+}
+
+
+@dataclass(frozen=True)
+class Framework:
+    """A controller and its learner: ``cpg-revde`` is the CPG policy trained by RevDE.
+
+    Attributes:
+        name: the study's name of it.
+        algo: its ``--algo``, a key of :data:`ALGORITHMS`.
+        policy: its ``--policy``, a key of :data:`POLICIES`.
+        label: its name in figures and tables.
+        colour: its matplotlib colour in figures.
+    """
+
+    name: str
+    algo: str
+    policy: str
+    label: str
+    colour: str
+
+    @property
+    def algorithm(self) -> type[BaseAlgorithm]:
+        """The algorithm's class."""
+        return ALGORITHMS[self.algo]
+
+    @property
+    def policy_alias(self) -> str:
+        """The policy's alias in the algorithm's ``policy_aliases``."""
+        return POLICIES[self.policy]
+
+
+FRAMEWORKS: dict[str, Framework] = {
+    f.name: f
+    for f in (
+        Framework("cpg-revde", "revde", "cpg", "CPG+RevDE", "tab:green"),
+        Framework("ann-revde", "revde", "ann", "ANN+RevDE", "tab:purple"),
+        Framework("drl-ppo", "ppo", "drl", "DRL+PPO", "tab:blue"),
+        Framework("cpg-cmaes", "cmaes", "cpg", "CPG+CMA-ES", "tab:olive"),
+        Framework("ann-cmaes", "cmaes", "ann", "ANN+CMA-ES", "tab:pink"),
+        Framework("mlp-revde", "revde", "mlp", "MLP+RevDE", "tab:brown"),
+        Framework("mlp-cmaes", "cmaes", "mlp", "MLP+CMA-ES", "tab:cyan"),
+    )
+}
+#: The paper's three frameworks.
+DEFAULT_FRAMEWORKS: tuple[str, ...] = ("cpg-revde", "ann-revde", "drl-ppo")
+#: The policies each algorithm trains, its default first: those of its frameworks.
+VALID_POLICIES: dict[str, tuple[str, ...]] = {
+    algo: tuple(f.policy for f in FRAMEWORKS.values() if f.algo == algo) for algo in ALGORITHMS
+}
+
+
+def find(algo: str, policy: str) -> Framework:
+    """The framework in which ``algo`` trains ``policy``.
+
+    Raises:
+        ValueError: no framework has them; the message names them and the choices.
+    """
+    for framework in FRAMEWORKS.values():
+        if (framework.algo, framework.policy) == (algo, policy):
+            return framework
+    if algo not in VALID_POLICIES:
+        raise ValueError(f"unknown algo {algo!r}; choose one of {', '.join(ALGORITHMS)}")
+    choices = ", ".join(VALID_POLICIES[algo])
+    raise ValueError(f"algo {algo!r} cannot train policy {policy!r}; choose one of {choices}")
