@@ -68,16 +68,6 @@ class Optimiser(Protocol):
         ...
 
     @property
-    def best_x(self) -> np.ndarray | None:
-        """Best candidate ever told; ``None`` before the first tell."""
-        ...
-
-    @property
-    def best_fitness(self) -> float:
-        """Fitness of ``best_x``; -inf before the first tell."""
-        ...
-
-    @property
     def num_evaluations(self) -> int:
         """Number of fitness values told so far."""
         ...
@@ -97,28 +87,18 @@ class Optimiser(Protocol):
 
 
 class AskTellOptimiser:
-    """Bookkeeping every optimiser here shares: the best so far, counters, alternation.
+    """Bookkeeping every optimiser here shares: counters and the ask/tell alternation.
 
+    The best candidate so far is the caller's to keep: it sees each fitness first (the
+    black-box algorithms keep it, :class:`~baselines.black_box.BlackBoxAlgorithm`).
     Subclasses call :meth:`_check_ask` at the start of ``ask``, :meth:`_record` at the
     end of ``tell``, and save and restore :meth:`_counters` with their own state.
     """
 
     def __init__(self) -> None:
-        self._best_x: np.ndarray | None = None
-        self._best_fitness = -np.inf
         self._num_evaluations = 0
         self._generation = 0
         self._pending = None
-
-    @property
-    def best_x(self) -> np.ndarray | None:
-        """Best candidate ever told, shape (dim,); ``None`` before the first tell."""
-        return None if self._best_x is None else self._best_x.copy()
-
-    @property
-    def best_fitness(self) -> float:
-        """Fitness of ``best_x``; -inf before the first tell."""
-        return self._best_fitness
 
     @property
     def num_evaluations(self) -> int:
@@ -134,24 +114,16 @@ class AskTellOptimiser:
         if self._pending is not None:
             raise RuntimeError("ask() called twice without tell(); ask and tell must alternate")
 
-    def _record(self, candidates: np.ndarray, fitness: np.ndarray) -> None:
-        best = int(np.argmax(fitness)) if len(fitness) else None
-        if best is not None and (self._best_x is None or fitness[best] > self._best_fitness):
-            self._best_x = np.array(candidates[best], dtype=float)
-            self._best_fitness = float(fitness[best])
+    def _record(self, fitness: np.ndarray) -> None:
         self._num_evaluations += len(fitness)
         self._generation += 1
 
     def _counters(self) -> dict[str, Any]:
         return {
-            "best_x": self.best_x,
-            "best_fitness": self._best_fitness,
             "num_evaluations": self._num_evaluations,
             "generation": self._generation,
         }
 
     def _load_counters(self, state: dict[str, Any]) -> None:
-        self._best_x = None if state["best_x"] is None else np.array(state["best_x"], dtype=float)
-        self._best_fitness = float(state["best_fitness"])
         self._num_evaluations = int(state["num_evaluations"])
         self._generation = int(state["generation"])

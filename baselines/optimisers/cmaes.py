@@ -38,8 +38,7 @@ class CMAESOptimiser(AskTellOptimiser):
     """CMA-ES through pycma, as ask/tell over plain arrays; maximises fitness.
 
     cma minimises, so it is told the cost −fitness; a failed candidate (fitness −inf) costs
-    :data:`FAILED_COST`. ``best_x`` and ``best_fitness`` are tracked here, in the caller's
-    (maximised) units, over every candidate told.
+    :data:`FAILED_COST`.
 
     Seeding: cma draws its samples through its ``randn`` option, which is set to a private
     ``np.random.default_rng(seed)``; cma's ``seed`` option is switched off (NaN), because it
@@ -135,8 +134,8 @@ class CMAESOptimiser(AskTellOptimiser):
 
         A generation cut short (its first k candidates) updates the distribution as a
         generation of k when k is at least cma's number of parents (``popsize // 2``),
-        which cma's weights allow; a shorter one only counts towards ``best_x`` and
-        leaves the distribution as it was.
+        which cma's weights allow; a shorter one is only counted and leaves the
+        distribution as it was.
 
         Args:
             candidates: the array that ``ask()`` returned, or its first k rows.
@@ -154,7 +153,7 @@ class CMAESOptimiser(AskTellOptimiser):
             cost = np.where(np.isneginf(fitness), FAILED_COST, -fitness)
             self._es.tell(self._pending[:told], cost.tolist())
         self._pending = None
-        self._record(pending[:told], fitness)
+        self._record(fitness)
 
     def state_dict(self) -> dict[str, Any]:
         """The whole state as plain data: numpy arrays, numbers, strings, lists and dicts.

@@ -202,7 +202,7 @@ class RevDEOptimiser(AskTellOptimiser):
         survivors = np.argsort(-pool_fitness, kind="stable")[: self.mu]
         self._population = pool[survivors]
         self._population_fitness = pool_fitness[survivors]
-        self._record(candidates, fitness)
+        self._record(fitness)
 
     def state_dict(self) -> dict[str, Any]:
         """The whole state as plain numpy arrays and python scalars (copies).

@@ -149,7 +149,6 @@ def test_revde_survivors_are_the_best_mu_of_parents_and_children():
         assert np.isin(optimiser.population, np.concatenate([parents, children])).all()
         assert optimiser.population_fitness.max() >= best_so_far
         best_so_far = optimiser.population_fitness.max()
-        assert optimiser.best_fitness == best_so_far
 
 
 def test_revde_ties_keep_the_parents():
@@ -173,7 +172,7 @@ def test_revde_failed_children_never_displace_parents():
     optimiser.tell(children, np.full(30, -np.inf))
 
     np.testing.assert_array_equal(optimiser.population, parents)
-    assert np.isfinite(optimiser.best_fitness)
+    assert np.isfinite(optimiser.population_fitness).all()
 
 
 def test_revde_mu_10_for_34_generations_is_1000_evaluations():
@@ -197,34 +196,22 @@ def test_revde_solves_the_10d_sphere():
 
     run(optimiser, 200)
 
-    assert optimiser.best_fitness >= -1e-6
-    assert sphere(optimiser.best_x[None])[0] == optimiser.best_fitness
+    assert optimiser.population_fitness[0] >= -1e-6  # the best so far: RevDE is elitist
+    assert sphere(optimiser.population[:1])[0] == optimiser.population_fitness[0]
 
 
 def test_cmaes_solves_the_10d_sphere():
     optimiser = CMAESOptimiser(np.random.default_rng(0).uniform(-1.0, 1.0, DIM), 0.5, seed=0)
 
-    run(optimiser, 150)
+    _, told = run(optimiser, 150)
 
-    assert optimiser.best_fitness >= -1e-6
-    assert sphere(optimiser.best_x[None])[0] == optimiser.best_fitness
+    assert np.concatenate(told).max() >= -1e-6
+    assert sphere(optimiser.mean[None])[0] >= -1e-6
 
 
 @factories
 def test_optimisers_satisfy_the_protocol(make: Callable[..., Optimiser]):
     assert isinstance(make(), Optimiser)
-
-
-@factories
-def test_best_is_the_maximum_ever_told(make: Callable[..., Optimiser]):
-    optimiser = make()
-    assert optimiser.best_x is None and optimiser.best_fitness == -np.inf
-
-    asked, told = run(optimiser, 5)
-
-    everything = np.concatenate(told)
-    assert optimiser.best_fitness == everything.max()
-    np.testing.assert_array_equal(optimiser.best_x, np.concatenate(asked)[np.argmax(everything)])
 
 
 @factories
@@ -242,7 +229,6 @@ def test_restored_state_continues_identically(make: Callable[..., Optimiser]):
         np.testing.assert_array_equal(a, b)
     assert restored.num_evaluations == optimiser.num_evaluations
     assert restored.generation == optimiser.generation
-    assert restored.best_fitness == optimiser.best_fitness
 
 
 @factories
@@ -364,7 +350,7 @@ def test_cmaes_accepts_failed_candidates():
     optimiser.tell(candidates, fitness)
     run(optimiser, 3)
 
-    assert np.isfinite(optimiser.best_fitness)
+    assert np.isfinite(optimiser.mean).all() and np.isfinite(optimiser.sigma)
     assert np.isfinite(optimiser.ask()).all()
 
 
