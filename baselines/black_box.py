@@ -53,7 +53,7 @@ from baselines.archive import read_archive, write_archive
 from baselines.evaluation import BatchEvaluator, Evaluation
 from baselines.optimisers import Optimiser
 from baselines.policies.blackbox import AnnPolicy, BlackBoxPolicy, CpgPolicy, MlpPolicy
-from modbot_gym.env import CORE_QUATERNION, ModBotEnv, observation
+from modbot_gym.env import ModBotEnv
 
 __all__ = ["BlackBoxAlgorithm"]
 
@@ -91,6 +91,17 @@ class BlackBoxAlgorithm(BaseAlgorithm):
         nthread: MuJoCo threads for batched evaluation; 0 uses every core.
         policy_kwargs: extra arguments for the policy.
         tensorboard_log, verbose, seed, device: as in SB3.
+
+    Attributes:
+        best_fitness, best_params: the best evaluation so far and its parameters
+            (float64), -inf and None before the first: the one record of the best.
+            It is kept here because only the algorithm sees each candidate's fitness
+            the moment its evaluation ends, before the optimiser is told the
+            generation and before the callbacks' step (so it holds for a generation
+            cut short by a callback, a budget or Ctrl-C); the policy is loaded with
+            each new best, and ``predict``, ``save`` and ``load`` carry it. The
+            optimisers keep none; :class:`~baselines.callbacks.FitnessLogger` derives
+            its own from the evaluations it logs.
     """
 
     policy_aliases: ClassVar[dict[str, type[BlackBoxPolicy]]] = {
@@ -179,11 +190,19 @@ class BlackBoxAlgorithm(BaseAlgorithm):
         if self.optimiser is None:  # a loaded model keeps its optimiser's state
             self.optimiser = self._make_optimiser(np.random.default_rng(self.seed))
         if self.best_params is not None:
-            self.policy.set_vector(self.best_params)
+            self.policy.load_from_vector(self.best_params)
 
     # ------------------------------------------------------------- save / load
     #: Constructor arguments of the subclass saved with the model (RevDE's f, cr, ...).
-    _hyperparameter_names: ClassVar[tuple[str, ...]] = ()
+    _constructor_arguments: ClassVar[tuple[str, ...]] = ()
+
+    def hyperparameters(self) -> dict[str, Any]:
+        """The run's hyperparameters, as ``baselines.train`` reports them.
+
+        Subclasses put their search's first (RevDE's ``population_size``, ``f``, ``cr``);
+        config.json, TensorBoard's HParams and a study's database record these.
+        """
+        return {"n_eval_episodes": self.n_eval_episodes, "n_envs": self.n_envs}
 
     def save(self, path: str | Path | io.BufferedIOBase, exclude=None, include=None) -> None:
         """Save the model as arrays and JSON only (see :mod:`baselines.archive`).
@@ -211,7 +230,7 @@ class BlackBoxAlgorithm(BaseAlgorithm):
                 "batched": self.batched,
                 "nthread": self.nthread,
                 "seed": self.seed,
-                **{name: getattr(self, name) for name in self._hyperparameter_names},
+                **{name: getattr(self, name) for name in self._constructor_arguments},
             },
             "observation_space": _box_to_state(self.observation_space),
             "action_space": _box_to_state(self.action_space),
@@ -222,7 +241,7 @@ class BlackBoxAlgorithm(BaseAlgorithm):
                 "episode_num": self._episode_num,
                 "best_fitness": self.best_fitness,
             },
-            "policy_vector": self.policy.get_vector(),
+            "policy_vector": self.policy.parameters_to_vector(),
             "best_params": self.best_params,
             "optimiser": self.optimiser.state_dict(),
         }
@@ -294,7 +313,7 @@ class BlackBoxAlgorithm(BaseAlgorithm):
         model.best_fitness = float(counters["best_fitness"])
         best = state["best_params"]
         model.best_params = None if best is None else np.asarray(best, dtype=np.float64)
-        model.policy.set_vector(state["policy_vector"])
+        model.policy.load_from_vector(state["policy_vector"])
         return model
 
     # --------------------------------------------------------------- evaluation
@@ -333,7 +352,7 @@ class BlackBoxAlgorithm(BaseAlgorithm):
         fitness, steps = [], []
         finished = 0
         for index, candidate in enumerate(candidates):
-            self._scratch_policy.set_vector(candidate)
+            self._scratch_policy.load_from_vector(candidate)
             returns, lengths, keep_going = self._run_episodes(
                 self.n_eval_episodes, callback, candidates, index
             )
@@ -357,16 +376,17 @@ class BlackBoxAlgorithm(BaseAlgorithm):
         if fitness > self.best_fitness:
             self.best_fitness = float(fitness)
             self.best_params = np.array(candidate, dtype=np.float64)
-            self.policy.set_vector(self.best_params)
+            self.policy.load_from_vector(self.best_params)
 
     def _replay_batch(self, candidates: np.ndarray, evaluation: Evaluation, callback: Any) -> int:
         """The SB3 callback calls of a batched evaluation, after the batch has run.
 
         MuJoCo steps the whole population at once; SB3's callbacks expect one
-        environment stepped at a time. So, after the batch, the recorded positions and
-        targets are replayed candidate by candidate and, within a candidate, control
-        step by control step: one ``on_step`` per step, ``num_timesteps`` one more each
-        time, and ``locals`` holding what a 1-environment VecEnv would have returned
+        environment stepped at a time. So, after the batch, what it returned at each
+        control step (its :class:`~baselines.evaluation.StepRecord`) is replayed
+        candidate by candidate and, within a candidate, step by step: one ``on_step``
+        per step, ``num_timesteps`` one more each time, and ``locals`` holding what a
+        1-environment VecEnv would have returned
         (``new_obs``, ``actions``, ``rewards``, ``dones``, ``infos``: the observation,
         reward and info of :class:`~modbot_gym.ModBotEnv`; at an episode's last step the
         reset observation, with ``terminal_observation`` and Monitor's ``episode`` in the
@@ -375,48 +395,38 @@ class BlackBoxAlgorithm(BaseAlgorithm):
         candidates whose last step was replayed count as evaluated, the rest do not.
         Returns how many do.
         """
-        env = self._modbot_env()
-        hinges, period = env.hinge_qposadr, env.control_period
+        period = self._modbot_env().control_period
+        record = evaluation.record
         for index, candidate in enumerate(candidates):
             steps = int(evaluation.steps[index])
-            qpos = evaluation.qpos[index, : steps + 1]
-            xy = qpos[:, :2]
-            distance = np.linalg.norm(xy - xy[0], axis=1)
-            angles = qpos[:, hinges]
-            padded = np.concatenate([np.zeros((2, len(hinges))), angles])
-            # after step k: the angles at k, k-1, k-2 (zeros before the start)
-            history = np.stack([padded[2:], padded[1:-1], padded[:-2]], axis=1)
-            obs = observation(history, qpos[:, CORE_QUATERNION])
-            rewards = np.diff(distance)
+            obs = record.observations[index]
             diverged = bool(evaluation.diverged[index])
             fitness = float(evaluation.fitness[index])
             for t in range(steps):
                 last = t == steps - 1
-                blew_up = diverged and last  # the env keeps its last finite state, scores 0
-                k = t if blew_up else t + 1
-                velocity = np.zeros(2) if blew_up else (xy[k] - xy[k - 1]) / period
+                xy, velocity = record.xy[index, t], record.velocity[index, t]
+                distance = float(record.distance[index, t])
                 info = {
-                    "x_position": float(xy[k, 0]),
-                    "y_position": float(xy[k, 1]),
+                    "x_position": float(xy[0]),
+                    "y_position": float(xy[1]),
                     "x_velocity": float(velocity[0]),
                     "y_velocity": float(velocity[1]),
-                    "distance_from_origin": 0.0 if blew_up else float(distance[k]),
-                    "speed_cm_s": 0.0 if blew_up else 100.0 * float(distance[k]) / (k * period),
-                    "diverged": blew_up,
+                    "distance_from_origin": distance,
+                    "speed_cm_s": 100.0 * distance / ((t + 1) * period),
+                    "diverged": diverged and last,
                 }
-                reward = -float(distance[t]) if blew_up else float(rewards[t])
                 if last:
                     info["episode"] = {"r": fitness, "l": steps, "t": 0.0}
                     info["TimeLimit.truncated"] = not diverged
-                    info["terminal_observation"] = obs[k].copy()
+                    info["terminal_observation"] = obs[t + 1].copy()
                     self._finish_candidate(candidate, fitness)
                 if not self._step_callback(
                     callback,
                     1,
                     # as a VecEnv: at the end the next episode's first observation
-                    new_obs=obs[0 if last else k][None],
-                    actions=evaluation.ctrl[index, t][None].astype(np.float32),
-                    rewards=np.array([reward], dtype=np.float32),
+                    new_obs=obs[0 if last else t + 1][None],
+                    actions=record.ctrl[index, t][None].astype(np.float32),
+                    rewards=np.array([record.rewards[index, t]], dtype=np.float32),
                     dones=np.array([last]),
                     infos=[info],
                     candidates=candidates,

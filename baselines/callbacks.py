@@ -6,6 +6,12 @@ becomes a row of ``evaluations.csv`` (written as it happens, so a run that dies 
 what it finished) and a point of the TensorBoard scalars ``fitness_by_evaluation/*``,
 whose step is the evaluation count; the SB3 logger's ``fitness/*`` (against timesteps)
 get the same names for all three frameworks.
+
+The best so far is derived from the evaluations recorded: :attr:`FitnessLogger.best_so_far`
+is their maximum. Its parameters are the policy's when that evaluation was recorded:
+for PPO the policy that sampled the episode, and for RevDE and CMA-ES the candidate
+itself, which the algorithm, where the best candidate so far is kept, has just loaded
+into its policy.
 """
 
 from __future__ import annotations
@@ -17,8 +23,6 @@ import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import TensorBoardOutputFormat
 
-from baselines.black_box import BlackBoxAlgorithm
-
 __all__ = ["FitnessLogger"]
 
 CSV_COLUMNS = ("evaluation", "timestep", "fitness_m", "speed_cm_s")
@@ -27,7 +31,11 @@ CSV_COLUMNS = ("evaluation", "timestep", "fitness_m", "speed_cm_s")
 class FitnessLogger(BaseCallback):
     """Writes ``evaluations.csv`` and the per-evaluation TensorBoard scalars.
 
-    Every evaluation is also kept in :attr:`fitness` and :attr:`timesteps`.
+    Every evaluation is also kept in :attr:`fitness` and :attr:`timesteps`, and the
+    policy's parameters at the best of them in :attr:`best_parameters`. An algorithm
+    that says which step ends an evaluation (``candidate_fitness`` in the callback's
+    locals, as RevDE and CMA-ES do) has one evaluation there; for any other (PPO) every
+    finished episode is one.
 
     Args:
         csv_path: the CSV file to append to (evaluation index, timestep at the end of the
@@ -54,13 +62,17 @@ class FitnessLogger(BaseCallback):
         self.fitness: list[float] = []
         self.timesteps: list[int] = []
         self.episode_seconds = episode_seconds
-        self.best_so_far = -np.inf
         self.count = 0
-        self.best_parameters: np.ndarray | None = None  # PPO: the policy of the best episode
+        self.best_parameters: np.ndarray | None = None
         self._file = None
         self._writer = None
         self._tb = None
         self._pending: list[float] = []
+
+    @property
+    def best_so_far(self) -> float:
+        """The best fitness recorded, m; -inf before the first."""
+        return max(self.fitness, default=-np.inf)
 
     def speed(self, fitness: float) -> float:
         return 100.0 * fitness / self.episode_seconds
@@ -82,9 +94,9 @@ class FitnessLogger(BaseCallback):
         )
 
     def _write(self, fitness: float, timestep: int) -> None:
-        self.count += 1
         if fitness > self.best_so_far:
-            self.best_so_far = fitness
+            self.best_parameters = self.model.policy.parameters_to_vector()
+        self.count += 1
         self.fitness.append(fitness)
         self.timesteps.append(timestep)
         if self._writer is not None:
@@ -98,23 +110,20 @@ class FitnessLogger(BaseCallback):
                 )
 
     def _on_step(self) -> bool:
-        if isinstance(self.model, BlackBoxAlgorithm):
-            # the step that ends a candidate's evaluation carries its fitness
+        if "candidate_fitness" in self.locals:
+            # RevDE, CMA-ES: the step that ends a candidate's evaluation carries its fitness
             fitness = self.locals["candidate_fitness"]
             if fitness is None:
                 return True
             self._write(float(fitness), self.num_timesteps)
             return not self.budget_spent
-        else:  # an on-policy algorithm: every finished episode is an evaluation
-            for done, info in zip(self.locals["dones"], self.locals["infos"]):
-                if done and not self.budget_spent:
-                    fitness = float(
-                        info.get("distance_from_origin", info.get("episode", {}).get("r", 0.0))
-                    )
-                    if fitness > self.best_so_far:
-                        self.best_parameters = self.model.policy.parameters_to_vector()
-                    self._write(fitness, self.num_timesteps)
-                    self._pending.append(fitness)
+        for done, info in zip(self.locals["dones"], self.locals["infos"]):
+            if done and not self.budget_spent:  # PPO: every finished episode is one
+                fitness = float(
+                    info.get("distance_from_origin", info.get("episode", {}).get("r", 0.0))
+                )
+                self._write(fitness, self.num_timesteps)
+                self._pending.append(fitness)
         if self._file is not None:
             self._file.flush()
         return not self.budget_spent

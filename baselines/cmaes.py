@@ -28,7 +28,7 @@ class CMAES(BlackBoxAlgorithm):
         **kwargs: the arguments of :class:`~baselines.black_box.BlackBoxAlgorithm`.
     """
 
-    _hyperparameter_names = ("popsize", "sigma0", "bounds", "cma_options")
+    _constructor_arguments = ("popsize", "sigma0", "bounds", "cma_options")
 
     def __init__(
         self,
@@ -46,6 +46,12 @@ class CMAES(BlackBoxAlgorithm):
         self.bounds = bounds
         self.cma_options = dict(cma_options or {})
         super().__init__(policy, env, **kwargs)
+
+    def hyperparameters(self) -> dict[str, Any]:
+        """The run's hyperparameters: the population size (pycma's default resolved) and
+        ``sigma0`` as given (None: the policy's), then those of every black-box run."""
+        search = {"popsize": int(self.optimiser.popsize), "sigma0": self.sigma0}
+        return {**search, **super().hyperparameters()}
 
     def _make_optimiser(self, rng: np.random.Generator) -> CMAESOptimiser:
         x0 = self.policy.sample_initial_population(rng, 1)[0]

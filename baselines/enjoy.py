@@ -26,14 +26,8 @@ import numpy as np
 import torch
 
 from baselines.archive import read_member
-from baselines.train import (
-    ALGORITHMS,
-    VALID_POLICIES,
-    TrainConfig,
-    build_model,
-    load_best,
-    make_env,
-)
+from baselines.frameworks import ALGORITHMS, VALID_POLICIES
+from baselines.train import TrainConfig, build_model, make_env
 from baselines.video import replay, write_video
 from modbot_gym.body import Body
 from modbot_gym.cli import ArgumentError, Parser
@@ -137,7 +131,7 @@ def main(argv: list[str] | None = None) -> float:
     except (TypeError, ValueError) as exc:
         raise ArgumentError(f"{run / 'config.json'}: {exc}") from None
     model = load_model(config, run, env)
-    load_best(model, read_best(config, model, run))
+    model.policy.load_from_vector(read_best(config, model, run))
     info, frames = replay(model, env, render=bool(args.video))
     speed = info["speed_cm_s"]
     seconds = env.unwrapped.data.time

@@ -29,10 +29,10 @@ from typing import Protocol
 
 import numpy as np
 
-from modbot_gym.batch import ModBotBatch
+from modbot_gym.batch import BatchStep, ModBotBatch
 from modbot_gym.env import ModBotEnv
 
-__all__ = ["BatchController", "BatchEvaluator", "Evaluation"]
+__all__ = ["BatchController", "BatchEvaluator", "Evaluation", "StepRecord"]
 
 
 class BatchController(Protocol):
@@ -48,6 +48,58 @@ class BatchController(Protocol):
 
 
 @dataclass(frozen=True)
+class StepRecord:
+    """Every control step of a population's episodes, as the batch stepped them.
+
+    What :class:`~modbot_gym.ModBotEnv` returns at each step, one row per candidate:
+    after a divergence the observation and position are the last finite ones and the
+    distance and velocity 0, as in the environment. Entries past a candidate's ``steps``
+    are unspecified.
+
+    Attributes:
+        observations: (B, T + 1, 3N + 4) at the start and after each step.
+        ctrl: (B, T, N) the targets of each step, rad.
+        rewards: (B, T) the reward of each step, m.
+        xy: (B, T, 2) the core's position after each step, m.
+        velocity: (B, T, 2) the core's velocity over each step, m/s.
+        distance: (B, T) the core's distance from its start point after each step, m.
+    """
+
+    observations: np.ndarray
+    ctrl: np.ndarray
+    rewards: np.ndarray
+    xy: np.ndarray
+    velocity: np.ndarray
+    distance: np.ndarray
+
+    @classmethod
+    def start(cls, core: ModBotBatch, steps: int) -> StepRecord:
+        """A record of ``steps`` control steps of every simulation of ``core``, just reset."""
+        size = core.num_sims
+        first = core.observations()
+        record = cls(
+            observations=np.zeros((size, steps + 1, first.shape[1])),
+            ctrl=np.zeros((size, steps, core.num_hinges)),
+            rewards=np.zeros((size, steps)),
+            xy=np.zeros((size, steps, 2)),
+            velocity=np.zeros((size, steps, 2)),
+            distance=np.zeros((size, steps)),
+        )
+        record.observations[:, 0] = first
+        return record
+
+    def write(self, t: int, core: ModBotBatch, step: BatchStep) -> None:
+        """What control step ``t`` (from 0) returned for the simulations it stepped."""
+        ids = step.ids
+        self.observations[ids, t + 1] = core.observations(ids)
+        self.ctrl[ids, t] = core.ctrl[ids]
+        self.rewards[ids, t] = step.reward
+        self.xy[ids, t] = core.xy[ids]
+        self.velocity[ids, t] = step.velocity
+        self.distance[ids, t] = core.distance[ids]
+
+
+@dataclass(frozen=True)
 class Evaluation:
     """The outcome of evaluating a population.
 
@@ -55,16 +107,13 @@ class Evaluation:
         fitness: (B,) episode returns: xy displacement after the episode, m (0 if diverged).
         steps: (B,) control steps each episode ran (its length, or up to divergence).
         diverged: (B,) whether the simulation blew up.
-        qpos: with ``record=True``, (B, T + 1, nq) the positions at the start and after
-            each control step (rows past a candidate's ``steps`` are unspecified); else None.
-        ctrl: with ``record=True``, (B, T, N) the targets of each control step; else None.
+        record: with ``record=True``, every control step (:class:`StepRecord`); else None.
     """
 
     fitness: np.ndarray
     steps: np.ndarray
     diverged: np.ndarray
-    qpos: np.ndarray | None = None
-    ctrl: np.ndarray | None = None
+    record: StepRecord | None = None
 
 
 class BatchEvaluator:
@@ -104,8 +153,8 @@ class BatchEvaluator:
     ) -> Evaluation:
         """One episode for each row of ``params`` (B, P) under ``controller``.
 
-        ``record`` keeps every control step's positions and targets in the result, from
-        which a caller rebuilds each candidate's observations, rewards and infos.
+        ``record`` keeps what every control step returned (observations, targets,
+        rewards, positions, velocities, distances) in the result's :class:`StepRecord`.
         """
         params = np.atleast_2d(np.asarray(params, dtype=np.float64))
         if controller.num_hinges != self.num_hinges:
@@ -113,13 +162,10 @@ class BatchEvaluator:
                 f"the controller drives {controller.num_hinges} hinges, the body has "
                 f"{self.num_hinges}"
             )
-        size, n, steps = len(params), self.num_hinges, self.episode_steps
+        size, steps = len(params), self.episode_steps
         core = self._core_for(size)
         core.reset()
-        qpos_log = np.zeros((size, steps + 1, core.qpos.shape[1])) if record else None
-        ctrl_log = np.zeros((size, steps, n)) if record else None
-        if record:
-            qpos_log[:, 0] = core.qpos
+        log = StepRecord.start(core, steps) if record else None
         if controller.open_loop:
             targets = controller.targets(params, steps)
         else:
@@ -135,10 +181,9 @@ class BatchEvaluator:
                 action = controller.forward(weights, core.observations())[ids]
             result = core.step(action, ids)
             ran[ids] += 1
-            if record:
-                qpos_log[:, t + 1] = core.qpos
-                ctrl_log[:, t] = core.ctrl
+            if log is not None:
+                log.write(t, core, result)
             alive[ids[result.diverged]] = False
             if not alive.any():
                 break
-        return Evaluation(core.distance.copy(), ran, ~alive, qpos_log, ctrl_log)
+        return Evaluation(core.distance.copy(), ran, ~alive, log)

@@ -134,6 +134,24 @@ class PaperPPO(PPO):
         "DrlPolicy": DrlPolicy,
     }
 
+    def hyperparameters(self) -> dict[str, Any]:
+        """The run's hyperparameters, as ``baselines.train`` reports them.
+
+        The rollout and update settings, then the clip range and the learning rates at
+        the start (the schedules' values at ``progress_remaining = 1``): the schedule's
+        and each named parameter group's (``learning_rate_actor``, ``_critic``).
+        """
+        names = ["n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda", "ent_coef"]
+        names += ["vf_coef", "max_grad_norm", "n_envs"]
+        out: dict[str, Any] = {name: getattr(self, name) for name in names}
+        out["clip_range"] = float(self.clip_range(1.0))
+        out["learning_rate"] = float(self.lr_schedule(1.0))
+        for group in self.policy.optimizer.param_groups:
+            if "name" in group:
+                rate = float(self.lr_schedule(1.0)) * group.get("lr_scale", 1.0)
+                out[f"learning_rate_{group['name']}"] = rate
+        return out
+
     def _update_learning_rate(self, optimizers: list[optim.Optimizer] | optim.Optimizer) -> None:
         base = self.lr_schedule(self._current_progress_remaining)
         self.logger.record("train/learning_rate", base)

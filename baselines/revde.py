@@ -30,7 +30,7 @@ class RevDE(BlackBoxAlgorithm):
         **kwargs: the arguments of :class:`~baselines.black_box.BlackBoxAlgorithm`.
     """
 
-    _hyperparameter_names = ("population_size", "f", "cr", "bounds")
+    _constructor_arguments = ("population_size", "f", "cr", "bounds")
 
     def __init__(
         self,
@@ -48,6 +48,11 @@ class RevDE(BlackBoxAlgorithm):
         self.cr = cr
         self.bounds = bounds
         super().__init__(policy, env, **kwargs)
+
+    def hyperparameters(self) -> dict[str, Any]:
+        """The run's hyperparameters: mu, F and CR, then those of every black-box run."""
+        search = {"population_size": self.population_size, "f": self.f, "cr": self.cr}
+        return {**search, **super().hyperparameters()}
 
     def _make_optimiser(self, rng: np.random.Generator) -> RevDEOptimiser:
         initial = self.policy.sample_initial_population(rng, self.population_size)

@@ -59,9 +59,8 @@ import modbot_gym
 import zoo
 from baselines.black_box import BlackBoxAlgorithm
 from baselines.callbacks import FitnessLogger
-from baselines.cmaes import CMAES
-from baselines.ppo import PAPER_N_ENVS, PaperPPO, make_paper_ppo, make_vec_env_for
-from baselines.revde import RevDE
+from baselines.frameworks import ALGORITHMS, POLICIES, VALID_POLICIES
+from baselines.ppo import PAPER_N_ENVS, make_paper_ppo, make_vec_env_for
 from baselines.vec_env import ModBotVecEnv
 from baselines.video import replay, tensorboard_video, write_video
 from modbot_gym.body import Body, BodySpecError
@@ -69,10 +68,6 @@ from modbot_gym.cli import ArgumentError, Parser
 from modbot_gym.env import ModBotEnv
 from modbot_gym.model import DEFAULT_PHYSICS, PHYSICS_PRESETS, resolve_physics
 
-ALGORITHMS: dict[str, type] = {"revde": RevDE, "cmaes": CMAES, "ppo": PaperPPO}
-POLICIES = {"cpg": "CpgPolicy", "ann": "AnnPolicy", "mlp": "MlpPolicy", "drl": "DrlPolicy"}
-#: The policies each algorithm can train, the first its default.
-VALID_POLICIES = {"revde": ("cpg", "ann", "mlp"), "cmaes": ("cpg", "ann", "mlp"), "ppo": ("drl",)}
 EPISODE_STEPS = modbot_gym.MAX_EPISODE_STEPS
 #: PPO's ``-params vec_env:...``: its environments in one MuJoCo batch (the default; with
 #: ``nthread:K`` MuJoCo threads, 0 = every core), one after another in this process, or
@@ -450,26 +445,12 @@ def build_model(config: TrainConfig):
 
 
 def hyperparameters(model: Any) -> dict[str, Any]:
-    """The model's scalar hyperparameters, for config.json and TensorBoard's HParams."""
-    names = [
-        "population_size", "f", "cr", "popsize", "sigma0", "n_eval_episodes",
-        "n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda", "ent_coef", "vf_coef",
-        "max_grad_norm", "n_envs",
-    ]  # fmt: skip
-    out = {k: getattr(model, k) for k in names if hasattr(model, k)}
-    if hasattr(model, "clip_range"):
-        out["clip_range"] = float(model.clip_range(1.0))
-    if hasattr(model, "lr_schedule") and not isinstance(model, BlackBoxAlgorithm):
-        out["learning_rate"] = float(model.lr_schedule(1.0))
-        for group in model.policy.optimizer.param_groups:
-            if "name" in group:
-                out[f"learning_rate_{group['name']}"] = float(model.lr_schedule(1.0)) * group.get(
-                    "lr_scale", 1.0
-                )
-    if isinstance(model, BlackBoxAlgorithm) and hasattr(model.optimiser, "popsize"):
-        out["popsize"] = int(model.optimiser.popsize)
-    if hasattr(model, "policy"):
-        out["num_params"] = int(sum(p.numel() for p in model.policy.parameters()))
+    """The model's hyperparameters (its ``hyperparameters()``) and ``num_params``, each a
+    bool, number, string or None, for config.json, TensorBoard's HParams and a study."""
+    out = {
+        **model.hyperparameters(),
+        "num_params": sum(p.numel() for p in model.policy.parameters()),
+    }
     return {
         k: (v if isinstance(v, bool | int | float | str) or v is None else str(v))
         for k, v in out.items()
@@ -519,7 +500,7 @@ def duration(seconds: float) -> str:
 
 def deterministic_speed(model: Any, config: TrainConfig, best: np.ndarray) -> float:
     """Speed of one deterministic episode of the best parameters, cm/s: what enjoy replays."""
-    load_best(model, best)
+    model.policy.load_from_vector(best)
     env = make_env(config)
     info, _ = replay(model, env)
     env.close()
@@ -581,11 +562,7 @@ def train(
         interrupted = True
         callbacks.on_training_end()  # closes evaluations.csv and the progress bar
     model.save(run / "model.zip")
-    if isinstance(model, BlackBoxAlgorithm):
-        best = model.best_params
-    else:
-        best = fitness_log.best_parameters
-    best_fitness = fitness_log.best_so_far
+    best, best_fitness = fitness_log.best_parameters, fitness_log.best_so_far
     ran: dict[str, Any] = {
         "complete": not interrupted,
         "status": "interrupted" if interrupted else "complete",
@@ -637,16 +614,8 @@ class Interrupted(SystemExit):
         super().__init__(130)
 
 
-def load_best(model: Any, best: np.ndarray) -> None:
-    """Put the best parameters into the model's policy (black-box or PPO)."""
-    if isinstance(model, BlackBoxAlgorithm):
-        model.policy.set_vector(best)
-    else:
-        model.policy.load_from_vector(best)
-
-
 def record_best(model: Any, config: TrainConfig, run: Path, best: np.ndarray) -> Path:
-    load_best(model, best)
+    model.policy.load_from_vector(best)
     env = make_env(config, render_mode="rgb_array")
     _, frames = replay(model, env, render=True)
     env.close()

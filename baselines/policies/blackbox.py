@@ -1,10 +1,11 @@
 """SB3 policies whose torch parameters are exactly what a black-box optimiser searches.
 
-Each policy is an ``nn.Module`` whose ``parameters_to_vector(policy.parameters())`` is
-the flat vector of its controller (spider CPG: 18 values), with :meth:`get_vector` and
-:meth:`set_vector` to move between the two, and SB3's ``predict(obs, state,
-episode_start, deterministic)``. The controllers themselves live in
-:mod:`baselines.controllers` and know nothing of SB3.
+Each policy is an SB3 policy whose parameters are the flat vector of its controller
+(spider CPG: 18 values): SB3's ``policy.parameters_to_vector()`` and
+``policy.load_from_vector(vector)`` move between the two, in float64 (the parameters'
+dtype), so that the vector an optimiser asked for is exactly the one evaluated. They
+have SB3's ``predict(obs, state, episode_start, deterministic)``. The controllers
+themselves live in :mod:`baselines.controllers` and know nothing of SB3.
 
 ============  ===================================================  ======================
 alias         controller                                           initial population
@@ -33,7 +34,7 @@ import torch
 from gymnasium import spaces
 from stable_baselines3.common.policies import BasePolicy
 from torch import nn
-from torch.nn.utils import parameters_to_vector, vector_to_parameters
+from torch.nn.utils import vector_to_parameters
 
 from baselines.controllers import AnnController, AnnNetwork, CpgController
 from modbot_gym.body import Body
@@ -70,12 +71,15 @@ class BlackBoxPolicy(BasePolicy):
     def num_params(self) -> int:
         return sum(p.numel() for p in self.parameters())
 
-    def get_vector(self) -> np.ndarray:
-        """The parameters as one float64 vector."""
-        return parameters_to_vector(self.parameters()).detach().cpu().double().numpy()
+    def load_from_vector(self, vector: np.ndarray) -> None:
+        """Load a flat vector of :attr:`num_params` values into the parameters.
 
-    def set_vector(self, vector: np.ndarray) -> None:
-        """Load a flat vector of :attr:`num_params` values into the parameters."""
+        SB3's would round the vector to float32; here it keeps the parameters' dtype
+        (float64), so ``parameters_to_vector()`` gives back exactly ``vector``.
+
+        Raises:
+            ValueError: the vector has not :attr:`num_params` values.
+        """
         vector = np.asarray(vector, dtype=np.float64).ravel()
         if vector.size != self.num_params:
             raise ValueError(f"expected {self.num_params} parameters, got {vector.size}")
@@ -186,7 +190,7 @@ class CpgPolicy(BlackBoxPolicy):
         if episode_start is not None:
             starts = np.asarray(episode_start, dtype=bool).reshape(n_envs)
             state[starts] = self.controller.initial_state()
-        transition = self.controller.transition(self.get_vector())
+        transition = self.controller.transition(self.parameters_to_vector())
         actions, next_state = self.controller.advance(transition, state)
         actions = np.clip(actions, self.action_space.low, self.action_space.high)
         actions = actions.astype(self.action_space.dtype)

@@ -27,6 +27,7 @@ from torch.nn.utils import parameters_to_vector
 
 import modbot_gym  # noqa: F401  (registers the environments)
 from baselines import CMAES, RevDE
+from baselines.callbacks import FitnessLogger
 from baselines.evaluation import BatchEvaluator
 from baselines.policies import AnnPolicy, CpgPolicy
 
@@ -66,8 +67,22 @@ def test_policy_parameters_are_exactly_the_searched_vector():
     gecko = RevDE("AnnPolicy", gym.make("ModBot-Gecko-v0"), seed=0)
     assert len(parameters_to_vector(gecko.policy.parameters())) == 3046
     vector = np.arange(18, dtype=float)
-    spider.policy.set_vector(vector)
-    np.testing.assert_array_equal(spider.policy.get_vector(), vector)
+    spider.policy.load_from_vector(vector)
+    np.testing.assert_array_equal(spider.policy.parameters_to_vector(), vector)
+
+
+@pytest.mark.parametrize("policy", ["CpgPolicy", "AnnPolicy", "MlpPolicy"])
+def test_sb3_vector_api_keeps_every_bit_of_a_float64_vector(policy):
+    # SB3's own load_from_vector rounds to float32; the searched vector must survive whole
+    model = RevDE(policy, short_spider(), seed=0)
+    vector = np.random.default_rng(0).normal(size=model.policy.num_params) / 3
+    assert not np.array_equal(vector.astype(np.float32), vector)
+    model.policy.load_from_vector(vector)
+    back = model.policy.parameters_to_vector()
+    assert back.dtype == np.float64
+    np.testing.assert_array_equal(back, vector)
+    with pytest.raises(ValueError, match=f"expected {vector.size} parameters, got 3"):
+        model.policy.load_from_vector(np.zeros(3))
 
 
 def test_a_budget_of_1000_episodes_is_1000_evaluations_in_34_generations():
@@ -141,7 +156,7 @@ def test_short_learning_run_on_the_spider_improves_on_its_initial_population():
     model.learn(10 * 30 * 2, reset_num_timesteps=False)
     assert model.best_fitness > initial_best
     # predict uses the best parameters found
-    np.testing.assert_array_equal(model.policy.get_vector(), model.best_params)
+    np.testing.assert_array_equal(model.policy.parameters_to_vector(), model.best_params)
     again = model.evaluate_population(model.best_params[None])
     assert again.fitness[0] == pytest.approx(model.best_fitness, abs=1e-12)
 
@@ -167,7 +182,9 @@ def test_save_load_round_trip_acts_identically(tmp_path, algo, policy):
     model.learn(5 * 40)
     model.save(tmp_path / "model.zip")
     loaded = algo.load(tmp_path / "model.zip", env=short_spider(steps=5))
-    np.testing.assert_array_equal(loaded.policy.get_vector(), model.policy.get_vector())
+    np.testing.assert_array_equal(
+        loaded.policy.parameters_to_vector(), model.policy.parameters_to_vector()
+    )
     assert loaded.best_fitness == model.best_fitness
     obs, _ = env.reset(seed=0)
     state_a = state_b = None
@@ -189,7 +206,7 @@ def test_cpg_predict_carries_the_oscillator_state():
     first, state = policy.predict(obs)
     np.testing.assert_allclose(first, np.tanh(np.sqrt(2) / 2), rtol=1e-6)
     second, state2 = policy.predict(obs, state=state, episode_start=np.array([False, True]))
-    targets = policy.controller.targets(policy.get_vector(), 2)
+    targets = policy.controller.targets(policy.parameters_to_vector(), 2)
     np.testing.assert_allclose(second[0], targets[1], rtol=1e-6)  # advanced one period
     np.testing.assert_allclose(second[1], targets[0], rtol=1e-6)  # restarted episode
     assert state2.shape == (2, 16)
@@ -229,6 +246,16 @@ def test_mlp_policy_learns_pendulum_episode_by_episode(algo):
     assert model.num_timesteps >= 5000 and callback.calls >= 3
     assert model.best_fitness == max(callback.best)
     assert model.best_fitness > callback.best[0]  # better than the first generation
+
+
+@pytest.mark.parametrize("batched", [True, False])
+def test_the_logger_derives_the_best_the_algorithm_keeps(batched):
+    model = RevDE("AnnPolicy", short_spider(steps=3), seed=4, batched=batched)
+    logger = FitnessLogger(None, episode_seconds=0.6)
+    model.learn(3 * 40, callback=logger)
+    assert logger.best_so_far == model.best_fitness == max(logger.fitness)
+    np.testing.assert_array_equal(logger.best_parameters, model.best_params)
+    assert logger.best_parameters.dtype == np.float64
 
 
 @pytest.mark.parametrize("batched", [True, False])
