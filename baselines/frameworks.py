@@ -71,16 +71,6 @@ class Framework:
     label: str
     colour: str
 
-    @property
-    def algorithm(self) -> type[BaseAlgorithm]:
-        """The algorithm's class."""
-        return ALGORITHMS[self.algo]
-
-    @property
-    def policy_alias(self) -> str:
-        """The policy's alias in the algorithm's ``policy_aliases``."""
-        return POLICIES[self.policy]
-
 
 FRAMEWORKS: dict[str, Framework] = {
     f.name: f

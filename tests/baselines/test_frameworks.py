@@ -37,12 +37,12 @@ def test_names_labels_and_colours_tell_the_frameworks_apart():
 @pytest.mark.parametrize("name", FRAMEWORKS)
 def test_every_framework_builds_its_algorithm_with_its_policy(name):
     framework = FRAMEWORKS[name]
-    assert framework.algo in ALGORITHMS and framework.policy in POLICIES
-    policy_class = framework.algorithm.policy_aliases[framework.policy_alias]
+    algorithm = ALGORITHMS[framework.algo]
+    policy_class = algorithm.policy_aliases[POLICIES[framework.policy]]  # SB3's aliases
     args = ["--algo", framework.algo, "--policy", framework.policy, *TINY]
     args += ["-params", "n_envs:2"] if framework.algo == "ppo" else []
     model = train.build_model(train.resolve(train.build_parser().parse_args(args)))
-    assert type(model) is framework.algorithm and type(model.policy) is policy_class
+    assert type(model) is algorithm and type(model.policy) is policy_class
     assert find(framework.algo, framework.policy) is framework
 
 
