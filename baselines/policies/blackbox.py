@@ -78,7 +78,7 @@ class BlackBoxPolicy(BasePolicy):
         (float64), so ``parameters_to_vector()`` gives back exactly ``vector``.
 
         Raises:
-            ValueError: the vector has not :attr:`num_params` values.
+            ValueError: the vector does not have :attr:`num_params` values.
         """
         vector = np.asarray(vector, dtype=np.float64).ravel()
         if vector.size != self.num_params:
