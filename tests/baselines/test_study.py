@@ -19,7 +19,7 @@ from scipy import stats as scipy_stats
 from baselines.study import __main__ as cli
 from baselines.study import stats
 from baselines.study.database import Database
-from baselines.study.runner import StudySettings, run_seed, run_study, study_settings
+from baselines.study.runner import StudySettings, plan_runs, run_seed, run_study, study_settings
 
 TINY = ["--evaluations", "10", "--max-episode-steps", "5", "--physics", "fast"]
 TINY_SETTINGS = StudySettings(evaluations=10, physics="fast", max_episode_steps=5)
@@ -373,3 +373,48 @@ def test_a_suite_file_changed_after_the_study_started_is_refused(tmp_path, capsy
         cli.main(argv)
     assert caught.value.code == 2
     assert "body/tripod" in capsys.readouterr().err
+
+
+# What plan_runs made for these runs before the study built its configs through the
+# library rather than train's parser: the same seed must give the same runs.
+SPIDER = "C[F:H90-B-90[F:H0-B0],R:H90-B-90[F:H0-B0],Bk:H90-B-90[F:H0-B0],L:H90-B-90[F:H0-B0]]"
+GECKO = "C[R:H0-B0,Bk:H90-B-90[F:H90-B-90[R:H0-B0,L:H0-B0]],L:H0-B0]"
+SNAKE = "C[L:H0-B0[F:H90-B-90[F:H0-B0[F:H90-B-90[F:H0-B0[F:H90-B-90[F:H0-B0[F:H90]]]]]]]]"
+PLANNED = [
+    (("cpg-revde", "spider", 0, StudySettings()),
+     {"algo": "revde", "policy": "cpg", "robot": "spider", "body": SPIDER, "evaluations": 1000,
+      "seed": 1697464585, "physics": "fast", "max_episode_steps": 150, "total_timesteps": 150000,
+      "params": {"nthread": 1}, "env_kwargs": {"physics": "fast"}, "name": None}),
+    (("drl-ppo", "gecko", 3, StudySettings(20, "revolve2", 5)),
+     {"algo": "ppo", "policy": "drl", "robot": "gecko", "body": GECKO, "evaluations": 20,
+      "seed": 628272098, "physics": "revolve2", "max_episode_steps": 5, "total_timesteps": 100,
+      "params": {"nthread": 1}, "env_kwargs": {"physics": "revolve2"}, "name": None}),
+    (("ann-cmaes", "snake", 1, StudySettings(10, "paper", 150, None, ("torque_limit:0.948",
+                                                                       "kp:5"))),
+     {"algo": "cmaes", "policy": "ann", "robot": "snake", "body": SNAKE, "evaluations": 10,
+      "seed": 1124028740, "physics": "paper", "max_episode_steps": 150, "total_timesteps": 1500,
+      "params": {"nthread": 1}, "env_kwargs": {"physics": "paper", "torque_limit": 0.948, "kp": 5},
+      "name": None}),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("run", "expected"), PLANNED)
+def test_the_study_plans_the_runs_it_always_planned(run, expected):
+    from dataclasses import asdict
+
+    (spec,) = plan_runs([run[0]], [run[1]], run[2] + 1, run[3])[run[2] :]
+    assert spec.config.seed == run_seed(*run[:3])
+    assert asdict(spec.config) == expected
+
+
+def test_a_suite_run_is_planned_as_before(tmp_path):
+    from dataclasses import asdict
+
+    (tmp_path / "tripod.txt").write_text("C[F:H0-B0,L:H90-B0,R:H90-B0]\n")
+    (spec,) = plan_runs(["cpg-revde"], ["tripod"], 1, StudySettings(suite=str(tmp_path)))
+    assert asdict(spec.config) == {
+        "algo": "revde", "policy": "cpg", "robot": "tripod", "body": "C[F:H0-B0,R:H90-B0,L:H90-B0]",
+        "evaluations": 1000, "seed": run_seed("cpg-revde", "tripod", 0), "physics": "fast",
+        "max_episode_steps": 150, "total_timesteps": 150000, "params": {"nthread": 1},
+        "env_kwargs": {"physics": "fast"}, "name": None,
+    }  # fmt: skip
