@@ -26,38 +26,29 @@ import numpy as np
 import torch
 
 from baselines.archive import read_member
-from baselines.train import (
-    ALGORITHMS,
-    VALID_POLICIES,
-    TrainConfig,
-    build_model,
-    load_best,
-    make_env,
-)
+from baselines.train import ALGORITHMS, TrainConfig, build_model, load_best, make_env
 from baselines.video import replay, write_video
-from modbot_gym.body import Body
-from modbot_gym.cli import ArgumentError, Parser
-from modbot_gym.model import resolve_physics
+from modbot_gym.cli import ArgumentError, FieldError, Parser
 
 
 def read_config(run: Path) -> TrainConfig:
-    """The run's ``config.json`` as a :class:`TrainConfig`, or one line naming the file."""
+    """The run's ``config.json`` as a :class:`TrainConfig` (which checks every field), or
+    one line naming the file."""
     path = run / "config.json"
     try:
-        config = TrainConfig(**json.loads(path.read_text())["config"])
-        resolve_physics(**config.env_kwargs)
-        Body.parse(config.body)
+        written = json.loads(path.read_text())["config"]
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise ArgumentError(f"{path} is not readable JSON ({exc})") from None
-    except (KeyError, TypeError, ValueError) as exc:
+    except (KeyError, TypeError) as exc:
         raise ArgumentError(f"{path} is not a run's config ({type(exc).__name__}: {exc})") from None
-    if not isinstance(config.params, dict) or not isinstance(config.env_kwargs, dict):
-        raise ArgumentError(f"{path}: params and env_kwargs must be JSON objects")
-    if config.algo not in ALGORITHMS or config.policy not in VALID_POLICIES[config.algo]:
-        raise ArgumentError(f"{path}: unknown --algo {config.algo!r} / --policy {config.policy!r}")
-    if not isinstance(config.max_episode_steps, int) or config.max_episode_steps < 1:
-        raise ArgumentError(f"{path}: max_episode_steps must be an integer >= 1")
-    return config
+    if not isinstance(written, dict):
+        raise ArgumentError(f"{path} is not a run's config (its config is no JSON object)")
+    try:
+        return TrainConfig(**written)
+    except TypeError as exc:  # a field missing, or one TrainConfig does not have
+        raise ArgumentError(f"{path} is not a run's config ({exc})") from None
+    except FieldError as exc:
+        raise ArgumentError(f"{path}: {exc}") from None
 
 
 def load_model(config: TrainConfig, run: Path, env):
@@ -74,12 +65,7 @@ def load_model(config: TrainConfig, run: Path, env):
             return ALGORITHMS[config.algo].load(path, env=env, device="cpu")
         except ValueError as exc:
             raise ArgumentError(str(exc)) from None
-    try:
-        model = build_model(
-            replace(config, params={**config.params, "n_envs": 1, "vec_env": "dummy"})
-        )
-    except (TypeError, ValueError, AssertionError) as exc:
-        raise ArgumentError(f"{run / 'config.json'}: {exc}") from None
+    model = build_model(replace(config, params={**config.params, "n_envs": 1, "vec_env": "dummy"}))
     try:
         weights = torch.load(io.BytesIO(read_member(path, "policy.pth")), weights_only=True)
         model.policy.load_state_dict(weights)
@@ -132,10 +118,7 @@ def main(argv: list[str] | None = None) -> float:
             f"{run} was interrupted after {ran.get('evaluations', 0)} evaluations: "
             "replaying the best so far"
         )
-    try:
-        env = make_env(config, render_mode="rgb_array" if args.video else None)
-    except (TypeError, ValueError) as exc:
-        raise ArgumentError(f"{run / 'config.json'}: {exc}") from None
+    env = make_env(config, render_mode="rgb_array" if args.video else None)
     model = load_model(config, run, env)
     load_best(model, read_best(config, model, run))
     info, frames = replay(model, env, render=bool(args.video))

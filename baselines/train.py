@@ -34,15 +34,14 @@ file                   what it holds
 
 from __future__ import annotations
 
-import argparse
 import ast
-import difflib
 import hashlib
 import json
 import math
 import os
 import sys
 import time
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -65,9 +64,22 @@ from baselines.revde import RevDE
 from baselines.vec_env import ModBotVecEnv
 from baselines.video import replay, tensorboard_video, write_video
 from modbot_gym.body import Body, BodySpecError
-from modbot_gym.cli import ArgumentError, Parser
+from modbot_gym.cli import (
+    ArgumentError,
+    FieldError,
+    Parser,
+    accepted_names,
+    add_options,
+    check_physics,
+    choose,
+    from_args,
+    integer,
+    integrator_option,
+    option,
+    physics_option,
+    timestep_option,
+)
 from modbot_gym.env import ModBotEnv
-from modbot_gym.model import DEFAULT_PHYSICS, PHYSICS_PRESETS, resolve_physics
 
 ALGORITHMS: dict[str, type] = {"revde": RevDE, "cmaes": CMAES, "ppo": PaperPPO}
 POLICIES = {"cpg": "CpgPolicy", "ann": "AnnPolicy", "mlp": "MlpPolicy", "drl": "DrlPolicy"}
@@ -80,9 +92,32 @@ EPISODE_STEPS = modbot_gym.MAX_EPISODE_STEPS
 VEC_ENVS = {"batched": ModBotVecEnv, "dummy": DummyVecEnv, "subproc": SubprocVecEnv}
 
 
+#: Environment arguments that have a field of their own, and how to set them instead.
+ENV_FIELDS = {
+    "physics": "{physics}",
+    "timestep": "{timestep}",
+    "integrator": "{integrator}",
+    "max_episode_steps": "{max_episode_steps}",
+    "body": "{body} or {robot}",
+    "render_mode": "enjoy --video",
+}
+#: PPO's hyperparameters that choose its environments rather than go to ``PPO``.
+PPO_ENV_PARAMS = ("n_envs", "vec_env", "nthread")
+
+
 @dataclass(frozen=True)
 class TrainConfig:
-    """Everything a run is made from; saved as ``config.json`` in the run folder."""
+    """Everything a run is made from, checked when made; saved as ``config.json``.
+
+    :meth:`TrainArgs.config` makes one from the command line's options (a suite robot's
+    name, the physics overrides, ``key:value`` strings). ``env_kwargs`` are the
+    environment's arguments, ``physics`` (and any ``timestep``/``integrator``) among
+    them; ``total_timesteps`` is ``evaluations x max_episode_steps``.
+
+    Raises:
+        FieldError: a field, hyperparameter or environment argument no run can take,
+            named (the algorithm's hyperparameters by :func:`check_params`).
+    """
 
     algo: str
     policy: str
@@ -96,6 +131,84 @@ class TrainConfig:
     params: dict[str, Any] = field(default_factory=dict)
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     name: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.algo not in ALGORITHMS:
+            raise FieldError(
+                f"unknown {{algo}} {self.algo!r}; choose one of {', '.join(ALGORITHMS)}", "algo"
+            )
+        valid = VALID_POLICIES[self.algo]
+        if self.policy not in valid:
+            raise FieldError(
+                f"{{algo}} {self.algo} cannot train {{policy}} {self.policy}; choose one of "
+                f"{', '.join(valid)}",
+                "algo",
+                "policy",
+            )
+        try:
+            body = Body.parse(self.body)
+        except (BodySpecError, TypeError) as exc:
+            raise FieldError(f"{{body}}: {exc}", "body") from None
+        for name in ("params", "env_kwargs"):
+            _check_names_dict(name, getattr(self, name))
+        object.__setattr__(self, "env_kwargs", {"physics": self.physics, **self.env_kwargs})
+        self._check_env(body)
+        integer("evaluations", self.evaluations, 1)
+        integer("seed", self.seed, 0, 2**32)
+        integer("max_episode_steps", self.max_episode_steps, 1)
+        if self.total_timesteps != self.evaluations * self.max_episode_steps:
+            raise FieldError(
+                f"{{total_timesteps}} must be evaluations x max_episode_steps = "
+                f"{self.evaluations * self.max_episode_steps}, got {self.total_timesteps!r}",
+                "total_timesteps",
+            )
+        check_params(self.params, self.algo, self.policy)
+        if self.algo == "ppo":
+            check_ppo_budget(self.evaluations, self.max_episode_steps, self.params)
+        if self.name is not None and (
+            not isinstance(self.name, str)
+            or not self.name
+            or "/" in self.name
+            or self.name[0] == "."
+        ):
+            raise FieldError(f"{{name}} {self.name!r} must be a plain folder name", "name")
+
+    def _check_env(self, body: Body) -> None:
+        """The environment's arguments: known names, values it takes, something to control."""
+        kwargs = self.env_kwargs
+        if kwargs["physics"] != self.physics:
+            raise FieldError(
+                f"{{env_kwargs}} physics {kwargs['physics']!r} is not {{physics}} {self.physics!r}",
+                "env_kwargs",
+                "physics",
+            )
+        check_physics(self.physics, kwargs.get("timestep"), kwargs.get("integrator"))
+        names = accepted_names(ModBotEnv) - {"self", "body", *ENV_FIELDS}
+        for key in kwargs:
+            if key in ENV_FIELDS and key not in ("physics", "timestep", "integrator"):
+                raise FieldError(f"{{env_kwargs}} {key}: set it with {ENV_FIELDS[key]}",
+                                 "env_kwargs", "max_episode_steps", "body", "robot")  # fmt: skip
+            if key not in ENV_FIELDS:
+                choose(key, sorted(names), "environment argument", "env_kwargs", exact=True)
+        try:  # its documented TypeError or ValueError, naming the argument
+            ModBotEnv(body, **kwargs).close()
+        except (TypeError, ValueError) as exc:
+            integration = {k: v for k, v in kwargs.items() if k in ("physics", "timestep")}
+            try:  # the time step alone, or with the other arguments?
+                ModBotEnv(body, **integration).close()
+            except ValueError:
+                raise FieldError(f"{{timestep}}: {exc}", "timestep") from None
+            raise FieldError(f"{{env_kwargs}}: {exc}", "env_kwargs") from None
+        if body.num_hinges == 0:
+            raise FieldError(
+                f"the {{body}} {self.body} has no hinge: there is nothing to control", "body"
+            )
+
+
+def _check_names_dict(name: str, value: Any) -> None:
+    """A dict whose keys are names, or a FieldError naming ``name``."""
+    if not isinstance(value, dict) or not all(isinstance(k, str) for k in value):
+        raise FieldError(f"{{{name}}} must be a dict of names, got {value!r}", name)
 
 
 def _literal(node: ast.expr) -> Any:
@@ -125,8 +238,8 @@ def parse_value(raw: str) -> Any:
         return raw
 
 
-#: The scalar hyperparameters checked on the command line: (types, lowest, highest,
-#: lowest excluded). Others go to the algorithm as they are, which names what it refuses.
+#: The scalar hyperparameters checked before a model is made: (types, lowest, highest,
+#: lowest excluded). Others go to the algorithm as they are.
 PARAM_CHECKS: dict[str, tuple[tuple[type, ...], float, float, bool]] = {
     "population_size": ((int,), 3, math.inf, False),
     "f": ((int, float), -math.inf, math.inf, False),
@@ -154,35 +267,91 @@ PARAM_CHECKS: dict[str, tuple[tuple[type, ...], float, float, bool]] = {
 DICT_PARAMS = ("policy_kwargs", "cma_options")
 
 
-def check_params(params: dict[str, Any]) -> None:
-    """Refuse a known hyperparameter of the wrong type or out of range, in one line."""
+def param_names(algo: str, policy: str) -> tuple[list[str], set[str] | None]:
+    """The hyperparameters ``algo`` takes (its class's keyword arguments, PPO's
+    :data:`PPO_ENV_PARAMS` too), and the ``policy_kwargs`` names of its ``policy``
+    (None: any)."""
+    cls = ALGORITHMS[algo]
+    names = accepted_names(cls) or set()
+    names -= {"policy", "env", "seed"}  # given by the run
+    names |= set(PPO_ENV_PARAMS) if algo == "ppo" else set()
+    policy_names = accepted_names(cls.policy_aliases[POLICIES[policy]])
+    if policy_names is not None:
+        policy_names -= {"observation_space", "action_space", "lr_schedule"}
+    return sorted(n for n in names if not n.startswith("_")), policy_names
+
+
+def check_params(params: dict[str, Any], algo: str, policy: str) -> None:
+    """Refuse a hyperparameter ``algo`` does not take (a close match suggested), or a
+    known one of the wrong type or out of range, in one line.
+
+    Raises:
+        FieldError: of ``params``.
+    """
+    names, policy_names = param_names(algo, policy)
+    label = f"{ALGORITHMS[algo].__name__} hyperparameter"
     for key, value in params.items():
+        choose(key, names, label, "params", exact=True)
         if key in DICT_PARAMS and not isinstance(value, dict):
-            raise ArgumentError(f"-params {key}:{value!r} must be a dict, e.g. {key}:{{}}")
+            raise FieldError(
+                f"{{params}} {key}:{value!r} must be a dict, e.g. {key}:{{}}", "params"
+            )
         pair = isinstance(value, tuple | list) and len(value) == 2
         if key == "bounds" and value is not None and not pair:
-            raise ArgumentError(f"-params bounds:{value!r} must be (low, high) or None")
-        if key not in PARAM_CHECKS or (key in SCHEDULE_KEYS and isinstance(value, str)):
-            continue  # unknown here, or a schedule (lin_<x>), which resolve_schedules reads
+            raise FieldError(f"{{params}} bounds:{value!r} must be (low, high) or None", "params")
+        if key in SCHEDULE_KEYS and isinstance(value, str):
+            resolve_schedules({key: value})
+            continue
+        if key not in PARAM_CHECKS:
+            continue
         types, low, high, open_low = PARAM_CHECKS[key]
         is_bool = isinstance(value, bool)
         if (is_bool and bool not in types) or not isinstance(value, types):
-            names = " or ".join(t.__name__ for t in types)
-            raise ArgumentError(f"-params {key}:{value!r} must be a {names}")
+            kinds = " or ".join(t.__name__ for t in types)
+            raise FieldError(f"{{params}} {key}:{value!r} must be a {kinds}", "params")
         if not is_bool and not (low <= value <= high and not (open_low and value == low)):
             bound = f"{'>' if open_low else '>='} {low}" + (
                 f" and <= {high}" if high < math.inf else ""
             )
-            raise ArgumentError(f"-params {key}:{value!r} must be {bound}")
+            raise FieldError(f"{{params}} {key}:{value!r} must be {bound}", "params")
+    _check_option_names(params, policy_names)
+    if algo == "ppo":
+        vec_env = params.get("vec_env", "batched")
+        if vec_env not in VEC_ENVS:
+            raise FieldError(
+                f"{{params}} vec_env:{vec_env}; choose one of {', '.join(VEC_ENVS)}", "params"
+            )
+        if params.get("nthread", 0) != 0 and vec_env != "batched":
+            raise FieldError(
+                f"{{params}} nthread: only with vec_env:batched, not {vec_env}", "params"
+            )
 
 
-def parse_params(items: list[str], flag: str = "-params") -> dict[str, Any]:
-    """``key:value`` pairs (RL Zoo's ``StoreDict``), values by :func:`parse_value`."""
+def _check_option_names(params: dict[str, Any], policy_names: set[str] | None) -> None:
+    """The names inside ``policy_kwargs`` (the policy's) and ``cma_options`` (pycma's,
+    less the two that the optimiser's seeding sets)."""
+    if policy_names is not None:
+        for name in params.get("policy_kwargs") or {}:
+            choose(name, sorted(policy_names), "policy_kwargs name", "params", exact=True)
+    if params.get("cma_options"):
+        import cma  # here: only a run with cma_options needs it
+
+        names = sorted(set(cma.CMAOptions()) - {"seed", "randn"})
+        for name in params["cma_options"]:
+            choose(name, names, "cma_options name", "params", exact=True)
+
+
+def parse_params(items: Sequence[str], field: str = "params") -> dict[str, Any]:
+    """``key:value`` pairs (RL Zoo's ``StoreDict``), values by :func:`parse_value`.
+
+    Raises:
+        FieldError: of ``field``, for an item that is not ``key:value``.
+    """
     out: dict[str, Any] = {}
     for item in items:
         key, sep, raw = item.partition(":")
         if not sep or not key:
-            raise ArgumentError(f"{flag} wants key:value, got {item!r}")
+            raise FieldError(f"{{{field}}} wants key:value, got {item!r}", field)
         out[key] = parse_value(raw)
     return out
 
@@ -203,167 +372,153 @@ def resolve_schedules(params: dict[str, Any]) -> dict[str, Any]:
             except ValueError:
                 start = None
             if kind != "lin" or start is None:
-                raise ArgumentError(f"-params {key}:{value}: a schedule is lin_<initial value>")
+                raise FieldError(
+                    f"{{params}} {key}:{value}: a schedule is lin_<initial value>", "params"
+                )
             out[key] = LinearSchedule(start, 0.0, 1.0)
     return out
 
 
-def find_robot(name: str, names: Any) -> str:
-    """The robot of ``names`` that ``name`` means, case-insensitively; else exit 2."""
-    lookup = {n.lower(): n for n in names}
-    if name.lower() in lookup:
-        return lookup[name.lower()]
-    close = difflib.get_close_matches(name.lower(), lookup, n=1)
-    hint = f"did you mean {lookup[close[0]]!r}? " if close else ""
-    raise ArgumentError(f"unknown robot {name!r}; {hint}choose one of {', '.join(names)}")
-
-
-def build_parser() -> argparse.ArgumentParser:
-    p = Parser(prog="python -m baselines.train", description=__doc__.splitlines()[0])
-    p.add_argument("--algo", required=True, choices=list(ALGORITHMS))
-    p.add_argument("--policy", choices=list(POLICIES), help="default: cpg, or drl for ppo")
-    where = p.add_mutually_exclusive_group()
-    where.add_argument(
-        "--robot", help=f"a suite robot (default spider): {', '.join(modbot_gym.SUITE)}"
-    )
-    where.add_argument("--body", help="a body in the one-line notation instead of a suite robot")
-    p.add_argument(
-        "--suite", help="a folder of body specs (zoo.generate's output): --robot names one of them"
-    )
-    p.add_argument("--evaluations", type=int, default=1000, help="30 s episodes (default 1000)")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument(
-        "--physics", default=DEFAULT_PHYSICS, help=f"one of {', '.join(PHYSICS_PRESETS)}"
-    )
-    p.add_argument("--timestep", type=float, help="override the preset's time step, s")
-    p.add_argument("--integrator", help="override the preset's integrator (euler, rk4, ...)")
-    p.add_argument("--log-dir", default="logs")
-    p.add_argument(
-        "--max-episode-steps",
-        type=int,
-        default=EPISODE_STEPS,
-        help="control steps per evaluation (default 150 = 30 s; shorter only for smoke tests)",
-    )
-    p.add_argument(
-        "-params",
-        nargs="+",
-        default=[],
-        metavar="KEY:VALUE",
-        help="hyperparameters, RL Zoo's syntax: f:0.7 policy_kwargs:dict(width=32) "
-        "learning_rate:lin_3e-4",
-    )
-    p.add_argument(
-        "--env-kwargs",
-        nargs="+",
-        default=[],
-        metavar="KEY:VALUE",
-        help="arguments of the environment, e.g. torque_limit:0.948 self_collision:False",
-    )
-    p.add_argument("--name", help="the run folder's name (default: the robot's, or Body-<hash>)")
-    p.add_argument("--video", action="store_true", help="record the best gait at the end")
-    p.add_argument("--verbose", type=int, default=0, help="1: print the SB3 table each generation")
-    return p
-
-
-def resolve(args: argparse.Namespace) -> TrainConfig:
-    """Check the command line as a whole and turn it into a :class:`TrainConfig`."""
-    valid = VALID_POLICIES[args.algo]
-    policy = args.policy or valid[0]
-    if policy not in valid:
-        raise ArgumentError(
-            f"--algo {args.algo} cannot train --policy {policy}; choose one of {', '.join(valid)}"
-        )
-    if args.body is not None:
-        try:
-            body = str(Body.parse(args.body))
-        except BodySpecError as exc:
-            raise ArgumentError(f"--body: {exc}") from None
-        robot = None
-    else:
-        try:
-            specs = zoo.load_suite(args.suite) if args.suite else modbot_gym.SUITE_SPECS
-        except (FileNotFoundError, ValueError) as exc:  # BodySpecError is a ValueError
-            raise ArgumentError(f"--suite: {exc}") from None
-        default = "spider" if not args.suite else next(iter(specs))
-        robot = find_robot(args.robot if args.robot is not None else default, specs)
-        try:
-            body = str(Body.parse(specs[robot]))
-        except BodySpecError as exc:
-            raise ArgumentError(f"--suite {args.suite}, {robot}.txt: {exc}") from None
-    if args.physics not in PHYSICS_PRESETS:
-        raise ArgumentError(
-            f"unknown --physics {args.physics!r}; choose one of {', '.join(PHYSICS_PRESETS)}"
-        )
-    env_kwargs: dict[str, Any] = {"physics": args.physics}
-    for flag in ("timestep", "integrator"):
-        if getattr(args, flag) is not None:
-            env_kwargs[flag] = getattr(args, flag)
-    try:
-        resolve_physics(**env_kwargs)
-    except ValueError as exc:
-        raise ArgumentError(str(exc)) from None
-    extra = parse_params(args.env_kwargs, "--env-kwargs")
-    flags = {"physics": "--physics", "timestep": "--timestep", "integrator": "--integrator"}
-    flags |= {"max_episode_steps": "--max-episode-steps", "body": "--body or --robot"}
-    flags |= {"render_mode": "enjoy --video"}
-    for key in sorted(extra.keys() & flags.keys()):
-        raise ArgumentError(f"--env-kwargs {key}: set it with {flags[key]}")
-    env_kwargs.update(extra)
-    try:  # a bad name or value is refused now, in one line, not at the first reset
-        ModBotEnv(body, **env_kwargs).close()
-    except (TypeError, ValueError) as exc:
-        raise ArgumentError(f"--env-kwargs: {exc}") from None
-    if Body.parse(body).num_hinges == 0:
-        raise ArgumentError(f"the body {body} has no hinge: there is nothing to control")
-    if args.evaluations < 1:
-        raise ArgumentError(f"--evaluations must be >= 1, got {args.evaluations}")
-    if not 0 <= args.seed < 2**32:
-        raise ArgumentError(f"--seed must be in [0, 2**32), got {args.seed}")
-    if args.max_episode_steps < 1:
-        raise ArgumentError(f"--max-episode-steps must be >= 1, got {args.max_episode_steps}")
-    params = parse_params(args.params)
-    check_params(params)
-    if args.algo == "ppo":
-        check_ppo_budget(args.evaluations, args.max_episode_steps, params)
-    if args.name is not None and (not args.name or "/" in args.name or args.name.startswith(".")):
-        raise ArgumentError(f"--name {args.name!r} must be a plain folder name")
-    return TrainConfig(
-        algo=args.algo,
-        policy=policy,
-        robot=robot,
-        body=body,
-        evaluations=args.evaluations,
-        seed=args.seed,
-        physics=args.physics,
-        max_episode_steps=args.max_episode_steps,
-        total_timesteps=args.evaluations * args.max_episode_steps,
-        params=params,
-        env_kwargs=env_kwargs,
-        name=args.name,
-    )
-
-
 def check_ppo_budget(evaluations: int, episode_steps: int, params: dict[str, Any]) -> None:
-    """Exit 2 unless PPO can run exactly ``evaluations`` episodes in whole updates.
+    """Refuse a budget PPO cannot run as exactly ``evaluations`` episodes in whole updates.
 
     An update collects ``n_envs x n_steps`` steps, which is ``n_envs x n_steps /
     episode_steps`` whole episodes only if ``n_steps`` is a multiple of the episode.
+
+    Raises:
+        FieldError: of ``params`` (``n_steps``) or ``evaluations``.
     """
     n_envs = int(params.get("n_envs", PAPER_N_ENVS))
     n_steps = int(params.get("n_steps", episode_steps))
     if n_steps % episode_steps:
-        raise ArgumentError(
-            f"-params n_steps:{n_steps} is not a whole number of {episode_steps}-step episodes"
+        raise FieldError(
+            f"{{params}} n_steps:{n_steps} is not a whole number of {episode_steps}-step episodes",
+            "params",
         )
     per_update = n_envs * n_steps // episode_steps
     if evaluations % per_update:
         lower = evaluations // per_update * per_update
         choices = " or ".join(str(n) for n in (lower, lower + per_update) if n > 0)
-        raise ArgumentError(
-            f"--evaluations {evaluations}: PPO runs {per_update} episodes per update "
+        raise FieldError(
+            f"{{evaluations}} {evaluations}: PPO runs {per_update} episodes per update "
             f"({n_envs} environments x {n_steps // episode_steps}), so give a multiple of "
-            f"{per_update}: {choices}"
+            f"{per_update}: {choices}",
+            "evaluations",
         )
+
+
+@dataclass(frozen=True)
+class TrainArgs:
+    """The options of ``python -m baselines.train``, one field each (CleanRL's ``Args``).
+
+    The command line is made from these fields (:func:`modbot_gym.cli.add_options`);
+    :meth:`config` resolves them into the run's :class:`TrainConfig`. ``log_dir``,
+    ``video`` and ``verbose`` say where and how to run it, not what runs.
+    """
+
+    algo: str = option(help="the learner", choices=list(ALGORITHMS))
+    policy: str | None = option(None, help="default: cpg, or drl for ppo", choices=list(POLICIES))
+    robot: str | None = option(
+        None, help=f"a suite robot, any case (default spider): {', '.join(modbot_gym.SUITE)}"
+    )
+    body: str | None = option(None, help="a body in the one-line notation instead of a suite robot")
+    suite: str | None = option(
+        None, help="a folder of body specs (zoo.generate's output): --robot names one of them"
+    )
+    evaluations: int = option(1000, help="30 s episodes (default 1000)")
+    seed: int = option(0, help="seeds the learner and its environments (default 0)")
+    physics: str = physics_option()
+    timestep: float | None = timestep_option()
+    integrator: str | None = integrator_option()
+    max_episode_steps: int = option(
+        EPISODE_STEPS,
+        help="control steps per evaluation (default 150 = 30 s; shorter only for smoke tests)",
+    )
+    params: dict[str, Any] = option(
+        factory=dict,
+        flag="-params",
+        metavar="KEY:VALUE",
+        convert=parse_params,
+        help="hyperparameters, RL Zoo's syntax: f:0.7 policy_kwargs:dict(hidden_width=32) "
+        "learning_rate:lin_3e-4",
+    )
+    env_kwargs: dict[str, Any] = option(
+        factory=dict,
+        metavar="KEY:VALUE",
+        convert=lambda items: parse_params(items, "env_kwargs"),
+        help="arguments of the environment, e.g. torque_limit:0.948 self_collision:False",
+    )
+    name: str | None = option(
+        None, help="the run folder's name (default: the robot's, or Body-<hash>)"
+    )
+    log_dir: str = option("logs", help="where the run folders go (default logs)")
+    video: bool = option(False, help="record the best gait at the end")
+    verbose: int = option(0, help="1: print the SB3 table each generation")
+
+    def config(self) -> TrainConfig:
+        """The run these options make: the robot's body looked up, the physics overrides
+        among the environment's arguments.
+
+        Raises:
+            FieldError: an option no run can take, named.
+        """
+        if self.robot is not None and self.body is not None:
+            raise FieldError("give {robot} or {body}, not both", "robot", "body")
+        for name in ("params", "env_kwargs"):
+            _check_names_dict(name, getattr(self, name))
+        robot, body = self._body()
+        for key in sorted(self.env_kwargs.keys() & ENV_FIELDS.keys()):
+            raise FieldError(f"{{env_kwargs}} {key}: set it with {ENV_FIELDS[key]}",
+                             "env_kwargs", "physics", "timestep", "integrator",
+                             "max_episode_steps", "body", "robot")  # fmt: skip
+        overrides = {"timestep": self.timestep, "integrator": self.integrator}
+        env_kwargs = {"physics": self.physics}
+        env_kwargs |= {key: value for key, value in overrides.items() if value is not None}
+        return TrainConfig(
+            algo=self.algo,
+            policy=self.policy or VALID_POLICIES.get(self.algo, ("cpg",))[0],
+            robot=robot,
+            body=body,
+            evaluations=self.evaluations,
+            seed=self.seed,
+            physics=self.physics,
+            max_episode_steps=self.max_episode_steps,
+            total_timesteps=_product(self.evaluations, self.max_episode_steps),
+            params=dict(self.params),
+            env_kwargs={**env_kwargs, **self.env_kwargs},
+            name=self.name,
+        )
+
+    def _body(self) -> tuple[str | None, str]:
+        """The robot's name (None for ``body``) and its body's spec."""
+        if self.body is not None:
+            try:
+                return None, str(Body.parse(self.body))
+            except (BodySpecError, TypeError) as exc:
+                raise FieldError(f"{{body}}: {exc}", "body") from None
+        try:
+            specs = zoo.load_suite(self.suite) if self.suite else modbot_gym.SUITE_SPECS
+        except (FileNotFoundError, ValueError) as exc:  # BodySpecError is a ValueError
+            raise FieldError(f"{{suite}}: {exc}", "suite") from None
+        default = "spider" if not self.suite else next(iter(specs))
+        robot = choose(self.robot if self.robot is not None else default, specs, "robot")
+        try:
+            return robot, str(Body.parse(specs[robot]))
+        except BodySpecError as exc:
+            raise FieldError(f"{{suite}} {self.suite}, {robot}.txt: {exc}", "suite") from None
+
+
+def _product(evaluations: Any, steps: Any) -> Any:
+    """``evaluations x steps`` where both are integers (else TrainConfig names the one)."""
+    numbers = all(isinstance(v, int) and not isinstance(v, bool) for v in (evaluations, steps))
+    return evaluations * steps if numbers else None
+
+
+def build_parser() -> Parser:
+    """The command line of :class:`TrainArgs`."""
+    parser = Parser(prog="python -m baselines.train", description=__doc__.splitlines()[0])
+    add_options(parser, TrainArgs)
+    return parser
 
 
 def run_name(config: TrainConfig) -> str:
@@ -406,47 +561,27 @@ def make_env(config: TrainConfig, render_mode: str | None = None) -> gym.Env:
 
 
 def build_model(config: TrainConfig):
-    """The algorithm of a config, on a fresh environment.
-
-    Raises:
-        ArgumentError: the environment cannot be made as configured (a time step that
-            does not divide the control period), or the algorithm refuses a
-            hyperparameter; one line.
-    """
-    try:
-        make_env(config).close()  # here, not in a worker process: the error reads clearly
-    except (TypeError, ValueError) as exc:
-        raise ArgumentError(f"the environment: {exc}") from None
+    """The algorithm of a config (checked when it was made), on a fresh environment."""
     params = resolve_schedules(config.params)
-    try:
-        if config.algo == "ppo":
-            n_envs = int(params.pop("n_envs", PAPER_N_ENVS))
-            vec_env = params.pop("vec_env", "batched")
-            if vec_env not in VEC_ENVS:
-                raise ArgumentError(
-                    f"-params vec_env:{vec_env}; choose one of {', '.join(VEC_ENVS)}"
-                )
-            nthread = params.pop("nthread", 0)
-            if nthread != 0 and vec_env != "batched":
-                raise ArgumentError(f"-params nthread: only with vec_env:batched, not {vec_env}")
-            # One episode per environment per update, two minibatches per epoch: the
-            # paper's 150 and 750 at full-length episodes and 10 environments.
-            params.setdefault("n_steps", config.max_episode_steps)
-            params.setdefault("batch_size", n_envs * params["n_steps"] // 2)
-            env = make_vec_env_for(
-                Body.parse(config.body),
-                n_envs=n_envs,
-                seed=config.seed,
-                vec_env_cls=VEC_ENVS[vec_env],
-                env_kwargs={**config.env_kwargs, "max_episode_steps": config.max_episode_steps},
-                nthread=nthread,
-            )
-            return make_paper_ppo(env, seed=config.seed, **params)
+    if config.algo != "ppo":
         algo = ALGORITHMS[config.algo]
         return algo(POLICIES[config.policy], make_env(config), seed=config.seed, **params)
-    except (TypeError, ValueError, AssertionError) as exc:  # e.g. an unknown name
-        message = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise ArgumentError(f"-params: {message}") from None
+    n_envs = int(params.pop("n_envs", PAPER_N_ENVS))
+    vec_env = params.pop("vec_env", "batched")
+    nthread = params.pop("nthread", 0)
+    # One episode per environment per update, two minibatches per epoch: the paper's
+    # 150 and 750 at full-length episodes and 10 environments.
+    params.setdefault("n_steps", config.max_episode_steps)
+    params.setdefault("batch_size", n_envs * params["n_steps"] // 2)
+    env = make_vec_env_for(
+        Body.parse(config.body),
+        n_envs=n_envs,
+        seed=config.seed,
+        vec_env_cls=VEC_ENVS[vec_env],
+        env_kwargs={**config.env_kwargs, "max_episode_steps": config.max_episode_steps},
+        nthread=nthread,
+    )
+    return make_paper_ppo(env, seed=config.seed, **params)
 
 
 def hyperparameters(model: Any) -> dict[str, Any]:
@@ -658,8 +793,12 @@ def record_best(model: Any, config: TrainConfig, run: Path, best: np.ndarray) ->
 
 
 def main(argv: list[str] | None = None) -> Path:
-    args = build_parser().parse_args(argv)
-    config = resolve(args)
+    parser = build_parser()
+    args = from_args(TrainArgs, parser.parse_args(argv), parser)
+    try:
+        config = args.config()
+    except FieldError as error:
+        raise parser.fail(error) from None
     # The networks are small: one torch thread runs PPO's update many times faster than
     # one per core, whose threads also fight MuJoCo's batch for the cores
     # (python -m benchmarks.ppo_speed --torch-threads 0 against the default 1).

@@ -1,12 +1,53 @@
-"""What every command line of the project shares: bad input is one line and exit status 2."""
+"""What every command line of the project shares: bad input is one line and exit status 2.
+
+A configuration is one frozen dataclass that checks itself (CleanRL's ``Args``): a bad
+value raises :class:`FieldError`, a ``ValueError`` whose message names the field. Its
+command line is derived from its fields: :func:`option` declares a field with its help
+text (and flag, where it is not ``--field-name``), :func:`add_options` adds one argument
+per such field to a :class:`Parser`, and :func:`from_args` turns the parsed namespace back
+into the dataclass, a :class:`FieldError` into an :class:`ArgumentError` that spells the
+field as its flag. The helpers below give every command the same syntax for lists
+(``a,b`` or ``a b``), robots (``all``, any case, a close match suggested) and physics
+(``--physics``/``--timestep``/``--integrator``, one argument group).
+"""
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import difflib
+import inspect
+import math
+import re
 import sys
+import types
+import typing
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
-__all__ = ["IMAGE_SUFFIXES", "ArgumentError", "Parser", "image_path"]
+__all__ = [
+    "IMAGE_SUFFIXES",
+    "ArgumentError",
+    "FieldError",
+    "ListAction",
+    "Parser",
+    "accepted_names",
+    "add_options",
+    "add_physics",
+    "check_physics",
+    "choose",
+    "choose_all",
+    "from_args",
+    "image_path",
+    "integer",
+    "integrator_option",
+    "option",
+    "parse_integration",
+    "physics_option",
+    "split_names",
+    "timestep_option",
+]
 
 #: What an image written by a command may end in: formats matplotlib writes by itself.
 IMAGE_SUFFIXES = frozenset({".png", ".pdf", ".svg", ".jpg", ".jpeg", ".eps", ".ps", ".tif"})
@@ -23,16 +64,328 @@ class ArgumentError(SystemExit):
 def _program() -> str:
     """The running command's short name: ``train`` for ``python -m baselines.train``."""
     spec = getattr(sys.modules["__main__"], "__spec__", None)
-    return (spec.name if spec is not None else sys.argv[0]).rsplit(".", 1)[-1].rsplit("/", 1)[-1]
+    name = spec.name.removesuffix(".__main__") if spec is not None else sys.argv[0]
+    return name.rsplit(".", 1)[-1].rsplit("/", 1)[-1]
+
+
+def _short(prog: str) -> str:
+    """``study`` for a parser's prog ``python -m baselines.study run``."""
+    words = prog.split()
+    name = words[words.index("-m") + 1] if "-m" in words[:-1] else words[-1]
+    return name.rsplit(".", 1)[-1].rsplit("/", 1)[-1]
+
+
+class FieldError(ValueError):
+    """A configuration field's bad value, in one line.
+
+    The message names fields as ``{name}``: ``str(error)`` writes the name itself
+    (``evaluations must be >= 1, got 0``), a command line its flag
+    (``--evaluations must be >= 1, got 0``, :meth:`Parser.fail`).
+
+    Attributes:
+        fields: the fields the message names, the field at fault first.
+    """
+
+    def __init__(self, template: str, *fields: str):
+        self.template, self.fields = template, fields
+        super().__init__(self.spelled({}))
+
+    def spelled(self, flags: Mapping[str, str]) -> str:
+        """The message with each ``{field}`` written as ``flags[field]`` (or its name)."""
+        return re.sub(
+            r"\{(\w+)\}",
+            lambda m: flags.get(m[1], m[1]) if m[1] in self.fields else m[0],
+            self.template,
+        )
 
 
 class Parser(argparse.ArgumentParser):
     """An ArgumentParser whose errors are one line (not argparse's usage block)."""
 
     def error(self, message: str):
-        raise ArgumentError(message, self.prog.split()[-1].rsplit(".", 1)[-1])
+        raise ArgumentError(message, _short(self.prog))
+
+    def flags(self) -> dict[str, str]:
+        """Each destination's flag: its longest option string (``-params``, ``--seed``)."""
+        return {a.dest: max(a.option_strings, key=len) for a in self._actions if a.option_strings}
+
+    def fail(self, error: FieldError) -> ArgumentError:
+        """The one-line exit of a configuration's error, its fields spelled as flags."""
+        return ArgumentError(error.spelled(self.flags()), _short(self.prog))
 
 
+# --------------------------------------------------------------- dataclass options
+def option(
+    default: Any = dataclasses.MISSING,
+    *,
+    help: str,
+    factory: Callable[[], Any] | Any = dataclasses.MISSING,
+    flag: str | None = None,
+    metavar: str | None = None,
+    choices: Iterable[str] | None = None,
+    convert: Callable[[Any], Any] | None = None,
+    names: bool = False,
+    group: str | None = None,
+) -> Any:
+    """A dataclass field that is also a command-line option.
+
+    Args:
+        default, factory: the field's default (or default factory); none makes the
+            option required.
+        help: the option's help text.
+        flag: its spelling, when not ``--field-name``.
+        metavar, choices: as argparse's.
+        convert: turns what argparse parsed into the field's value (``key:value``
+            strings into a dict); it raises :class:`FieldError`.
+        names: a list of names, given as ``a,b`` or ``a b`` (:class:`ListAction`).
+        group: the title of an argument group the option joins (``physics``).
+    """
+    metadata = {"help": help, "flag": flag, "metavar": metavar, "convert": convert}
+    metadata |= {"choices": None if choices is None else list(choices), "names": names}
+    metadata["group"] = group
+    return dataclasses.field(default=default, default_factory=factory, metadata=metadata)
+
+
+def _options(cls: type) -> list[dataclasses.Field]:
+    return [f for f in dataclasses.fields(cls) if "help" in f.metadata]
+
+
+def _base(hint: Any) -> tuple[Any, bool]:
+    """The type argparse parses an annotation's values as, and whether it takes several."""
+    args = [a for a in typing.get_args(hint) if a is not type(None)]
+    if isinstance(hint, types.UnionType) or typing.get_origin(hint) is typing.Union:
+        hint = args[0]
+        args = list(typing.get_args(hint))
+    origin = typing.get_origin(hint) or hint
+    if origin in (tuple, list):
+        return (args[0] if args and args[0] is not Ellipsis else str), True
+    if origin is dict:
+        return str, True
+    return hint, False
+
+
+def add_options(parser: argparse.ArgumentParser, cls: type) -> None:
+    """One argument per :func:`option` field of the dataclass ``cls``, in field order."""
+    hints = typing.get_type_hints(cls)
+    groups: dict[str, Any] = {}
+    for f in _options(cls):
+        meta = f.metadata
+        target: Any = parser
+        if meta["group"] is not None:
+            if meta["group"] not in groups:
+                groups[meta["group"]] = parser.add_argument_group(meta["group"])
+            target = groups[meta["group"]]
+        kind, several = _base(hints[f.name])
+        kwargs: dict[str, Any] = {"dest": f.name, "help": meta["help"]}
+        if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+            kwargs["required"] = True
+        else:
+            default = f.default if f.default_factory is dataclasses.MISSING else f.default_factory()
+            kwargs["default"] = list(default) if isinstance(default, tuple) else default
+        if kind is bool:
+            kwargs["action"] = "store_true"
+        else:
+            kwargs["type"] = kind
+            if several:
+                kwargs["nargs"] = "+"
+            if meta["names"]:
+                kwargs["action"] = ListAction
+            for key in ("metavar", "choices"):
+                if meta[key] is not None:
+                    kwargs[key] = meta[key]
+        target.add_argument(meta["flag"] or "--" + f.name.replace("_", "-"), **kwargs)
+
+
+def from_args(cls: type, args: argparse.Namespace, parser: Parser, **extra: Any) -> Any:
+    """The dataclass ``cls`` of a parsed command line; its errors exit 2 naming the flag.
+
+    ``extra`` gives fields that are not options.
+    """
+    hints = typing.get_type_hints(cls)
+    values = dict(extra)
+    try:
+        for f in _options(cls):
+            value = getattr(args, f.name)
+            if f.metadata["convert"] is not None and value is not None:
+                value = f.metadata["convert"](value)
+            elif isinstance(value, list) and _base(hints[f.name])[1]:
+                value = tuple(value) if typing.get_origin(hints[f.name]) is tuple else value
+            values[f.name] = value
+        return cls(**values)
+    except FieldError as error:
+        raise parser.fail(error) from None
+
+
+def accepted_names(function: Callable) -> set[str] | None:
+    """The keyword arguments ``function`` (or a class's ``__init__``) takes, following
+    ``**kwargs`` up a class's bases; None where ``**kwargs`` takes anything."""
+    owners = inspect.getmro(function) if inspect.isclass(function) else (function,)
+    names: set[str] = set()
+    for owner in owners:
+        init = owner.__init__ if inspect.isclass(owner) else owner
+        if inspect.isclass(owner) and "__init__" not in vars(owner):
+            continue
+        parameters = inspect.signature(init).parameters.values()
+        names |= {p.name for p in parameters if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)}
+        if not any(p.kind is p.VAR_KEYWORD for p in parameters):
+            return names - {"self"}
+        if owner is object or not inspect.isclass(function):
+            return None
+    return None
+
+
+def integer(name: str, value: Any, low: int, high: float = math.inf) -> int:
+    """``value`` if it is an int (not a bool) in ``[low, high)``.
+
+    Raises:
+        FieldError: of ``name``.
+    """
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise FieldError(f"{{{name}}} must be an integer, got {value!r}", name)
+    if not low <= value < high:
+        shown = "2**32" if high == 2**32 else str(high)
+        bound = f"in [{low}, {shown})" if high < math.inf else f">= {low}"
+        raise FieldError(f"{{{name}}} must be {bound}, got {value}", name)
+    return value
+
+
+# ---------------------------------------------------------------------- lists, names
+def split_names(values: str | Iterable[str]) -> list[str]:
+    """Names given as ``a,b``, ``a b`` (several arguments) or both, in order."""
+    items = [values] if isinstance(values, str) else values
+    return [name.strip() for item in items for name in item.split(",") if name.strip()]
+
+
+class ListAction(argparse.Action):
+    """An ``nargs="+"`` option whose names may also be comma-separated: one flat list."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        setattr(namespace, self.dest, split_names(values))
+
+
+def choose(
+    name: str, choices: Iterable[str], what: str = "robot", field: str = "", exact: bool = False
+) -> str:
+    """The one of ``choices`` that ``name`` means, in any case unless ``exact``; else a
+    :class:`FieldError` (of ``field``) that suggests a close match and lists the choices."""
+    choices = list(choices)
+    if exact and name in choices:
+        return name
+    lookup = {c.lower(): c for c in choices}
+    if not exact and isinstance(name, str) and name.lower() in lookup:
+        return lookup[name.lower()]
+    close = difflib.get_close_matches(str(name).lower(), lookup, n=1)
+    hint = f"did you mean {lookup[close[0]]!r}? " if close else ""
+    where = f"{{{field}}}: " if field else ""
+    raise FieldError(
+        f"{where}unknown {what} {name!r}; {hint}choose one of {', '.join(lookup.values())}",
+        *([field] if field else []),
+    )
+
+
+def choose_all(
+    names: str | Iterable[str], choices: Sequence[str], what: str = "robot", field: str = ""
+) -> list[str]:
+    """Each of ``names`` (``a,b``, a list, or ``all`` for every choice) by :func:`choose`;
+    none repeated, at least one."""
+    names = split_names(names)
+    if names == ["all"]:
+        return list(choices)
+    chosen = [choose(name, choices, what, field) for name in names]
+    where = f"{{{field}}}: " if field else ""
+    if not chosen:
+        raise FieldError(f"{where}give at least one {what}", *([field] if field else []))
+    if len(set(chosen)) < len(chosen):
+        twice = next(c for c in chosen if chosen.count(c) > 1)
+        raise FieldError(f"{where}{what} {twice!r} is given twice", *([field] if field else []))
+    return chosen
+
+
+# --------------------------------------------------------------------------- physics
+def physics_option(default: str | None = None) -> Any:
+    """The ``--physics`` field: a preset of :data:`modbot_gym.model.PHYSICS_PRESETS`."""
+    from modbot_gym.model import DEFAULT_PHYSICS, PHYSICS_PRESETS
+
+    return option(
+        DEFAULT_PHYSICS if default is None else default,
+        help=f"the physics preset, one of {', '.join(PHYSICS_PRESETS)} (default %(default)s)",
+        group="physics",
+    )
+
+
+def timestep_option() -> Any:
+    """The ``--timestep`` field: None keeps the preset's."""
+    return option(None, help="override the preset's time step, s", group="physics")
+
+
+def integrator_option() -> Any:
+    """The ``--integrator`` field: None keeps the preset's."""
+    return option(
+        None,
+        help="override the preset's integrator (euler, rk4, implicitfast, ...)",
+        group="physics",
+    )
+
+
+def add_physics(parser: argparse.ArgumentParser, default: str | None = None) -> None:
+    """``--physics``, ``--timestep`` and ``--integrator`` as one argument group, for a
+    command without a configuration dataclass; check them with :func:`check_physics`."""
+
+    @dataclasses.dataclass(frozen=True)
+    class _Physics:
+        physics: str = physics_option(default)
+        timestep: float | None = timestep_option()
+        integrator: str | None = integrator_option()
+
+    add_options(parser, _Physics)
+
+
+def check_physics(physics: Any, timestep: Any = None, integrator: Any = None) -> Any:
+    """The :class:`~modbot_gym.model.Physics` of a preset and its overrides.
+
+    Raises:
+        FieldError: of ``physics``, ``timestep`` or ``integrator``, the one at fault.
+    """
+    from modbot_gym.model import PHYSICS_PRESETS, resolve_physics
+
+    if not isinstance(physics, str) or physics not in PHYSICS_PRESETS:
+        raise FieldError(
+            f"unknown {{physics}} {physics!r}; choose one of {', '.join(PHYSICS_PRESETS)}",
+            "physics",
+        )
+    for name, value in (("integrator", integrator), ("timestep", timestep)):
+        try:
+            resolve_physics(physics, **{name: value})
+        except (TypeError, ValueError) as exc:
+            raise FieldError(str(exc).replace(name, f"{{{name}}}", 1), name) from None
+    return resolve_physics(physics, timestep=timestep, integrator=integrator)
+
+
+def parse_integration(text: str) -> tuple[str, float, dict[str, str]]:
+    """``integrator:timestep[:key=value,...]`` (a benchmark's candidate) as its parts.
+
+    Raises:
+        ValueError: not of that form, or a time step that is no number.
+    """
+    parts = text.split(":")
+    if len(parts) not in (2, 3):
+        raise ValueError(
+            f"{text!r}: write integrator:timestep or integrator:timestep:key=value,..."
+        )
+    try:
+        timestep = float(parts[1])
+    except ValueError:
+        raise ValueError(f"{text!r}: time step {parts[1]!r} is no number") from None
+    options: dict[str, str] = {}
+    for item in parts[2].split(",") if len(parts) == 3 else ():
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise ValueError(f"{text!r}: options are key=value, got {item!r}")
+        options[key] = value
+    return parts[0], timestep, options
+
+
+# ---------------------------------------------------------------------------- paths
 def image_path(flag: str, value: str | Path) -> Path:
     """``value`` as the path of an image to write, or one line naming ``flag``."""
     path = Path(value)

@@ -12,7 +12,8 @@ memory) fails only its run, which the driver retries up to ``max_attempts`` time
 (``attempts`` and ``error`` in the runs table say how it went) while the other runs go
 on. A run is one ``learn()`` of the framework as
 :func:`baselines.train.build_model` builds it from a :class:`~baselines.train.TrainConfig`
-made by :func:`baselines.train.resolve`, exactly as ``python -m baselines.train`` would.
+made by :meth:`baselines.train.TrainArgs.config`, exactly as ``python -m baselines.train``
+makes it.
 
 Seeds: ``run_seed(framework, robot, repetition)`` is the first four bytes of
 ``sha256(f"{framework}/{robot}/{repetition}")``, big-endian, with the top bit cleared
@@ -28,6 +29,7 @@ depend on where a run ran: the same seed gives the same fitness locally and on R
 from __future__ import annotations
 
 import importlib.metadata
+import importlib.util
 import json
 import multiprocessing
 import multiprocessing.connection
@@ -53,10 +55,21 @@ import torch
 from tqdm.auto import tqdm
 
 import modbot_gym
+import zoo
 from baselines import train
 from baselines.callbacks import FitnessLogger
 from baselines.study.database import Database, driver_id
-from modbot_gym.model import DEFAULT_PHYSICS, resolve_physics
+from modbot_gym.cli import (
+    FieldError,
+    check_physics,
+    choose_all,
+    integer,
+    integrator_option,
+    option,
+    physics_option,
+    timestep_option,
+)
+from modbot_gym.model import resolve_physics
 
 __all__ = [
     "DEFAULT_FRAMEWORKS",
@@ -66,6 +79,7 @@ __all__ = [
     "RunSpec",
     "StudySettings",
     "StudySummary",
+    "check_study",
     "execute_run",
     "plan_runs",
     "run_seed",
@@ -119,22 +133,65 @@ VERSIONED = ("modbot-gym", "mujoco", "stable-baselines3", "torch", "numpy", "gym
 class StudySettings:
     """What every run of a study shares; a database holds one study's settings only.
 
+    Checked when made; ``study run``'s options of the same names are made from these
+    fields.
+
     Attributes:
         evaluations: episodes per run (the paper's 1000).
         physics: a preset of :data:`modbot_gym.PHYSICS_PRESETS`.
         max_episode_steps: control steps per episode (150 = 30 s; fewer for smoke tests).
         suite: a folder of body specs (``zoo.generate``'s output) whose bodies the robot
-            names refer to, or None for the paper's 20. Every worker reads it, so on a
-            cluster it must be at the same path on every node.
+            names refer to, or None for the paper's 20; kept as an absolute path. Every
+            worker reads it, so on a cluster it must be at the same path on every node.
         env_kwargs: ``key:value`` arguments of every run's environment, as
             ``baselines.train --env-kwargs`` takes them.
+        timestep, integrator: overrides of the preset's integration (None: the preset's).
+
+    Raises:
+        FieldError: a setting no study can take, named.
     """
 
-    evaluations: int = 1000
-    physics: str = DEFAULT_PHYSICS
-    max_episode_steps: int = train.EPISODE_STEPS
-    suite: str | None = None
-    env_kwargs: tuple[str, ...] = ()
+    evaluations: int = option(1000, help="30 s episodes per run (default 1000)")
+    physics: str = physics_option()
+    max_episode_steps: int = option(
+        train.EPISODE_STEPS,
+        help="control steps per evaluation (default 150 = 30 s; fewer for smoke tests only)",
+    )
+    suite: str | None = option(
+        None, help="a folder of body specs (zoo.generate's output) instead of the paper's 20"
+    )
+    env_kwargs: tuple[str, ...] = option(
+        (),
+        metavar="KEY:VALUE",
+        help="environment arguments of every run, as train's (recorded in the settings)",
+    )
+    timestep: float | None = timestep_option()
+    integrator: str | None = integrator_option()
+
+    def __post_init__(self) -> None:
+        integer("evaluations", self.evaluations, 1)
+        integer("max_episode_steps", self.max_episode_steps, 1)
+        check_physics(self.physics, self.timestep, self.integrator)
+        if isinstance(self.env_kwargs, str):
+            raise FieldError("{env_kwargs} must be a tuple of key:value strings", "env_kwargs")
+        object.__setattr__(self, "env_kwargs", tuple(self.env_kwargs))
+        self.environment_arguments()
+        if self.suite is not None:
+            object.__setattr__(self, "suite", str(Path(self.suite).resolve()))
+            self.robots()
+
+    def environment_arguments(self) -> dict[str, Any]:
+        """``env_kwargs`` as a dict (:func:`baselines.train.parse_params`)."""
+        return train.parse_params(self.env_kwargs, "env_kwargs")
+
+    def robots(self) -> list[str]:
+        """The names of the suite's bodies (the paper's 20 without ``suite``)."""
+        if self.suite is None:
+            return list(modbot_gym.SUITE)
+        try:
+            return list(zoo.load_suite(self.suite))
+        except (FileNotFoundError, ValueError) as exc:  # BodySpecError is a ValueError
+            raise FieldError(f"{{suite}}: {exc}", "suite") from None
 
 
 @dataclass(frozen=True)
@@ -174,20 +231,59 @@ def run_seed(framework: str, robot: str, repetition: int) -> int:
 def train_config(
     framework: str, robot: str, seed: int, settings: StudySettings
 ) -> train.TrainConfig:
-    """The :class:`~baselines.train.TrainConfig` of a run, through ``baselines.train``'s CLI."""
+    """The :class:`~baselines.train.TrainConfig` of a run, as ``baselines.train`` makes it.
+
+    Raises:
+        FieldError: a setting that the framework's runs cannot take.
+    """
     fw = FRAMEWORKS[framework]
-    argv = [
-        "--algo", fw.algo, "--policy", fw.policy, "--robot", robot,
-        "--evaluations", str(settings.evaluations), "--seed", str(seed),
-        "--physics", settings.physics, "--max-episode-steps", str(settings.max_episode_steps),
-    ]  # fmt: skip
-    if settings.suite is not None:
-        argv += ["--suite", settings.suite]
-    if settings.env_kwargs:
-        argv += ["--env-kwargs", *settings.env_kwargs]
-    # one MuJoCo thread per run: the black-box evaluator's batch, PPO's batched VecEnv
-    argv += ["-params", "nthread:1"]
-    return train.resolve(train.build_parser().parse_args(argv))
+    return train.TrainArgs(
+        algo=fw.algo,
+        policy=fw.policy,
+        robot=robot,
+        suite=settings.suite,
+        evaluations=settings.evaluations,
+        seed=seed,
+        physics=settings.physics,
+        timestep=settings.timestep,
+        integrator=settings.integrator,
+        max_episode_steps=settings.max_episode_steps,
+        # one MuJoCo thread per run: the black-box evaluator's batch, PPO's batched VecEnv
+        params={"nthread": 1},
+        env_kwargs=settings.environment_arguments(),
+    ).config()
+
+
+def check_study(
+    frameworks: str | Sequence[str],
+    robots: str | Sequence[str],
+    repetitions: int,
+    settings: StudySettings,
+    *,
+    workers: int | None = None,
+    backend: str = "local",
+    address: str | None = None,
+) -> tuple[list[str], list[str]]:
+    """The frameworks and robots of a study by their names (``all``: the suite's every
+    robot), after checking the rest of :func:`run_study`'s arguments.
+
+    Raises:
+        FieldError: the argument at fault, named.
+    """
+    frameworks = choose_all(frameworks, list(FRAMEWORKS), "framework", "frameworks")
+    robots = choose_all(robots, settings.robots(), "robot", "robots")
+    integer("repetitions", repetitions, 1)
+    if workers is not None:
+        integer("workers", workers, 1)
+    if backend not in ("local", "ray"):
+        raise FieldError(f"unknown {{backend}} {backend!r}; choose local or ray", "backend")
+    if address and backend != "ray":
+        raise FieldError("{address} needs {backend} ray", "address", "backend")
+    if backend == "ray" and importlib.util.find_spec("ray") is None:
+        raise FieldError(
+            "{backend} ray needs Ray: pip install ray (or '.[ray]' in the clone)", "backend"
+        )
+    return frameworks, robots
 
 
 def plan_runs(
@@ -258,15 +354,19 @@ def study_settings(frameworks: Sequence[str], robot: str, settings: StudySetting
     the bodies' specs are (``body/<robot>``, added by :func:`run_study`), so a folder
     may move but its files may not change.
     """
-    out: dict[str, Any] = {
-        "evaluations": settings.evaluations,
-        "physics": settings.physics,
-        # the preset's model and integration, so that a preset redefined later is noticed
-        "physics_settings": asdict(resolve_physics(settings.physics)),
-        "max_episode_steps": settings.max_episode_steps,
-    }
-    if settings.env_kwargs:  # absent otherwise: databases made before the flag still match
-        out["env_kwargs"] = train.parse_params(list(settings.env_kwargs), "--env-kwargs")
+    out: dict[str, Any] = {"evaluations": settings.evaluations, "physics": settings.physics}
+    # the model and integration, so that a preset redefined later is noticed
+    physics = resolve_physics(
+        settings.physics, timestep=settings.timestep, integrator=settings.integrator
+    )
+    out["physics_settings"] = asdict(physics)
+    out["max_episode_steps"] = settings.max_episode_steps
+    # each absent unless given: databases made before these flags still match
+    if settings.env_kwargs:
+        out["env_kwargs"] = settings.environment_arguments()
+    for name in ("timestep", "integrator"):
+        if getattr(settings, name) is not None:
+            out[name] = getattr(settings, name)
     with single_threaded():
         for name in frameworks:
             config = train_config(name, robot, 0, settings)
@@ -435,8 +535,8 @@ def default_workers() -> int:
 
 def run_study(
     db_path: str | Path,
-    frameworks: Sequence[str] = DEFAULT_FRAMEWORKS,
-    robots: Sequence[str] = modbot_gym.SUITE,
+    frameworks: str | Sequence[str] = DEFAULT_FRAMEWORKS,
+    robots: str | Sequence[str] = "all",
     repetitions: int = 20,
     settings: StudySettings = StudySettings(),
     *,
@@ -451,8 +551,9 @@ def run_study(
 
     Args:
         db_path: the SQLite file (created if missing).
-        frameworks: names of :data:`FRAMEWORKS`.
-        robots: names of :data:`modbot_gym.SUITE`.
+        frameworks: names of :data:`FRAMEWORKS` (a list, or ``"a,b"``).
+        robots: names of the suite's robots (:data:`modbot_gym.SUITE`, or those of
+            ``settings.suite``), or ``"all"``.
         repetitions: runs per framework and robot.
         settings: the study's settings.
         workers: runs at a time; default every core (local) or every CPU of the Ray cluster.
@@ -470,9 +571,14 @@ def run_study(
     and import it.
 
     Raises:
+        FieldError: an argument no study can take (a ``ValueError``), named, before the
+            database is opened.
         DatabaseError: the file is not a usable study database (left untouched).
         SettingsMismatch: the database holds a study with other settings.
     """
+    frameworks, robots = check_study(
+        frameworks, robots, repetitions, settings, workers=workers, backend=backend, address=address
+    )
     specs = plan_runs(frameworks, robots, repetitions, settings)
     owner = driver_id()
     with Database(db_path) as db:

@@ -219,7 +219,7 @@ def test_a_study_runs_on_a_generated_suite_folder(tmp_path, capsys):
     with pytest.raises(SystemExit) as caught:
         main([*argv[:-2], "--robots", "spider", "--db", str(tmp_path / "other.sqlite")])
     assert caught.value.code == 2
-    assert "unknown --robots ['spider']; choose from tripod" in capsys.readouterr().err
+    assert "--robots: unknown robot 'spider'; choose one of tripod" in capsys.readouterr().err
 
 
 def study_argv(db, *extra):

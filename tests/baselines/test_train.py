@@ -101,8 +101,13 @@ def test_diverging_episodes_count_one_evaluation_each(tmp_path, algo, extra):
     ("params", "expected"), [([], ModBotVecEnv), (["vec_env:dummy"], DummyVecEnv)]
 )
 def test_ppo_steps_its_environments_in_one_batch_unless_told_otherwise(params, expected):
-    args = train.build_parser().parse_args(["--algo", "ppo", *TINY, "-params", "n_envs:2", *params])
-    model = train.build_model(train.resolve(args))
+    args = train.TrainArgs(
+        algo="ppo",
+        physics="fast",
+        max_episode_steps=8,
+        params=train.parse_params(["n_envs:2", *params]),
+    )
+    model = train.build_model(args.config())
     assert type(model.get_env()) is expected and model.get_env().num_envs == 2
 
 
@@ -193,10 +198,18 @@ def test_hparams_reach_tensorboard(tmp_path):
             "unknown --physics 'warp'; choose one of fast",
         ),
         (["--algo", "revde", "--evaluations", "0"], "--evaluations must be >= 1"),
-        (["--algo", "revde", "--integrator", "verlet"], "unknown integrator 'verlet'"),
+        (["--algo", "revde", "--integrator", "verlet"], "unknown --integrator 'verlet'"),
         (["--algo", "revde", "--timestep", "-1"], "timestep must be in"),
         (["--algo", "revde", "-params", "population_size"], "-params wants key:value"),
-        (["--algo", "revde", "-params", "popsize:3"], "unexpected keyword argument 'popsize'"),
+        (
+            ["--algo", "revde", "-params", "popsize:3"],
+            "-params: unknown RevDE hyperparameter 'popsize'; did you mean 'population_size'?",
+        ),
+        (
+            ["--algo", "revde", "--policy", "ann", "-params", "policy_kwargs:dict(hiden_width=3)"],
+            "-params: unknown policy_kwargs name 'hiden_width'; did you mean 'hidden_width'?",
+        ),
+        (["--algo", "revde", "--robot", "gecko", "--body", "C[F:H0]"], "--robot or --body"),
         (["--algo", "ppo", "-params", "vec_env:ray"], "choose one of batched, dummy, subproc"),
         (
             ["--algo", "ppo", "-params", "vec_env:dummy", "nthread:1"],
