@@ -89,11 +89,11 @@ to K; a faster physics preset cuts it in proportion.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from numbers import Real
 from pathlib import Path
 
 import numpy as np
@@ -104,9 +104,21 @@ from baselines.controllers.cpg import CpgController
 from baselines.evaluation import BatchEvaluator
 from modbot_gym.body import MAX_MODULES as MAX_BODY_MODULES
 from modbot_gym.body import Body
-from modbot_gym.cli import ArgumentError, Parser
+from modbot_gym.cli import (
+    ArgumentError,
+    FieldError,
+    Parser,
+    add_options,
+    check_physics,
+    from_args,
+    integer,
+    integrator_option,
+    option,
+    physics_option,
+    timestep_option,
+)
 from modbot_gym.env import ModBotEnv
-from modbot_gym.model import DEFAULT_PHYSICS, PHYSICS_PRESETS
+from modbot_gym.model import DEFAULT_PHYSICS
 from zoo.descriptors import DESCRIPTOR_NAMES, MAX_MODULES, descriptor_vector
 from zoo.variation import crossover, mutate, random_body
 
@@ -133,13 +145,29 @@ CONTROL_FREQUENCY = 5.0
 MAX_SPEED_STEPS = 18_000
 
 
-class SettingsError(ValueError):
+class SettingsError(FieldError):
     """Settings that no run can satisfy (more distinct bodies than ``max_modules`` allow)."""
+
+
+#: The least value of each integer setting.
+AT_LEAST = {
+    "population": 2,
+    "generations": 0,
+    "select": 1,
+    "seed": 0,
+    "offspring": 1,
+    "max_modules": 2,
+    "random_cpgs": 1,
+    "neighbours": 1,
+    "archive_add": 0,
+    "archive_size": 0,
+}
 
 
 @dataclass(frozen=True)
 class GeneratorSettings:
-    """Every setting of a generator run; the command line's flags, one to one.
+    """Every setting of a generator run, checked when made; the command line's flags are
+    made from these fields, one to one.
 
     Attributes:
         population: bodies in the population (mu).
@@ -158,23 +186,90 @@ class GeneratorSettings:
         archive_add: most novel offspring added to the archive per generation.
         archive_size: most descriptor vectors the archive keeps (the newest).
         crossover: chance that a child is a crossover of two parents before its mutation.
+        timestep, integrator: overrides of the preset's integration (None: the preset's).
+
+    Raises:
+        FieldError: a setting out of its range, named.
     """
 
-    population: int = 500
-    generations: int = 10
-    select: int = 15
-    seed: int = 0
-    offspring: int = 100
-    max_modules: int = MAX_MODULES
-    physics: str = DEFAULT_PHYSICS
-    speed_seconds: float = 5.0
-    random_cpgs: int = 3
-    speed_limit: float = 100.0
-    viable_fraction: float = 0.5
-    neighbours: int = 15
-    archive_add: int = 10
-    archive_size: int = 500
-    crossover: float = 0.5
+    population: int = option(500, help="bodies in the population, mu (default %(default)s)")
+    generations: int = option(10, help="generations after the initial one (default %(default)s)")
+    select: int = option(15, help="bodies in the suite (default %(default)s)")
+    seed: int = option(0, help="seeds the evolution and the random CPGs (default %(default)s)")
+    offspring: int = option(100, help="new bodies per generation, lambda (default %(default)s)")
+    max_modules: int = option(
+        MAX_MODULES, help="most modules a body has, core included (default %(default)s)"
+    )
+    physics: str = physics_option()
+    speed_seconds: float = option(5.0, help="speed-test episode, s (default %(default)s)")
+    random_cpgs: int = option(
+        3, help="K: the speed is the best of K random CPGs (default %(default)s)"
+    )
+    speed_limit: float = option(
+        100.0, help="faster than this, cm/s, counts as blown up (default %(default)s)"
+    )
+    viable_fraction: float = option(
+        0.5,
+        help="choose the suite from this fastest share of the population (default %(default)s)",
+    )
+    neighbours: int = option(15, help="k of the novelty (default %(default)s)")
+    archive_add: int = option(
+        10, help="most novel offspring archived per generation (default %(default)s)"
+    )
+    archive_size: int = option(500, help="most bodies the archive keeps (default %(default)s)")
+    crossover: float = option(
+        0.5, help="chance of a crossover before the mutation (default %(default)s)"
+    )
+    timestep: float | None = timestep_option()
+    integrator: str | None = integrator_option()
+
+    def __post_init__(self) -> None:
+        for name, least in AT_LEAST.items():
+            integer(name, getattr(self, name), least)
+        for name in ("speed_seconds", "speed_limit", "viable_fraction", "crossover"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, Real) or not math.isfinite(value):
+                raise FieldError(f"{{{name}}} must be a finite number, got {value!r}", name)
+        if self.select > self.population:
+            raise FieldError(
+                f"{{select}} {self.select} is larger than {{population}} {self.population}",
+                "select",
+                "population",
+            )
+        if not 0.0 < self.viable_fraction <= 1.0:
+            raise FieldError(
+                f"{{viable_fraction}} must be in (0, 1], got {self.viable_fraction}",
+                "viable_fraction",
+            )
+        if self.select > self.viable:
+            raise FieldError(
+                f"{{select}} {self.select} is more than the {self.viable} fastest bodies it is "
+                f"chosen from ({{viable_fraction}} {self.viable_fraction} of {{population}} "
+                f"{self.population})",
+                "select",
+                "viable_fraction",
+                "population",
+            )
+        check_physics(self.physics, self.timestep, self.integrator)
+        if self.max_modules > MAX_BODY_MODULES:
+            raise FieldError(
+                f"{{max_modules}} must be <= {MAX_BODY_MODULES} (modbot_gym's MAX_MODULES), "
+                f"got {self.max_modules}",
+                "max_modules",
+            )
+        steps = self.speed_seconds * CONTROL_FREQUENCY
+        if not (1 <= steps <= MAX_SPEED_STEPS and abs(steps - round(steps)) < 1e-9):
+            raise FieldError(
+                f"{{speed_seconds}} must be a positive multiple of {1 / CONTROL_FREQUENCY} s, "
+                f"at most {MAX_SPEED_STEPS / CONTROL_FREQUENCY:.0f} s, got {self.speed_seconds}",
+                "speed_seconds",
+            )
+        if not self.speed_limit > 0:
+            raise FieldError(
+                f"{{speed_limit}} must be > 0 cm/s, got {self.speed_limit}", "speed_limit"
+            )
+        if not 0.0 <= self.crossover <= 1.0:
+            raise FieldError(f"{{crossover}} must be in [0, 1], got {self.crossover}", "crossover")
 
     @property
     def speed_steps(self) -> int:
@@ -277,15 +372,19 @@ def body_speed(
     steps: int = 25,
     physics: str = DEFAULT_PHYSICS,
     speed_limit: float = 100.0,
+    timestep: float | None = None,
+    integrator: str | None = None,
 ) -> float:
     """The best speed, cm/s, of ``random_cpgs`` random CPGs on ``body`` over ``steps``.
 
     The CPG weights are N(0, 1) (:meth:`CpgController.sample_initial_population`), drawn
     by a generator made from ``seed`` afresh for every body; all episodes are one
     :class:`BatchEvaluator` call on every core. A diverged episode scores 0 (the
-    evaluator's convention), and so does one faster than ``speed_limit``, cm/s.
+    evaluator's convention), and so does one faster than ``speed_limit``, cm/s. The
+    episodes run under the preset ``physics``, its time step or integrator replaced by
+    ``timestep`` or ``integrator`` where given.
     """
-    env = ModBotEnv(body, physics=physics)
+    env = ModBotEnv(body, physics=physics, timestep=timestep, integrator=integrator)
     evaluator = BatchEvaluator(env, episode_steps=steps)
     controller = CpgController.from_body(body, control_period=env.control_period)
     params = controller.sample_initial_population(np.random.default_rng(seed), random_cpgs)
@@ -313,6 +412,8 @@ class _Evaluator:
                 steps=s.speed_steps,
                 physics=s.physics,
                 speed_limit=s.speed_limit,
+                timestep=s.timestep,
+                integrator=s.integrator,
             )
         return np.array([self.cache[str(b)] for b in bodies])
 
@@ -326,7 +427,9 @@ def _initial_population(rng: np.random.Generator, settings: GeneratorSettings) -
             return list(bodies.values())
     raise SettingsError(
         f"could not draw {settings.population} distinct random bodies of at most "
-        f"{settings.max_modules} modules; lower --population or raise --max-modules"
+        f"{settings.max_modules} modules; lower {{population}} or raise {{max_modules}}",
+        "population",
+        "max_modules",
     )
 
 
@@ -484,156 +587,31 @@ def write_suite(
 
 
 # ------------------------------------------------------------------------- command line
-def build_parser() -> argparse.ArgumentParser:
-    d = GeneratorSettings()
+def build_parser() -> Parser:
+    """``--out``, the :class:`GeneratorSettings`, ``--no-sheet`` and ``--quiet``."""
     p = Parser(prog="python -m zoo.generate", description=__doc__.splitlines()[0])
     p.add_argument("--out", required=True, help="folder to write the suite into")
-    p.add_argument(
-        "--population",
-        type=int,
-        default=d.population,
-        help="bodies in the population, mu (default %(default)s)",
-    )
-    p.add_argument(
-        "--generations",
-        type=int,
-        default=d.generations,
-        help="generations after the initial one (default %(default)s)",
-    )
-    p.add_argument(
-        "--select", type=int, default=d.select, help="bodies in the suite (default %(default)s)"
-    )
-    p.add_argument("--seed", type=int, default=d.seed)
-    p.add_argument(
-        "--offspring",
-        type=int,
-        default=d.offspring,
-        help="new bodies per generation, lambda (default %(default)s)",
-    )
-    p.add_argument(
-        "--max-modules",
-        type=int,
-        default=d.max_modules,
-        help="most modules a body has, core included (default %(default)s)",
-    )
-    p.add_argument(
-        "--physics",
-        default=d.physics,
-        help=f"speed-test physics, one of {', '.join(PHYSICS_PRESETS)} (default %(default)s)",
-    )
-    p.add_argument(
-        "--speed-seconds",
-        type=float,
-        default=d.speed_seconds,
-        help="speed-test episode, s (default %(default)s)",
-    )
-    p.add_argument(
-        "--random-cpgs",
-        type=int,
-        default=d.random_cpgs,
-        help="K: the speed is the best of K random CPGs (default %(default)s)",
-    )
-    p.add_argument(
-        "--speed-limit",
-        type=float,
-        default=d.speed_limit,
-        help="faster than this, cm/s, counts as blown up (default %(default)s)",
-    )
-    p.add_argument(
-        "--viable-fraction",
-        type=float,
-        default=d.viable_fraction,
-        help="choose the suite from this fastest share of the population (default %(default)s)",
-    )
-    p.add_argument(
-        "--neighbours",
-        type=int,
-        default=d.neighbours,
-        help="k of the novelty (default %(default)s)",
-    )
-    p.add_argument(
-        "--archive-add",
-        type=int,
-        default=d.archive_add,
-        help="most novel offspring archived per generation (default %(default)s)",
-    )
-    p.add_argument(
-        "--archive-size",
-        type=int,
-        default=d.archive_size,
-        help="most bodies the archive keeps (default %(default)s)",
-    )
-    p.add_argument(
-        "--crossover",
-        type=float,
-        default=d.crossover,
-        help="chance of a crossover before the mutation (default %(default)s)",
-    )
+    add_options(p, GeneratorSettings)
     p.add_argument("--no-sheet", action="store_true", help="skip the contact sheet suite.png")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     return p
 
 
-def resolve(args: argparse.Namespace) -> GeneratorSettings:
-    """Check the command line as a whole and turn it into :class:`GeneratorSettings`."""
-    at_least = {
-        "population": 2,
-        "generations": 0,
-        "select": 1,
-        "offspring": 1,
-        "max_modules": 2,
-        "random_cpgs": 1,
-        "neighbours": 1,
-        "archive_add": 0,
-        "archive_size": 0,
-    }
-    for name, least in at_least.items():
-        if getattr(args, name) < least:
-            flag = "--" + name.replace("_", "-")
-            raise ArgumentError(f"{flag} must be >= {least}, got {getattr(args, name)}")
-    if args.select > args.population:
-        raise ArgumentError(f"--select {args.select} is larger than --population {args.population}")
-    if not 0.0 < args.viable_fraction <= 1.0:
-        raise ArgumentError(f"--viable-fraction must be in (0, 1], got {args.viable_fraction}")
-    viable = math.ceil(args.viable_fraction * args.population)
-    if args.select > viable:
-        raise ArgumentError(
-            f"--select {args.select} is more than the {viable} fastest bodies it is chosen "
-            f"from (--viable-fraction {args.viable_fraction} of --population {args.population})"
-        )
-    if args.physics not in PHYSICS_PRESETS:
-        raise ArgumentError(
-            f"unknown --physics {args.physics!r}; choose one of {', '.join(PHYSICS_PRESETS)}"
-        )
-    if args.max_modules > MAX_BODY_MODULES:
-        raise ArgumentError(
-            f"--max-modules must be <= {MAX_BODY_MODULES} (modbot_gym's MAX_MODULES), "
-            f"got {args.max_modules}"
-        )
-    steps = args.speed_seconds * CONTROL_FREQUENCY
-    if not (1 <= steps <= MAX_SPEED_STEPS and abs(steps - round(steps)) < 1e-9):
-        raise ArgumentError(
-            f"--speed-seconds must be a positive multiple of {1 / CONTROL_FREQUENCY} s, "
-            f"at most {MAX_SPEED_STEPS / CONTROL_FREQUENCY:.0f} s, got {args.speed_seconds}"
-        )
-    if not args.speed_limit > 0:
-        raise ArgumentError(f"--speed-limit must be > 0 cm/s, got {args.speed_limit}")
-    if not 0.0 <= args.crossover <= 1.0:
-        raise ArgumentError(f"--crossover must be in [0, 1], got {args.crossover}")
-    out = Path(args.out)
+def check_out(out: Path) -> None:
+    """Exit 2 unless ``out`` is a folder to be, or one without body specs."""
     if out.exists() and not out.is_dir():
         raise ArgumentError(f"--out {out} is a file, not a folder")
     if out.is_dir() and any(out.glob("*.txt")):
         raise ArgumentError(f"--out {out} already holds *.txt body specs; choose another folder")
-    fields = GeneratorSettings.__dataclass_fields__
-    return GeneratorSettings(**{name: getattr(args, name) for name in fields})
 
 
 def main(argv: list[str] | None = None) -> dict[str, str]:
     """The command line; returns the suite (name -> spec) it wrote."""
-    args = build_parser().parse_args(argv)
-    settings = resolve(args)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    settings = from_args(GeneratorSettings, args, parser)
     out = Path(args.out)
+    check_out(out)
     try:
         out.mkdir(parents=True, exist_ok=True)
         (out / "evolution.csv").touch()
@@ -662,7 +640,7 @@ def main(argv: list[str] | None = None) -> dict[str, str]:
         try:
             evolved = evolve(settings, progress=not args.quiet, log=log)
         except SettingsError as exc:
-            raise ArgumentError(str(exc)) from None
+            raise parser.fail(exc) from None
     chosen = select_suite(evolved, settings.select, settings.viable)
     specs = write_suite(out, evolved, chosen, sheet=not args.no_sheet)
     if not args.quiet:
