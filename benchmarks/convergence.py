@@ -36,7 +36,6 @@ interrupted run resumes where it stopped, and new candidates reuse the stored re
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import time
@@ -49,6 +48,7 @@ from scipy.stats import mannwhitneyu, spearmanr
 from baselines.controllers import AnnController, CpgController
 from baselines.evaluation import BatchEvaluator
 from modbot_gym import PHYSICS_PRESETS, SUITE, SUITE_SPECS, ModBotEnv
+from modbot_gym.cli import Parser, add_robots, parse_integration
 
 CANDIDATES = [
     "implicitfast:0.002",
@@ -75,23 +75,6 @@ _CONES = {"pyramidal": 0, "elliptic": 1}
 _SOLVERS = {"pgs": 0, "cg": 1, "newton": 2}
 
 
-def parse_setting(setting: str) -> tuple[str, float, dict[str, str]]:
-    """``integrator:timestep[:key=value,...]`` as its three parts."""
-    parts = setting.split(":")
-    if len(parts) not in (2, 3):
-        raise argparse.ArgumentTypeError(
-            f"{setting!r}: write integrator:timestep or integrator:timestep:key=value,..."
-        )
-    try:
-        timestep = float(parts[1])
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"{setting!r}: time step {parts[1]!r} is no number"
-        ) from None
-    options = dict(item.split("=", 1) for item in parts[2].split(",")) if len(parts) == 3 else {}
-    return parts[0], timestep, options
-
-
 def apply_options(env: ModBotEnv, options: dict[str, str]) -> None:
     """Set MuJoCo options (or the chaos floor's mass change) on ``env.model``."""
     opt = env.model.opt
@@ -115,7 +98,7 @@ def apply_options(env: ModBotEnv, options: dict[str, str]) -> None:
 
 def evaluate(spec: str, model: str, kind: str, params: np.ndarray, setting: str):
     """Displacements (m), divergences and seconds of one core per evaluation."""
-    integrator, timestep, options = parse_setting(setting)
+    integrator, timestep, options = parse_integration(setting)
     env = ModBotEnv(spec, physics=model, integrator=integrator, timestep=timestep)
     apply_options(env, options)
     controller = KINDS[kind].from_body(env.body)
@@ -277,30 +260,38 @@ def save(out: Path, results: dict) -> None:
 
 
 def main(argv: list[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = Parser(prog="python -m benchmarks.convergence", description=__doc__.splitlines()[0])
     parser.add_argument(
         "--model",
         default="fast",
         choices=list(PHYSICS_PRESETS),
         help="the preset whose servo model is tested (default %(default)s)",
     )
-    parser.add_argument("--robots", nargs="+", default=list(SUITE), choices=SUITE)
+    add_robots(parser)
     parser.add_argument("--controllers", type=int, default=15, help="per kind (CPG, ANN)")
-    parser.add_argument("--candidates", nargs="+", default=CANDIDATES)
+    parser.add_argument(
+        "--candidates",
+        nargs="+",
+        default=CANDIDATES,
+        metavar="INTEGRATOR:TIMESTEP[:KEY=VALUE,...]",
+        help="the integrations to test, space-separated (commas separate a candidate's options)",
+    )
     parser.add_argument(
         "--chaos",
         nargs="+",
+        metavar="INTEGRATOR:TIMESTEP[:KEY=VALUE,...]",
         help="integrations at which to measure the chaos floor (default: every candidate)",
     )
     parser.add_argument("--out", help="default benchmarks/results/convergence_<model>.json")
     parser.add_argument("--report", action="store_true", help="print the stored results only")
     args = parser.parse_args(argv)
     args.chaos = args.candidates if args.chaos is None else args.chaos
-    for candidate in [*args.candidates, *args.chaos]:
-        try:
-            parse_setting(candidate)
-        except argparse.ArgumentTypeError as error:
-            parser.error(f"--candidates: {error}")
+    for flag, candidates in (("--candidates", args.candidates), ("--chaos", args.chaos)):
+        for candidate in candidates:
+            try:
+                parse_integration(candidate)
+            except ValueError as error:
+                parser.error(f"{flag}: {error}")
     out = Path(args.out or f"benchmarks/results/convergence_{args.model}.json")
     results = json.loads(out.read_text()) if out.exists() else None
     if results is None:

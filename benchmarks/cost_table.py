@@ -11,12 +11,12 @@ episode that diverges stops there (as in learning) and its robot is left out of 
 
 from __future__ import annotations
 
-import argparse
 import time
 
 import numpy as np
 
-from modbot_gym import PHYSICS_PRESETS, SUITE, SUITE_SPECS, ModBotEnv
+from modbot_gym import PHYSICS_PRESETS, SUITE_SPECS, ModBotEnv
+from modbot_gym.cli import NamesAction, Parser, add_robots
 
 EPISODE_STEPS = 150
 
@@ -47,9 +47,18 @@ STUDY_EVALUATIONS = 3 * 20 * 20 * 1000
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--robots", nargs="+", default=list(SUITE), choices=SUITE)
-    parser.add_argument("--physics", nargs="+", default=list(PHYSICS_PRESETS))
+    parser = Parser(prog="python -m benchmarks.cost_table", description=__doc__.splitlines()[0])
+    add_robots(parser)
+    parser.add_argument(
+        "--physics",
+        nargs="+",
+        action=NamesAction,
+        names=PHYSICS_PRESETS,
+        what="physics preset",
+        default=list(PHYSICS_PRESETS),
+        metavar="PRESET",
+        help="the presets to time, a,b or a b, or all (default all)",
+    )
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args(argv)
 

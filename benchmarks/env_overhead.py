@@ -13,7 +13,6 @@ same machine; prints min / median / max seconds per episode and the overhead.
 
 from __future__ import annotations
 
-import argparse
 import time
 
 import gymnasium as gym
@@ -21,7 +20,8 @@ import mujoco
 import numpy as np
 
 from benchmarks.cost_table import sine_gait, time_episode
-from modbot_gym import SUITE, env_id
+from modbot_gym import env_id
+from modbot_gym.cli import FieldError, Parser, add_physics, add_robots, check_physics
 
 
 def bare_episode(model: mujoco.MjModel, data: mujoco.MjData, frame_skip: int, actions) -> float:
@@ -35,13 +35,18 @@ def bare_episode(model: mujoco.MjModel, data: mujoco.MjData, frame_skip: int, ac
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--robot", default="gecko", choices=SUITE)
-    parser.add_argument("--physics", default="paper")
+    parser = Parser(prog="python -m benchmarks.env_overhead", description=__doc__.splitlines()[0])
+    add_robots(parser, "--robot", "gecko")
+    add_physics(parser, "paper")
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args(argv)
+    physics = {"physics": args.physics, "timestep": args.timestep, "integrator": args.integrator}
+    try:
+        check_physics(**physics)
+    except FieldError as error:
+        raise parser.fail(error) from None
 
-    wrapped = gym.make(env_id(args.robot), physics=args.physics)
+    wrapped = gym.make(env_id(args.robot), **physics)
     env = wrapped.unwrapped
     actions = sine_gait(env.num_hinges).astype(np.float32)
     data = mujoco.MjData(env.model)

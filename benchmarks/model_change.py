@@ -17,7 +17,6 @@ search measured them (the same controllers, seeds and model as this script's).
 
 from __future__ import annotations
 
-import argparse
 import json
 from pathlib import Path
 
@@ -27,6 +26,7 @@ from scipy.stats import spearmanr
 from baselines.controllers import CpgController
 from baselines.evaluation import BatchEvaluator
 from modbot_gym import PHYSICS_PRESETS, SUITE, SUITE_SPECS, ModBotEnv
+from modbot_gym.cli import Parser, add_robots
 
 EPISODE_SECONDS = 30.0
 
@@ -39,10 +39,10 @@ def displacements(name: str, physics: str, count: int) -> np.ndarray:
 
 
 def main(argv: list[str] | None = None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = Parser(prog="python -m benchmarks.model_change", description=__doc__.splitlines()[0])
     parser.add_argument("--preset", default="fast", choices=list(PHYSICS_PRESETS))
     parser.add_argument("--baseline", default="paper", choices=list(PHYSICS_PRESETS))
-    parser.add_argument("--robots", nargs="+", default=list(SUITE), choices=SUITE)
+    add_robots(parser)
     parser.add_argument("--controllers", type=int, default=30)
     parser.add_argument("--paper-from", type=Path, help="the baseline's displacements, stored")
     parser.add_argument("--out", type=Path, default=Path("benchmarks/results/model_change.json"))

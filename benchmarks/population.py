@@ -16,7 +16,6 @@ batched path: (bare time / batched time) / cores.
 
 from __future__ import annotations
 
-import argparse
 import os
 import time
 
@@ -27,6 +26,7 @@ import numpy as np
 import modbot_gym  # noqa: F401
 from baselines import RevDE
 from modbot_gym import env_id
+from modbot_gym.cli import FieldError, NamesAction, Parser, add_physics, add_robots, check_physics
 
 POPULATION = 30
 
@@ -57,22 +57,33 @@ def row(label: str, times: np.ndarray) -> str:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--robot", default="spider")
-    parser.add_argument("--physics", default="paper")
+    parser = Parser(prog="python -m benchmarks.population", description=__doc__.splitlines()[0])
+    add_robots(parser, "--robot", "spider")
+    add_physics(parser, "paper")
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--policies", nargs="+", default=["CpgPolicy", "AnnPolicy"])
+    parser.add_argument(
+        "--policies",
+        nargs="+",
+        action=NamesAction,
+        names=("CpgPolicy", "AnnPolicy", "MlpPolicy"),
+        what="policy",
+        default=["CpgPolicy", "AnnPolicy"],
+        help="a,b or a b (default CpgPolicy AnnPolicy)",
+    )
     args = parser.parse_args(argv)
+    physics = {"physics": args.physics, "timestep": args.timestep, "integrator": args.integrator}
+    try:
+        check_physics(**physics)
+    except FieldError as error:
+        raise parser.fail(error) from None
     cores = os.cpu_count() or 1
 
     print(f"{args.robot}, physics={args.physics}, {POPULATION} candidates, {cores} cores")
     print(f"{'path':<34}{'min s':>8}{'median s':>9}{'max s':>8}{'evals/s':>10}")
     for policy in args.policies:
-        env = gym.make(env_id(args.robot), physics=args.physics)
+        env = gym.make(env_id(args.robot), **physics)
         batched = RevDE(policy, env, seed=0)
-        sequential = RevDE(
-            policy, gym.make(env_id(args.robot), physics=args.physics), seed=0, batched=False
-        )
+        sequential = RevDE(policy, gym.make(env_id(args.robot), **physics), seed=0, batched=False)
         rng = np.random.default_rng(0)
         candidates = batched.policy.sample_initial_population(rng, POPULATION)
         fast = timed(args.repeats, batched.evaluate_population, candidates)

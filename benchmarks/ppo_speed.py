@@ -13,7 +13,8 @@ loop for ``dummy``, which steps on one core; ``mujoco.batch`` on every core for 
 others); stepping the VecEnv with random actions; and ``PaperPPO.learn`` (rollouts and
 updates). Prints steps per second for each and the share of PPO's wall time spent
 outside the simulator (1 - bare / PPO). ``--physics`` takes what
-:func:`benchmarks.vector_speed.physics_kwargs` takes (``paper``, ``fast``, overrides).
+:func:`benchmarks.vector_speed.physics_kwargs` takes (``paper``, ``fast``, overrides),
+``--timestep`` and ``--integrator`` override its integration.
 ``--torch-threads`` (default 1, as ``baselines.train`` runs; 0 keeps torch's default of
 one per core) sets torch's threads: PPO's networks are small, and more threads only
 fight MuJoCo's for the cores.
@@ -32,8 +33,8 @@ from baselines.ppo import make_paper_ppo, make_vec_env_for
 from baselines.vec_env import ModBotVecEnv
 from benchmarks.cost_table import sine_gait
 from benchmarks.vector_speed import bare_batch, physics_kwargs
-from modbot_gym import SUITE, SUITE_SPECS, ModBotEnv
-from modbot_gym.cli import Parser
+from modbot_gym import SUITE_SPECS, ModBotEnv
+from modbot_gym.cli import Parser, add_physics, add_robots
 
 VEC_ENVS = {"dummy": DummyVecEnv, "subproc": SubprocVecEnv, "batched": ModBotVecEnv}
 
@@ -58,8 +59,8 @@ def bare_seconds(env: ModBotEnv, vec: str, n_envs: int, steps: int) -> float:
 
 def main(argv: list[str] | None = None) -> None:
     parser = Parser(prog="python -m benchmarks.ppo_speed", description=__doc__.splitlines()[0])
-    parser.add_argument("--robot", default="spider", choices=SUITE)
-    parser.add_argument("--physics", default="paper")
+    add_robots(parser, "--robot", "spider")
+    add_physics(parser, "paper")
     parser.add_argument("--n-envs", type=int, default=10)
     parser.add_argument("--updates", type=int, default=2)
     parser.add_argument("--vec", nargs="+", choices=list(VEC_ENVS), default=["dummy", "batched"])
@@ -67,7 +68,10 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     if args.torch_threads > 0:
         torch.set_num_threads(args.torch_threads)
-    kwargs = physics_kwargs(args.physics)
+    overrides = {"timestep": args.timestep, "integrator": args.integrator}
+    spelled = ",".join(f"{key}={value}" for key, value in overrides.items() if value is not None)
+    joint = "," if ":" in args.physics else ":"
+    kwargs = physics_kwargs(f"{args.physics}{joint}{spelled}" if spelled else args.physics)
     steps = args.updates * 150 * args.n_envs
     env = ModBotEnv(SUITE_SPECS[args.robot], **kwargs)
 

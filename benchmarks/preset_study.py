@@ -18,13 +18,14 @@ overlap.
 
 from __future__ import annotations
 
-import argparse
 import itertools
 import sys
 
 import numpy as np
 
+from baselines.study.database import DatabaseError
 from baselines.study.report import load
+from modbot_gym.cli import ArgumentError, Parser
 
 BOOTSTRAP = 10_000
 
@@ -44,7 +45,7 @@ def compare(paths: list[str], seed: int = 0) -> bool:
     robots = [r for r in studies[0].robots if all(r in s.robots for s in studies[1:])]
     frameworks = [f for f in studies[0].frameworks if all(f in s.frameworks for s in studies)]
     if not robots or len(frameworks) < 2:
-        raise SystemExit("the databases share no robot with two or more frameworks")
+        raise ValueError("the databases share no robot with two or more frameworks")
     budget = min(s.budget for s in studies)
     rng = np.random.default_rng(seed)
 
@@ -106,11 +107,14 @@ def compare(paths: list[str], seed: int = 0) -> bool:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = Parser(prog="python -m benchmarks.preset_study", description=__doc__.splitlines()[0])
     parser.add_argument("databases", nargs=2, help="two study databases, one per preset")
     parser.add_argument("--seed", type=int, default=0, help="of the bootstrap")
     args = parser.parse_args(argv)
-    return 0 if compare(args.databases, args.seed) else 1
+    try:
+        return 0 if compare(args.databases, args.seed) else 1
+    except (ValueError, DatabaseError) as exc:  # each names the database
+        raise ArgumentError(str(exc), "preset_study") from None
 
 
 if __name__ == "__main__":

@@ -37,7 +37,6 @@ medians, and checks that both geckos have the same mass and actuated joints.
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import subprocess
@@ -54,6 +53,7 @@ from baselines.controllers import CpgController
 from baselines.evaluation import BatchEvaluator
 from benchmarks.env_overhead import bare_episode
 from modbot_gym import SUITE_SPECS, ModBotEnv, build_model
+from modbot_gym.cli import NamesAction, Parser
 
 REVOLVE2_VERSION = "1.2.4"
 REVOLVE2_PACKAGES = tuple(
@@ -366,12 +366,20 @@ def print_table(results: list[tuple[Setting, int, dict]]) -> None:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = Parser(prog="python -m benchmarks.revolve2_peer", description=__doc__.splitlines()[0])
     parser.add_argument("--venv", type=Path, default=DEFAULT_VENV, help="revolve2's virtualenv")
     parser.add_argument(
         "--python", default=sys.executable, help="the interpreter that makes the venv"
     )
-    parser.add_argument("--settings", nargs="+", default=["standard", "paper"])
+    parser.add_argument(
+        "--settings",
+        nargs="+",
+        action=NamesAction,
+        names=("standard", "paper"),
+        what="setting",
+        default=["standard", "paper"],
+        help="standard (revolve2's) and/or paper, a,b or a b (default both)",
+    )
     parser.add_argument("--cores", nargs="+", type=int, default=[1, 2])
     parser.add_argument("--robots", type=int, default=4, help="robots per batch on >1 core")
     parser.add_argument("--repeats", type=int, default=5)
@@ -380,8 +388,6 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     if any(c < 1 for c in args.cores) or args.robots < max(args.cores) or args.repeats < 1:
         parser.error("need cores >= 1, robots >= the most cores, repeats >= 1")
-    if set(args.settings) - {"standard", "paper"}:
-        parser.error("settings are 'standard' (revolve2's) and 'paper'")
 
     try:
         python = ensure_venv(args.venv.expanduser(), args.python)

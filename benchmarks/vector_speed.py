@@ -47,8 +47,8 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
 from baselines import make_vec_env
 from baselines.ppo import make_vec_env_for
-from modbot_gym import PHYSICS_PRESETS, SUITE, SUITE_SPECS, ModBotEnv, env_id
-from modbot_gym.cli import ArgumentError, Parser
+from modbot_gym import PHYSICS_PRESETS, SUITE_SPECS, ModBotEnv, env_id
+from modbot_gym.cli import ArgumentError, Parser, add_robots, key_values
 
 EPISODE_STEPS = 150
 #: A cheap physics with the real servo, standing in for the ``fast`` preset until it lands.
@@ -79,10 +79,11 @@ def physics_kwargs(text: str) -> dict[str, object]:
         kwargs = {"physics": name}
     else:
         raise ArgumentError(f"--physics {text!r}: choose a preset, {', '.join(PHYSICS_PRESETS)}")
-    for item in filter(None, overrides.split(",")):
-        key, sep, value = item.partition("=")
-        if not sep:
-            raise ArgumentError(f"--physics {text!r}: overrides are key=value, got {item!r}")
+    try:
+        items = key_values(overrides, text)
+    except ValueError as exc:
+        raise ArgumentError(f"--physics {exc}") from None
+    for key, value in items.items():
         try:
             kwargs[key] = ast.literal_eval(value)
         except (ValueError, SyntaxError):
@@ -147,8 +148,14 @@ def build(path: str, robot: str, n: int, kwargs: dict) -> tuple[Callable, Callab
 
 def main(argv: list[str] | None = None) -> None:
     parser = Parser(prog="python -m benchmarks.vector_speed", description=__doc__.splitlines()[0])
-    parser.add_argument("--robot", default="spider", choices=SUITE)
-    parser.add_argument("--physics", nargs="+", default=["paper", "fast"])
+    add_robots(parser, "--robot", "spider")
+    parser.add_argument(
+        "--physics",
+        nargs="+",
+        default=["paper", "fast"],
+        metavar="PRESET[:KEY=VALUE,...]",
+        help="the physics to time, space-separated (default paper fast)",
+    )
     parser.add_argument("--num-envs", nargs="+", type=int, default=[1, 10, 64])
     parser.add_argument("--paths", nargs="+", default=list(PATHS), choices=PATHS)
     parser.add_argument("--seconds", type=float, default=1.0, help="per measurement")

@@ -31,10 +31,12 @@ __all__ = [
     "ArgumentError",
     "FieldError",
     "ListAction",
+    "NamesAction",
     "Parser",
     "accepted_names",
     "add_options",
     "add_physics",
+    "add_robots",
     "check_physics",
     "choose",
     "choose_all",
@@ -42,6 +44,7 @@ __all__ = [
     "image_path",
     "integer",
     "integrator_option",
+    "key_values",
     "option",
     "parse_integration",
     "physics_option",
@@ -263,6 +266,48 @@ class ListAction(argparse.Action):
         setattr(namespace, self.dest, split_names(values))
 
 
+class NamesAction(argparse.Action):
+    """Names of a fixed set (``names=``): ``a,b`` or ``a b``, ``all``, any case, a close
+    match suggested for an unknown one; with ``nargs=None`` one name."""
+
+    def __init__(self, option_strings, dest, names: Sequence[str], what: str, **kwargs):
+        self.names, self.what = list(names), what
+        super().__init__(option_strings, dest, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        try:
+            if self.nargs is None:
+                chosen: Any = choose(values, self.names, self.what)
+            else:
+                chosen = choose_all(values, self.names, self.what)
+        except FieldError as error:
+            parser.error(f"{option_string}: {error}")
+        setattr(namespace, self.dest, chosen)
+
+
+def add_robots(
+    parser: argparse.ArgumentParser,
+    flag: str = "--robots",
+    default: str | Sequence[str] | None = None,
+    help: str | None = None,
+) -> None:
+    """``--robots`` (several, default all) or ``--robot`` (one, ``default``) of
+    :data:`modbot_gym.SUITE`, by :class:`NamesAction`."""
+    from modbot_gym import SUITE
+
+    several = default is None or not isinstance(default, str)
+    parser.add_argument(
+        flag,
+        action=NamesAction,
+        names=SUITE,
+        what="robot",
+        nargs="+" if several else None,
+        default=list(SUITE) if default is None else default,
+        metavar="ROBOT",
+        help=help or ("a,b or a b, or all (default all)" if several else f"default {default}"),
+    )
+
+
 def choose(
     name: str, choices: Iterable[str], what: str = "robot", field: str = "", exact: bool = False
 ) -> str:
@@ -376,13 +421,22 @@ def parse_integration(text: str) -> tuple[str, float, dict[str, str]]:
         timestep = float(parts[1])
     except ValueError:
         raise ValueError(f"{text!r}: time step {parts[1]!r} is no number") from None
-    options: dict[str, str] = {}
-    for item in parts[2].split(",") if len(parts) == 3 else ():
+    return parts[0], timestep, key_values(parts[2], text) if len(parts) == 3 else {}
+
+
+def key_values(text: str, where: str) -> dict[str, str]:
+    """``key=value,...`` (a benchmark's setting's options) as a dict of strings.
+
+    Raises:
+        ValueError: an item that is not ``key=value``, naming ``where``.
+    """
+    out: dict[str, str] = {}
+    for item in filter(None, text.split(",")):
         key, sep, value = item.partition("=")
         if not sep or not key:
-            raise ValueError(f"{text!r}: options are key=value, got {item!r}")
-        options[key] = value
-    return parts[0], timestep, options
+            raise ValueError(f"{where!r}: options are key=value, got {item!r}")
+        out[key] = value
+    return out
 
 
 # ---------------------------------------------------------------------------- paths
