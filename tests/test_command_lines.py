@@ -26,6 +26,10 @@ COMMANDS = {
     "generate": "zoo.generate",
     "draw": "zoo.draw",
     "descriptors": "zoo.descriptors",
+    "cost_table": "benchmarks.cost_table",
+    "convergence": "benchmarks.convergence",
+    "env_overhead": "benchmarks.env_overhead",
+    "population": "benchmarks.population",
 }
 
 
@@ -109,6 +113,16 @@ MISTAKES = [
     ("draw", ["--out", "{root}/z.xyz"], "--out"),
     ("descriptors", ["--suite", "{root}/bad_suite"], "--suite"),
     ("descriptors", ["--max-modules", "2"], "max_modules"),
+    ("study", ["run", "--robots", "spider", "--timestep", "-1"], "--timestep must be in"),
+    ("study", ["run", "--robots", "spider", "gekko"], "--robots: unknown robot 'gekko'; did you"),
+    ("study", ["run", "--frameworks", "cpg-revde,ppo"], "unknown framework 'ppo'"),
+    ("study", ["run", "--env-kwargs", "timestep:0.001"], "set it with --timestep"),
+    ("generate", ["--out", "{root}/g", "--integrator", "verlet"], "unknown --integrator"),
+    ("cost_table", ["--robots", "gecko,spidr"], "did you mean 'spider'?"),
+    ("cost_table", ["--physics", "warp"], "--physics: unknown physics preset 'warp'"),
+    ("convergence", ["--candidates", "rk4"], "--candidates: 'rk4'"),
+    ("env_overhead", ["--timestep", "0"], "--timestep must be in"),
+    ("population", ["--robot", "Spidr"], "--robot: unknown robot 'Spidr'"),
 ]
 
 

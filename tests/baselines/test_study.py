@@ -418,3 +418,35 @@ def test_a_suite_run_is_planned_as_before(tmp_path):
         "max_episode_steps": 150, "total_timesteps": 150000, "params": {"nthread": 1},
         "env_kwargs": {"physics": "fast"}, "name": None,
     }  # fmt: skip
+
+
+def test_run_study_refuses_bad_arguments_with_a_value_error_not_an_exit(tmp_path):
+    db = tmp_path / "study.sqlite"
+    for args, message in (
+        ((["cpg-revde"], ["spidr"], 1, TINY_SETTINGS), "did you mean 'spider'"),
+        ((["cpg-revd"], ["spider"], 1, TINY_SETTINGS), "unknown framework 'cpg-revd'"),
+        ((["cpg-revde"], "spider", 0, TINY_SETTINGS), "repetitions must be >= 1"),
+    ):
+        with pytest.raises(ValueError, match=message):
+            run_study(db, *args, progress=False)
+    assert not db.exists()  # refused before the database is opened
+    with pytest.raises(ValueError, match=r"^evaluations must be >= 1"):
+        StudySettings(evaluations=0)
+    with pytest.raises(ValueError, match=r"^unknown integrator 'verlet'"):
+        StudySettings(integrator="verlet")
+
+
+def test_the_integration_overrides_are_recorded_in_the_settings_only_when_given():
+    plain = study_settings(["cpg-revde"], "spider", TINY_SETTINGS)
+    assert "timestep" not in plain and "integrator" not in plain
+    args = cli.build_parser().parse_args(
+        ["run", *TINY, "--timestep", "0.004", "--integrator", "euler"]
+    )
+    settings = cli.from_args(StudySettings, args, args.run_parser)
+    assert settings == StudySettings(10, "fast", 5, timestep=0.004, integrator="euler")
+    meta = study_settings(["cpg-revde"], "spider", settings)
+    assert meta["timestep"] == 0.004 and meta["integrator"] == "euler"
+    assert meta["physics_settings"] == {**plain["physics_settings"], "integrator": "euler",
+                                        "timestep": 0.004}  # fmt: skip
+    (spec,) = plan_runs(["cpg-revde"], ["spider"], 1, settings)
+    assert spec.config.env_kwargs == {"physics": "fast", "timestep": 0.004, "integrator": "euler"}

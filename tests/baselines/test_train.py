@@ -2,6 +2,7 @@
 
 import csv
 import json
+from dataclasses import asdict
 
 import numpy as np
 import pytest
@@ -298,3 +299,27 @@ def test_plot_draws_the_learning_curves_of_runs(tmp_path):
     assert label == "CPG+REVDE (spider, seed 0, Spider_1)" and len(speeds) == 10
     out = plot.plot_runs([run], tmp_path / "curve.png")
     assert out.stat().st_size > 5000
+
+
+def test_a_config_is_checked_by_the_library_naming_the_field():
+    with pytest.raises(ValueError, match=r"^evaluations must be >= 1, got 0$"):
+        train.TrainArgs(algo="revde", evaluations=0).config()
+    with pytest.raises(ValueError, match="unknown RevDE hyperparameter 'popsize'"):
+        train.TrainArgs(algo="revde", params={"popsize": 3}).config()
+    config = train.TrainArgs(algo="revde", physics="fast", timestep=0.004).config()
+    assert config.env_kwargs == {"physics": "fast", "timestep": 0.004}
+    with pytest.raises(ValueError, match=r"^timestep must be in"):
+        train.TrainConfig(**{**asdict(config), "env_kwargs": {"physics": "fast", "timestep": -1}})
+    with pytest.raises(ValueError, match=r"^seed must be in"):
+        train.TrainConfig(**{**asdict(config), "seed": -1})
+
+
+def test_a_genuine_error_while_building_the_model_is_not_called_a_bad_hyperparameter(monkeypatch):
+    config = train.TrainArgs(algo="revde", physics="fast").config()
+
+    def broken(*args, **kwargs):
+        raise TypeError("a bug, not a flag")
+
+    monkeypatch.setattr(train, "make_env", broken)
+    with pytest.raises(TypeError, match="a bug, not a flag"):
+        train.build_model(config)
