@@ -10,19 +10,27 @@ of ``baselines.train``'s model of the framework, seeded by
 :func:`~baselines.study.runner.run_seed`, and writes the evaluations of each run, as it
 finishes, into the SQLite database (:mod:`baselines.study.database`). Running the same
 command again skips the done runs and redoes the others; a database made with other
-settings (evaluations, physics, episode length, hyperparameters) is refused. ``report``
+settings (evaluations, physics, episode length, hyperparameters) is refused. The settings
+are a :class:`~baselines.study.runner.StudySettings`, checked when made (a ``ValueError``
+naming the field), and :func:`~baselines.study.runner.run_study` checks its other
+arguments the same way before it opens the database. ``report``
 writes the paper's figures and tables and the KPIs (:mod:`baselines.study.report`).
 
 ====================  =====================================================================
 option of ``run``     meaning
 ====================  =====================================================================
-``--frameworks``      comma-separated: ``cpg-revde,ann-revde,drl-ppo`` (default), also
+``--frameworks``      ``a,b`` or ``a b``: ``cpg-revde,ann-revde,drl-ppo`` (default), also
                       ``cpg-cmaes``, ``ann-cmaes``
-``--robots``          comma-separated suite robots (default all 20 of ``modbot_gym.SUITE``)
+``--robots``          ``a,b`` or ``a b``, robots of the suite, or ``all`` (the default: all
+                      20 of ``modbot_gym.SUITE``, or every body of ``--suite``)
+``--suite``           a folder of body specs (``zoo.generate``'s output)
 ``--repetitions``     runs per framework and robot (default 20)
 ``--evaluations``     30 s episodes per run (default 1000)
-``--physics``         a preset of ``modbot_gym.PHYSICS_PRESETS`` (default ``paper``)
+``--physics``         a preset of ``modbot_gym.PHYSICS_PRESETS`` (default ``fast``)
+``--timestep``        overrides the preset's time step, s (recorded in the settings)
+``--integrator``      overrides the preset's integrator (recorded in the settings)
 ``--max-episode-steps``  control steps per evaluation (default 150; fewer for smoke tests)
+``--env-kwargs``      ``key:value`` arguments of every run's environment
 ``--db``              the database (default ``study.sqlite``)
 ``--workers``         runs at a time, one core each (default every core; Ray: every CPU)
 ``--backend``         ``local`` worker processes (default) or ``ray`` tasks
