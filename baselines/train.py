@@ -133,6 +133,25 @@ class TrainConfig:
     name: str | None = None
 
     def __post_init__(self) -> None:
+        body = self._check_framework()
+        for name in ("params", "env_kwargs"):
+            _check_names_dict(name, getattr(self, name))
+        object.__setattr__(self, "env_kwargs", {"physics": self.physics, **self.env_kwargs})
+        self._check_env(body)
+        self._check_budget()
+        check_params(self.params, self.algo, self.policy)
+        if self.algo == "ppo":
+            check_ppo_budget(self.evaluations, self.max_episode_steps, self.params)
+        if self.name is not None and (
+            not isinstance(self.name, str)
+            or not self.name
+            or "/" in self.name
+            or "." == self.name[0]
+        ):
+            raise FieldError(f"{{name}} {self.name!r} must be a plain folder name", "name")
+
+    def _check_framework(self) -> Body:
+        """The algorithm, a policy it trains, and the body (returned, parsed)."""
         if self.algo not in ALGORITHMS:
             raise FieldError(
                 f"unknown {{algo}} {self.algo!r}; choose one of {', '.join(ALGORITHMS)}", "algo"
@@ -146,13 +165,12 @@ class TrainConfig:
                 "policy",
             )
         try:
-            body = Body.parse(self.body)
+            return Body.parse(self.body)
         except (BodySpecError, TypeError) as exc:
             raise FieldError(f"{{body}}: {exc}", "body") from None
-        for name in ("params", "env_kwargs"):
-            _check_names_dict(name, getattr(self, name))
-        object.__setattr__(self, "env_kwargs", {"physics": self.physics, **self.env_kwargs})
-        self._check_env(body)
+
+    def _check_budget(self) -> None:
+        """Whole numbers of evaluations and steps, a 32-bit seed, the timesteps they make."""
         integer("evaluations", self.evaluations, 1)
         integer("seed", self.seed, 0, 2**32)
         integer("max_episode_steps", self.max_episode_steps, 1)
@@ -162,16 +180,6 @@ class TrainConfig:
                 f"{self.evaluations * self.max_episode_steps}, got {self.total_timesteps!r}",
                 "total_timesteps",
             )
-        check_params(self.params, self.algo, self.policy)
-        if self.algo == "ppo":
-            check_ppo_budget(self.evaluations, self.max_episode_steps, self.params)
-        if self.name is not None and (
-            not isinstance(self.name, str)
-            or not self.name
-            or "/" in self.name
-            or self.name[0] == "."
-        ):
-            raise FieldError(f"{{name}} {self.name!r} must be a plain folder name", "name")
 
     def _check_env(self, body: Body) -> None:
         """The environment's arguments: known names, values it takes, something to control."""
@@ -201,7 +209,7 @@ class TrainConfig:
             raise FieldError(f"{{env_kwargs}}: {exc}", "env_kwargs") from None
         if body.num_hinges == 0:
             raise FieldError(
-                f"the {{body}} {self.body} has no hinge: there is nothing to control", "body"
+                f"the body {self.body} has no hinge: there is nothing to control", "body"
             )
 
 
