@@ -11,6 +11,7 @@ from baselines.frameworks import (
     VALID_POLICIES,
     find,
 )
+from modbot_gym.cli import from_args
 
 TINY = ["--physics", "fast", "--max-episode-steps", "8"]
 
@@ -41,7 +42,9 @@ def test_every_framework_builds_its_algorithm_with_its_policy(name):
     policy_class = algorithm.policy_aliases[POLICIES[framework.policy]]  # SB3's aliases
     args = ["--algo", framework.algo, "--policy", framework.policy, *TINY]
     args += ["-params", "n_envs:2"] if framework.algo == "ppo" else []
-    model = train.build_model(train.resolve(train.build_parser().parse_args(args)))
+    parser = train.build_parser()
+    config = from_args(train.TrainArgs, parser.parse_args(args), parser).config()
+    model = train.build_model(config)
     assert type(model) is algorithm and type(model.policy) is policy_class
     assert find(framework.algo, framework.policy) is framework
 

@@ -2,6 +2,7 @@
 
 import csv
 import json
+from dataclasses import asdict
 
 import numpy as np
 import pytest
@@ -105,8 +106,13 @@ def test_diverging_episodes_count_one_evaluation_each(tmp_path, algo, extra):
     ("params", "expected"), [([], ModBotVecEnv), (["vec_env:dummy"], DummyVecEnv)]
 )
 def test_ppo_steps_its_environments_in_one_batch_unless_told_otherwise(params, expected):
-    args = train.build_parser().parse_args(["--algo", "ppo", *TINY, "-params", "n_envs:2", *params])
-    model = train.build_model(train.resolve(args))
+    args = train.TrainArgs(
+        algo="ppo",
+        physics="fast",
+        max_episode_steps=8,
+        params=train.parse_params(["n_envs:2", *params]),
+    )
+    model = train.build_model(args.config())
     assert type(model.get_env()) is expected and model.get_env().num_envs == 2
 
 
@@ -213,10 +219,18 @@ def test_hparams_reach_tensorboard_as_config_json_has_them(tmp_path, algo, extra
             "unknown --physics 'warp'; choose one of fast",
         ),
         (["--algo", "revde", "--evaluations", "0"], "--evaluations must be >= 1"),
-        (["--algo", "revde", "--integrator", "verlet"], "unknown integrator 'verlet'"),
+        (["--algo", "revde", "--integrator", "verlet"], "unknown --integrator 'verlet'"),
         (["--algo", "revde", "--timestep", "-1"], "timestep must be in"),
         (["--algo", "revde", "-params", "population_size"], "-params wants key:value"),
-        (["--algo", "revde", "-params", "popsize:3"], "unexpected keyword argument 'popsize'"),
+        (
+            ["--algo", "revde", "-params", "popsize:3"],
+            "-params: unknown RevDE hyperparameter 'popsize'; did you mean 'population_size'?",
+        ),
+        (
+            ["--algo", "revde", "--policy", "ann", "-params", "policy_kwargs:dict(hiden_width=3)"],
+            "-params: unknown policy_kwargs name 'hiden_width'; did you mean 'hidden_width'?",
+        ),
+        (["--algo", "revde", "--robot", "gecko", "--body", "C[F:H0]"], "--robot or --body"),
         (["--algo", "ppo", "-params", "vec_env:ray"], "choose one of batched, dummy, subproc"),
         (
             ["--algo", "ppo", "-params", "vec_env:dummy", "nthread:1"],
@@ -306,3 +320,27 @@ def test_plot_draws_the_learning_curves_of_runs(tmp_path):
     assert label == "CPG+RevDE (spider, seed 0, Spider_1)" and len(speeds) == 10
     out = plot.plot_runs([run], tmp_path / "curve.png")
     assert out.stat().st_size > 5000
+
+
+def test_a_config_is_checked_by_the_library_naming_the_field():
+    with pytest.raises(ValueError, match=r"^evaluations must be >= 1, got 0$"):
+        train.TrainArgs(algo="revde", evaluations=0).config()
+    with pytest.raises(ValueError, match="unknown RevDE hyperparameter 'popsize'"):
+        train.TrainArgs(algo="revde", params={"popsize": 3}).config()
+    config = train.TrainArgs(algo="revde", physics="fast", timestep=0.004).config()
+    assert config.env_kwargs == {"physics": "fast", "timestep": 0.004}
+    with pytest.raises(ValueError, match=r"^timestep must be in"):
+        train.TrainConfig(**{**asdict(config), "env_kwargs": {"physics": "fast", "timestep": -1}})
+    with pytest.raises(ValueError, match=r"^seed must be in"):
+        train.TrainConfig(**{**asdict(config), "seed": -1})
+
+
+def test_a_genuine_error_while_building_the_model_is_not_called_a_bad_hyperparameter(monkeypatch):
+    config = train.TrainArgs(algo="revde", physics="fast").config()
+
+    def broken(*args, **kwargs):
+        raise TypeError("a bug, not a flag")
+
+    monkeypatch.setattr(train, "make_env", broken)
+    with pytest.raises(TypeError, match="a bug, not a flag"):
+        train.build_model(config)
