@@ -157,43 +157,45 @@ class ModBotEnv(gym.Env):
 
     ## Physics
 
-    The default preset, ``"fast"``, models the real servo: the armature its gearbox
-    reflects onto the hinge (0.002 kg·m²) and its rated torque as a limit (0.948 N·m),
-    integrated by implicitfast at 2 ms, the cheapest integration that agrees with RK4 at
-    0.25 ms of the same model on all 20 robots (``benchmarks/convergence.py``). An
-    evaluation costs a fraction of one under ``physics="paper"``, the paper's own model
-    (no armature, no torque limit, RK4 at 0.5 ms; ``benchmarks/cost_table.py`` measures
-    both, the README has the figures); the model change reorders random gaits on some
-    robots (rank correlation 0.61-0.98 against ``"paper"``) and moves their median speed
-    by up to about a third (``benchmarks/model_change.py``). See
+    The default preset, ``"paper"``, is the paper's own model: position servos with no
+    rotor inertia and no torque limit, integrated by RK4 at 0.5 ms. ``physics="fast"``
+    models the real servo instead: the armature its gearbox reflects onto the hinge
+    (0.002 kg·m²) and its rated torque as a limit (0.948 N·m), integrated by implicitfast
+    at 2 ms, the cheapest integration that agrees with RK4 at 0.25 ms of the same model on
+    all 20 robots (``benchmarks/convergence.py``); an evaluation costs about a tenth of
+    one under ``"paper"`` (``benchmarks/cost_table.py``). It is a different task, not a
+    cheaper copy: the torque limit takes away the super-rated torque that learned
+    closed-loop controllers exploit under ``"paper"``, and with it the order of the
+    paper's frameworks on most robots (``benchmarks/preset_study.py``; the README has
+    the figures). See
     :data:`~modbot_gym.model.PHYSICS_PRESETS`.
 
     ## Arguments
 
-    ======================  ==========  ===========================================
-    argument                default     meaning
-    ======================  ==========  ===========================================
-    ``body``                (required)  a :class:`~modbot_gym.body.Body` or its one-line spec
-    ``physics``             ``"fast"``  a preset of :data:`~modbot_gym.model.PHYSICS_PRESETS`
-    ``timestep``            preset      MuJoCo time step, s
-    ``integrator``          preset      ``"rk4"``, ``"euler"``, ``"implicit"``, ``"implicitfast"``
-    ``control_frequency``   5.0         control steps per simulated second, Hz
-    ``kp``                  5.0         servo position gain, N·m/rad
-    ``kv``                  0.05        servo velocity gain, N·m·s/rad
-    ``damping``             0.05        hinge damping, N·m·s/rad
-    ``armature``            preset      hinge armature, kg·m²
-    ``torque_limit``        preset      servo torque limit, N·m (``math.inf``: none)
-    ``self_collision``      True        whether robot parts collide with each other
-    ``reset_noise_scale``   0.0         uniform noise on the start hinge angles, rad
-    ``render_mode``         None        ``"rgb_array"``, ``"depth_array"``, ``"rgbd_tuple"``
-                                        (headless) or ``"human"``
-    ``width``, ``height``   640, 480    size of rendered frames, px
-    ``camera_name``         None        a camera of the model; ``"track"`` follows the core
-    ``camera_id``           None        a camera by index (-1: the free camera)
-    ``default_camera_config``  None     the free camera's ``distance``, ``azimuth``,
-                                        ``elevation``, ``lookat``, ``trackbodyid``; with it
-                                        and no camera named, frames use the free camera
-    ======================  ==========  ===========================================
+    ======================  ===========  ===========================================
+    argument                default      meaning
+    ======================  ===========  ===========================================
+    ``body``                (required)   a :class:`~modbot_gym.body.Body` or its one-line spec
+    ``physics``             ``"paper"``  a preset of :data:`~modbot_gym.model.PHYSICS_PRESETS`
+    ``timestep``            preset       MuJoCo time step, s
+    ``integrator``          preset       ``"rk4"``, ``"euler"``, ``"implicit"``, ``"implicitfast"``
+    ``control_frequency``   5.0          control steps per simulated second, Hz
+    ``kp``                  5.0          servo position gain, N·m/rad
+    ``kv``                  0.05         servo velocity gain, N·m·s/rad
+    ``damping``             0.05         hinge damping, N·m·s/rad
+    ``armature``            preset       hinge armature, kg·m²
+    ``torque_limit``        preset       servo torque limit, N·m (``math.inf``: none)
+    ``self_collision``      True         whether robot parts collide with each other
+    ``reset_noise_scale``   0.0          uniform noise on the start hinge angles, rad
+    ``render_mode``         None         ``"rgb_array"``, ``"depth_array"``, ``"rgbd_tuple"``
+                                         (headless) or ``"human"``
+    ``width``, ``height``   640, 480     size of rendered frames, px
+    ``camera_name``         None         a camera of the model; ``"track"`` follows the core
+    ``camera_id``           None         a camera by index (-1: the free camera)
+    ``default_camera_config``  None       the free camera's ``distance``, ``azimuth``,
+                                         ``elevation``, ``lookat``, ``trackbodyid``; with it
+                                         and no camera named, frames use the free camera
+    ======================  ===========  ===========================================
 
     Every argument is checked first (:func:`~modbot_gym.arguments.validate_env_kwargs`):
     a wrong type raises ``TypeError``, a value out of range (a NaN, a negative damping,

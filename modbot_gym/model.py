@@ -138,10 +138,10 @@ class Physics:
 
 #: Named physics presets.
 #:
-#: - ``"fast"`` (the default): the real servo (the armature its gearbox reflects and its
+#: - ``"fast"``: the real servo (the armature its gearbox reflects and its
 #:   rated torque as a limit), integrated by the cheapest integrator and step that
 #:   converge on all 20 robots (``python -m benchmarks.convergence``).
-#: - ``"paper"``: what the paper's runs simulated: no armature, no torque limit, RK4 at
+#: - ``"paper"`` (the default): what the paper's runs simulated: no armature, no torque limit, RK4 at
 #:   0.5 ms.
 #: - ``"revolve2"``: the standard model of Revolve2 1.2.4 (the framework the paper ran
 #:   in): armature, no torque limit, RK4 at 1 ms.
@@ -153,7 +153,9 @@ PHYSICS_PRESETS: dict[str, Physics] = {
     "revolve2": Physics("rk4", 0.001, armature=SERVO_ARMATURE),
 }
 #: The preset of ``gym.make``, ``baselines.train``, ``baselines.study`` and ``zoo.generate``.
-DEFAULT_PHYSICS = "fast"
+#: ``"paper"``, because the study-level check (``benchmarks/preset_study.py``) found that
+#: ``"fast"``'s torque limit changes which framework wins: ``"fast"`` is a task of its own.
+DEFAULT_PHYSICS = "paper"
 
 
 def resolve_physics(

@@ -15,13 +15,19 @@ BLOCKS = re.findall(r"```python\n(.*?)```", (REPO / "README.md").read_text(), re
 
 
 def small_budgets(code: str) -> str:
-    """The block with 3-step episodes under Euler at 2 ms and at most 30 timesteps of
-    learning, where it learns; as printed otherwise."""
+    """The block with 3-step episodes under Euler at 2 ms (for ``gym.make`` and
+    ``make_vec_env``) and at most 30 timesteps of learning, where it learns; as printed
+    otherwise."""
     if ".learn(" not in code:
         return code
     code = re.sub(
         r'gym\.make\("(ModBot-[^"]*)"',
         r'gym.make("\1", max_episode_steps=3, integrator="euler", timestep=0.002',
+        code,
+    )
+    code = re.sub(
+        r"make_vec_env\(([^()]*)\)",
+        r'make_vec_env(\1, max_episode_steps=3, integrator="euler", timestep=0.002)',
         code,
     )
     return re.sub(r"\.learn\(([^()]*)\)", r".learn(min(\1, 30))", code)

@@ -69,7 +69,7 @@ smallest bodies sit there (a core and one hinge has limbs, coverage and symmetry
 over a whole population of 50 after 2 generations, 7 of the 15 picks had at most 5
 modules and 5 moved under 0.12 cm/s. The paper asks for viable and diverse bodies.
 
-**Physics.** The default is the package's default preset (``"fast"``, the real servo).
+**Physics.** The default is the package's default preset (``"paper"``).
 An evolution for speed selects any body whose simulation blows up while staying finite,
 so the speed test needs a physics under which random bodies do not: the paper's model
 (no armature, no torque limit) at RK4 1 ms flung a third of random bodies, and 5 of the

@@ -27,7 +27,7 @@ option of ``run``     meaning
 ``--suite``           a folder of body specs (``zoo.generate``'s output)
 ``--repetitions``     runs per framework and robot (default 20)
 ``--evaluations``     30 s episodes per run (default 1000)
-``--physics``         a preset of ``modbot_gym.PHYSICS_PRESETS`` (default ``fast``)
+``--physics``         a preset of ``modbot_gym.PHYSICS_PRESETS`` (default ``paper``)
 ``--timestep``        overrides the preset's time step, s (recorded in the settings)
 ``--integrator``      overrides the preset's integrator (recorded in the settings)
 ``--max-episode-steps``  control steps per evaluation (default 150; fewer for smoke tests)
