@@ -141,8 +141,8 @@ class Physics:
 #: - ``"fast"``: the real servo (the armature its gearbox reflects and its
 #:   rated torque as a limit), integrated by the cheapest integrator and step that
 #:   converge on all 20 robots (``python -m benchmarks.convergence``).
-#: - ``"paper"`` (the default): what the paper's runs simulated: no armature, no torque limit, RK4 at
-#:   0.5 ms.
+#: - ``"paper"`` (the default): what the paper's runs simulated: no armature, no torque
+#:   limit, RK4 at 0.5 ms.
 #: - ``"revolve2"``: the standard model of Revolve2 1.2.4 (the framework the paper ran
 #:   in): armature, no torque limit, RK4 at 1 ms.
 PHYSICS_PRESETS: dict[str, Physics] = {

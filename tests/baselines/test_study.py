@@ -381,7 +381,7 @@ SPIDER = "C[F:H90-B-90[F:H0-B0],R:H90-B-90[F:H0-B0],Bk:H90-B-90[F:H0-B0],L:H90-B
 GECKO = "C[R:H0-B0,Bk:H90-B-90[F:H90-B-90[R:H0-B0,L:H0-B0]],L:H0-B0]"
 SNAKE = "C[L:H0-B0[F:H90-B-90[F:H0-B0[F:H90-B-90[F:H0-B0[F:H90-B-90[F:H0-B0[F:H90]]]]]]]]"
 PLANNED = [
-    (("cpg-revde", "spider", 0, StudySettings()),
+    (("cpg-revde", "spider", 0, StudySettings(physics="fast")),
      {"algo": "revde", "policy": "cpg", "robot": "spider", "body": SPIDER, "evaluations": 1000,
       "seed": 1697464585, "physics": "fast", "max_episode_steps": 150, "total_timesteps": 150000,
       "params": {"nthread": 1}, "env_kwargs": {"physics": "fast"}, "name": None}),
@@ -411,7 +411,8 @@ def test_a_suite_run_is_planned_as_before(tmp_path):
     from dataclasses import asdict
 
     (tmp_path / "tripod.txt").write_text("C[F:H0-B0,L:H90-B0,R:H90-B0]\n")
-    (spec,) = plan_runs(["cpg-revde"], ["tripod"], 1, StudySettings(suite=str(tmp_path)))
+    settings = StudySettings(physics="fast", suite=str(tmp_path))
+    (spec,) = plan_runs(["cpg-revde"], ["tripod"], 1, settings)
     assert asdict(spec.config) == {
         "algo": "revde", "policy": "cpg", "robot": "tripod", "body": "C[F:H0-B0,R:H90-B0,L:H90-B0]",
         "evaluations": 1000, "seed": run_seed("cpg-revde", "tripod", 0), "physics": "fast",

@@ -281,7 +281,15 @@ def test_ctrl_c_ends_a_run_cleanly_and_enjoy_and_plot_take_the_folder(tmp_path):
 
     argv = [sys.executable, "-m", "baselines.train", "--algo", "revde", "--evaluations"]
     argv += ["100000", "--log-dir", str(tmp_path), *TINY]
-    process = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # A shell's background job (nohup pytest &) ignores SIGINT, and a child inherits that:
+    # Python then installs no KeyboardInterrupt handler. Ctrl-C at a terminal has one.
+    process = subprocess.Popen(
+        argv,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     csv_path = tmp_path / "revde_cpg" / "Spider_1" / "evaluations.csv"
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and (

@@ -21,6 +21,7 @@ from modbot_gym.cli import (
     physics_option,
     timestep_option,
 )
+from modbot_gym.model import DEFAULT_PHYSICS
 
 
 @dataclass(frozen=True)
@@ -53,7 +54,7 @@ def test_a_dataclass_is_its_command_line():
     args = parse(
         ["--steps", "5", "--names", "x,y", "z", "-kw", "a:1", "--verbose", "--timestep", "0.004"]
     )
-    assert args == Args(5, ("x", "y", "z"), {"a": "1"}, True, "fast", 0.004)
+    assert args == Args(5, ("x", "y", "z"), {"a": "1"}, True, DEFAULT_PHYSICS, 0.004)
 
 
 def test_a_field_error_names_the_field_in_the_library_and_the_flag_on_the_command_line(capsys):

@@ -87,17 +87,20 @@ def test_presets_name_the_servo_model_and_the_integration():
     assert PHYSICS_PRESETS["revolve2"] == Physics("rk4", 0.001, armature=0.002)
     fast = PHYSICS_PRESETS["fast"]
     assert (fast.armature, fast.torque_limit) == (SERVO_ARMATURE, SERVO_RATED_TORQUE)
-    assert PHYSICS_PRESETS[DEFAULT_PHYSICS] == fast
+    assert DEFAULT_PHYSICS == "paper"  # fast's torque limit changes the study's verdict
     model = build_model(SUITE["gecko"], physics="revolve2")
     assert model.opt.timestep == 0.001
     assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
     np.testing.assert_allclose(model.dof_armature[6:], 0.002)
     assert not model.actuator_forcelimited.any()
-    model = build_model(SUITE["gecko"])  # the default preset: the real servo
+    model = build_model(SUITE["gecko"], physics="fast")  # the real servo
     np.testing.assert_allclose(model.dof_armature[6:], SERVO_ARMATURE)
     np.testing.assert_allclose(
         model.actuator_forcerange, [[-SERVO_RATED_TORQUE, SERVO_RATED_TORQUE]] * 6
     )
+    model = build_model(SUITE["gecko"])  # the default: the paper's servo
+    np.testing.assert_allclose(model.dof_armature[6:], 0.0)
+    assert not model.actuator_forcelimited.any()
 
 
 def test_integration_overrides_never_change_the_model():
