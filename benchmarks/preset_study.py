@@ -39,9 +39,15 @@ def ratio_interval(x: np.ndarray, y: np.ndarray, rng: np.random.Generator) -> tu
     return float(x.mean() / y.mean()), float(low), float(high)
 
 
+def physics_label(settings: dict) -> str:
+    """``paper``, or ``paper:implicitfast:0.001`` where the study overrode the integration."""
+    overrides = [str(settings[k]) for k in ("integrator", "timestep") if settings.get(k)]
+    return ":".join([settings["physics"], *overrides])
+
+
 def compare(paths: list[str], seed: int = 0) -> bool:
     studies = [load(path) for path in paths]
-    labels = [study.settings["physics"] for study in studies]
+    labels = [physics_label(study.settings) for study in studies]
     robots = [r for r in studies[0].robots if all(r in s.robots for s in studies[1:])]
     frameworks = [f for f in studies[0].frameworks if all(f in s.frameworks for s in studies)]
     if not robots or len(frameworks) < 2:
