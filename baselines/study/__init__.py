@@ -45,12 +45,12 @@ episode (``benchmarks/cost_table.py`` times them per robot and preset; the READM
 
 A reduced study that fits a laptop: 3 robots, 2 repetitions, 20 evaluations (RevDE
 completes its second generation, so 40; PPO 2 updates of 10 episodes), the ``revolve2``
-physics, 18 runs; its report is in ``docs/study/`` (``docs/study/report.md`` says how
+physics, 18 runs; its report is in ``docs/reduced_study/`` (its ``report.md`` says how
 long it took)::
 
     python -m baselines.study run --robots spider,gecko,snake --repetitions 2 \
         --evaluations 20 --physics revolve2 --db reduced.sqlite
-    python -m baselines.study report --db reduced.sqlite --out docs/study/
+    python -m baselines.study report --db reduced.sqlite --out docs/reduced_study/
 
 A budget that is not 10 + 30 k makes RevDE finish its last generation (the database keeps
 every evaluation; the report reads only the first ``--evaluations`` of each run).

@@ -222,7 +222,8 @@ def check_file(path: Path, *, must_hold_study: bool) -> None:
 
 @dataclass(frozen=True)
 class RunRecord:
-    """A done run as the report reads it: its key, its size and every fitness (m)."""
+    """A done run as the report reads it: its key, its size, every fitness (m) and the
+    seconds its worker took (None where the database lacks the times)."""
 
     id: int
     framework: str
@@ -230,6 +231,7 @@ class RunRecord:
     repetition: int
     num_params: int
     fitness: np.ndarray
+    seconds: float | None = None
 
 
 class Database:
@@ -466,8 +468,8 @@ class Database:
     def done_runs(self) -> list[RunRecord]:
         """Every done run with its fitness (m) in evaluation order."""
         runs = self.conn.execute(
-            "SELECT id, framework, robot, repetition, num_params FROM runs "
-            "WHERE status = 'done' ORDER BY framework, robot, repetition"
+            "SELECT id, framework, robot, repetition, num_params, finished_at - started_at "
+            "FROM runs WHERE status = 'done' ORDER BY framework, robot, repetition"
         ).fetchall()
         fitness: dict[int, list[float]] = {run[0]: [] for run in runs}
         rows = self.conn.execute(
@@ -477,8 +479,8 @@ class Database:
         for run_id, value in rows:
             fitness[run_id].append(value)
         return [
-            RunRecord(run_id, framework, robot, repetition, num_params, np.array(fitness[run_id]))
-            for run_id, framework, robot, repetition, num_params in runs
+            RunRecord(id_, framework, robot, repetition, n, np.array(fitness[id_]), seconds)
+            for id_, framework, robot, repetition, n, seconds in runs
         ]
 
     def versions(self) -> list[dict[str, str]]:

@@ -17,7 +17,7 @@ file                             what it shows
                                  controller parameters; best in bold, † significantly
                                  better than every other framework on that robot
 ``pairwise_tests``               the Mann–Whitney U tests behind the †, Holm-corrected
-                                 over the whole table
+                                 within each robot (:mod:`baselines.study.data` says why)
 ``friedman``                     Friedman test over robots; mean ranks, Nemenyi critical
                                  difference and the pairs it separates
 ``iqm``, ``aggregate.png``       IQM of normalised scores, stratified bootstrap 95% interval
@@ -31,6 +31,9 @@ file                             what it shows
                                  the mean best speed (2 × 1.96 SE)
 ``params_vs_fitness.png``,       per framework: efficacy against controller parameters over
 ``regression``                   robots, with the least-squares line (``linregress``)
+``verdicts``                      each claim of the paper: what was measured, and whether
+                                 it holds (:mod:`baselines.study.verdicts`)
+``cost``                         per framework: runs, worker hours, mean seconds per run
 ``report.md``                    all of the above
 ===============================  ===========================================================
 
@@ -46,7 +49,6 @@ import csv
 import itertools
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -54,91 +56,13 @@ import numpy as np
 from matplotlib.figure import Figure
 from scipy import stats as scipy_stats
 
-import modbot_gym
 from baselines.frameworks import FRAMEWORKS
-from baselines.study import stats
-from baselines.study.database import Database
+from baselines.study import stats, verdicts
+from baselines.study.data import ALPHA, StudyData, checkpoints, load, robot_tests
 
 __all__ = ["StudyData", "checkpoints", "load", "write_report"]
 
-ALPHA = 0.05
 Z95 = 1.96
-
-
-@dataclass(frozen=True)
-class StudyData:
-    """The done runs of a database as best-so-far speed curves (cm/s).
-
-    Attributes:
-        frameworks: those with done runs, in :data:`~baselines.frameworks.FRAMEWORKS` order.
-        robots: robots with a done run of every framework, in suite order.
-        left_out: robots with done runs of some frameworks only (per-robot figures only).
-        budget: evaluations per curve: the study's budget, or the shortest run if shorter.
-        curves: (framework, robot) -> (repetitions, budget) best-so-far speed, cm/s.
-        num_params: (framework, robot) -> controller parameters.
-        settings: the database's meta table.
-        versions: the distinct version sets of the runs.
-    """
-
-    frameworks: list[str]
-    robots: list[str]
-    left_out: list[str]
-    budget: int
-    curves: dict[tuple[str, str], np.ndarray]
-    num_params: dict[tuple[str, str], int]
-    settings: dict[str, Any]
-    versions: list[dict[str, str]]
-
-    def final(self, framework: str, robot: str) -> np.ndarray:
-        """Each repetition's best speed within the budget."""
-        return self.curves[framework, robot][:, -1]
-
-    def efficacy(self, framework: str, robot: str) -> float:
-        return float(self.final(framework, robot).mean())
-
-
-def load(db_path: str | Path) -> StudyData:
-    """Read the done runs of a study database (opened read-only: a report never writes)."""
-    with Database(db_path, readonly=True) as db:
-        settings = db.settings()
-        runs = db.done_runs()
-        versions = db.versions()
-    if not runs:
-        raise ValueError(f"{db_path} holds no done runs")
-    budget = min([int(settings["evaluations"]), *(len(run.fitness) for run in runs)])
-    # cm/s per m of fitness
-    to_speed = modbot_gym.speed_cm_s(1.0, float(settings["episode_seconds"]))
-    grouped: dict[tuple[str, str], list] = {}
-    for run in runs:
-        grouped.setdefault((run.framework, run.robot), []).append(run)
-    frameworks = [name for name in FRAMEWORKS if any(key[0] == name for key in grouped)]
-    suite_order = {name: index for index, name in enumerate(modbot_gym.SUITE)}
-    all_robots = sorted({key[1] for key in grouped}, key=lambda r: (suite_order.get(r, 1e9), r))
-    robots = [r for r in all_robots if all((f, r) in grouped for f in frameworks)]
-    curves = {
-        key: stats.best_so_far(np.stack([run.fitness[:budget] for run in group])) * to_speed
-        for key, group in grouped.items()
-    }
-    num_params = {
-        key: int(np.median([run.num_params for run in group])) for key, group in grouped.items()
-    }
-    return StudyData(
-        frameworks=frameworks,
-        robots=robots,
-        left_out=[r for r in all_robots if r not in robots],
-        budget=budget,
-        curves=curves,
-        num_params=num_params,
-        settings=settings,
-        versions=versions,
-    )
-
-
-def checkpoints(budget: int) -> tuple[int, int, int]:
-    """The boxplots' evaluations: 200, 600, 1000, or 20%, 60%, 100% of a smaller budget."""
-    if budget >= 1000:
-        return 200, 600, 1000
-    return max(1, round(0.2 * budget)), max(1, round(0.6 * budget)), budget
 
 
 # ---------------------------------------------------------------------------- tables
@@ -308,28 +232,15 @@ def _checkpoint_section(w: _Writer, data: StudyData) -> None:
 
 
 def _efficacy_section(w: _Writer, data: StudyData) -> None:
-    pairs = list(itertools.combinations(data.frameworks, 2))
+    tests, significantly_best = robot_tests(data)
     all_robots = data.robots + data.left_out
-    tests = []  # robot, a, b, U, p
-    for robot in all_robots:
-        for a, b in pairs:
-            if (a, robot) in data.curves and (b, robot) in data.curves:
-                tests.append(
-                    [robot, a, b, *stats.mann_whitney(data.final(a, robot), data.final(b, robot))]
-                )
-    adjusted = stats.holm([t[4] for t in tests]) if tests else []
-    significant = {(t[0], t[1], t[2]): p < ALPHA for t, p in zip(tests, adjusted)}
-
-    def beats(robot: str, f: str, g: str) -> bool:
-        return significant.get((robot, f, g), significant.get((robot, g, f), False))
-
     csv_rows, md_rows = [], []
     wins = dict.fromkeys(data.frameworks, 0)
     for robot in all_robots:
         present = [f for f in data.frameworks if (f, robot) in data.curves]
         means = {f: data.efficacy(f, robot) for f in present}
         best = max(present, key=means.get)
-        sig_best = len(present) > 1 and all(beats(robot, best, g) for g in present if g != best)
+        sig_best = significantly_best[robot] == best
         wins[best] += sig_best
         md_row = [robot]
         for f in data.frameworks:
@@ -358,9 +269,10 @@ def _efficacy_section(w: _Writer, data: StudyData) -> None:
               "ci95_high", "num_params", "best", "significantly_best"]  # fmt: skip
     md_header = ["robot"] + [h for f in data.frameworks for h in (f"{_label(f)} (cm/s)", "Np")]
     test_rows = [
-        [*t[:3], data.efficacy(t[1], t[0]), data.efficacy(t[2], t[0]), t[3], t[4], p, p < ALPHA]
-        for t, p in zip(tests, adjusted)
-    ]
+        [t.robot, t.a, t.b, data.efficacy(t.a, t.robot), data.efficacy(t.b, t.robot), t.u, t.p,
+         t.p_holm, t.significant]
+        for t in tests
+    ]  # fmt: skip
     test_md = [
         [r[0], _label(r[1]), _label(r[2]), _fmt(r[3]), _fmt(r[4]), _fmt(r[5], 1), _fmt_p(r[6]),
          _fmt_p(r[7]), "yes" if r[8] else ""]
@@ -371,9 +283,9 @@ def _efficacy_section(w: _Writer, data: StudyData) -> None:
         "Efficacy per robot",
         "Mean best speed over repetitions (cm/s) and controller parameters Np (PPO: actor, "
         "critic and log-std). Bold: the best on the robot; †: significantly better than "
-        f"every other framework (two-sided Mann–Whitney U, Holm-corrected over all "
-        f"{len(tests)} tests of the table, α = {ALPHA}). 'wins': robots where the framework "
-        "is significantly best.\n",
+        "every other framework on it (two-sided Mann–Whitney U over repetitions, "
+        f"Holm-corrected among the robot's {len(tests) // max(1, len(all_robots))} tests, "
+        f"α = {ALPHA}). 'wins': robots where the framework is significantly best.\n",
         w.table("efficacy", header, csv_rows, md_header, md_rows),
         "### The tests\n",
         w.table("pairwise_tests", test_header, test_rows, test_header, test_md),
@@ -582,6 +494,56 @@ def _parameters_section(w: _Writer, data: StudyData) -> None:
     )
 
 
+def _verdicts_section(w: _Writer, data: StudyData, n_boot: int, seed: int) -> None:
+    found = verdicts.judge(data, n_boot=n_boot, seed=seed)
+    partial = verdicts.preliminary(data)
+    rows = [[v.number, v.claim, v.where, v.measured, v.verdict, v.why] for v in found]
+    summary = _markdown(
+        ["#", "the paper's claim", "where", "verdict"],
+        [[v.number, v.claim, v.where, f"**{v.verdict}**"] for v in found],
+    )
+    details = "\n".join(
+        f"**{v.number}. {v.claim}** *{v.where}.* Verdict: **{v.verdict}**. {v.measured} {v.why}\n"
+        for v in found
+    )
+    w.table("verdicts", ["number", "claim", "where", "measured", "verdict", "why"], rows)
+    w.section(
+        "Verdicts on the paper's claims",
+        (f"*Preliminary: {partial}.*\n" if partial else "")
+        + "Holds / does not hold: the measurement says so beyond its 95% interval or test; "
+        "cannot tell: its uncertainty covers both. 'About x' is x ± 25%. Intervals: "
+        f"{n_boot} stratified bootstrap resamples of the mean over robots "
+        "(`baselines.study.verdicts` gives every rule).\n",
+        summary,
+        details,
+        "([verdicts.csv](verdicts.csv))\n",
+    )
+
+
+def _cost_section(w: _Writer, data: StudyData) -> None:
+    rows = []
+    for f in data.frameworks:
+        seconds = [s for (g, _), values in data.seconds.items() if g == f for s in values]
+        if seconds:
+            rows.append([f, len(seconds), sum(seconds) / 3600, float(np.mean(seconds)),
+                         float(np.min(seconds)), float(np.max(seconds))])  # fmt: skip
+    if not rows:
+        return
+    total = sum(r[2] for r in rows)
+    w.section(
+        "Cost",
+        "Worker time of every done run (its worker's clock, start to finish; one core "
+        f"each): {total:.1f} core-hours in all.\n",
+        w.table(
+            "cost",
+            ["framework", "runs", "core_hours", "mean_s", "min_s", "max_s"],
+            rows,
+            ["framework", "runs", "core-hours", "mean s per run", "fastest s", "slowest s"],
+            [[_label(r[0]), r[1], _fmt(r[2]), *(f"{v:.0f}" for v in r[3:])] for r in rows],
+        ),
+    )
+
+
 def write_report(
     db_path: str | Path, out: str | Path, *, n_boot: int = 2000, seed: int = 0
 ) -> Path:
@@ -598,6 +560,7 @@ def write_report(
         raise ValueError(f"{db_path}: no robot has done runs of every framework")
     w = _Writer(Path(out))
     aggregate = _aggregate_curves(data)
+    _verdicts_section(w, data, n_boot, seed)
     _curves_section(w, data, aggregate)
     _checkpoint_section(w, data)
     _efficacy_section(w, data)
@@ -606,6 +569,7 @@ def write_report(
     _efficiency_section(w, data, aggregate)
     _robustness_section(w, data)
     _parameters_section(w, data)
+    _cost_section(w, data)
     s = data.settings
     counts = {f: sum(len(c) for k, c in data.curves.items() if k[0] == f) for f in data.frameworks}
     header = [

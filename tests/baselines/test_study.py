@@ -118,7 +118,7 @@ REPORT_FILES = [
     *(f"{name}.{ext}" for ext in ("csv", "md") for name in (
         "checkpoints", "efficacy", "pairwise_tests", "friedman", "iqm",
         "probability_of_improvement", "efficiency", "robustness", "interval_widths",
-        "regression",
+        "regression", "verdicts", "cost",
     )),
 ]  # fmt: skip
 
@@ -153,6 +153,15 @@ def test_the_report_writes_every_file_and_its_efficacy_is_the_sql_mean_best(tmp_
     with open(out / "iqm.csv") as f:
         for row in csv.DictReader(f):
             assert 0 <= float(row["ci95_low"]) <= float(row["iqm"]) <= float(row["ci95_high"]) <= 1
+    with open(out / "cost.csv") as f:  # every run took its worker 1 s
+        cost = {row["framework"]: row for row in csv.DictReader(f)}
+    assert {f: (int(r["runs"]), float(r["core_hours"])) for f, r in cost.items()} == {
+        f: (12, 12 / 3600) for f in ("cpg-revde", "ann-revde", "drl-ppo")
+    }
+    with open(out / "verdicts.csv") as f:
+        found = list(csv.DictReader(f))
+    assert [int(v["number"]) for v in found] == list(range(1, 9))
+    assert "Preliminary: 3 of 20 robots, 4 repetitions (under 5), 30 of 1000" in report
 
 
 def test_statistics_agree_with_their_textbook_definitions():

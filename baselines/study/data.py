@@ -1,0 +1,149 @@
+"""A study's done runs as arrays, and the per-robot tests the report and the verdicts share.
+
+:func:`load` reads a database into :class:`StudyData`: best-so-far speed curves (cm/s) per
+framework and robot. :func:`robot_tests` compares the frameworks on each robot: two-sided
+Mann–Whitney U over repetitions, Holm-corrected within the robot. The family is the robot:
+"framework A is significantly best on robot r" is a statement about r, tested once for
+each robot. A correction over the whole table would ask for the impossible at small
+repetition counts: with 5 repetitions a side the smallest two-sided U-test p is
+2 / C(10, 5) = 0.0079, which no Holm step over 60 tests brings under 0.05.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import modbot_gym
+from baselines.frameworks import FRAMEWORKS
+from baselines.study import stats
+from baselines.study.database import Database
+
+__all__ = ["ALPHA", "RobotTest", "StudyData", "checkpoints", "load", "robot_tests"]
+
+ALPHA = 0.05
+
+
+@dataclass(frozen=True)
+class StudyData:
+    """The done runs of a database as best-so-far speed curves (cm/s).
+
+    Attributes:
+        frameworks: those with done runs, in :data:`~baselines.frameworks.FRAMEWORKS` order.
+        robots: robots with a done run of every framework, in suite order.
+        left_out: robots with done runs of some frameworks only (per-robot figures only).
+        budget: evaluations per curve: the study's budget, or the shortest run if shorter.
+        curves: (framework, robot) -> (repetitions, budget) best-so-far speed, cm/s.
+        num_params: (framework, robot) -> controller parameters.
+        settings: the database's meta table.
+        versions: the distinct version sets of the runs.
+        seconds: (framework, robot) -> each done run's worker seconds, where recorded.
+    """
+
+    frameworks: list[str]
+    robots: list[str]
+    left_out: list[str]
+    budget: int
+    curves: dict[tuple[str, str], np.ndarray]
+    num_params: dict[tuple[str, str], int]
+    settings: dict[str, Any]
+    versions: list[dict[str, str]]
+    seconds: dict[tuple[str, str], list[float]] = field(default_factory=dict)
+
+    def final(self, framework: str, robot: str) -> np.ndarray:
+        """Each repetition's best speed within the budget."""
+        return self.curves[framework, robot][:, -1]
+
+    def efficacy(self, framework: str, robot: str) -> float:
+        return float(self.final(framework, robot).mean())
+
+
+def load(db_path: str | Path) -> StudyData:
+    """Read the done runs of a study database (opened read-only: a report never writes)."""
+    with Database(db_path, readonly=True) as db:
+        settings = db.settings()
+        runs = db.done_runs()
+        versions = db.versions()
+    if not runs:
+        raise ValueError(f"{db_path} holds no done runs")
+    budget = min([int(settings["evaluations"]), *(len(run.fitness) for run in runs)])
+    # cm/s per m of fitness
+    to_speed = modbot_gym.speed_cm_s(1.0, float(settings["episode_seconds"]))
+    grouped: dict[tuple[str, str], list] = {}
+    for run in runs:
+        grouped.setdefault((run.framework, run.robot), []).append(run)
+    frameworks = [name for name in FRAMEWORKS if any(key[0] == name for key in grouped)]
+    suite_order = {name: index for index, name in enumerate(modbot_gym.SUITE)}
+    all_robots = sorted({key[1] for key in grouped}, key=lambda r: (suite_order.get(r, 1e9), r))
+    robots = [r for r in all_robots if all((f, r) in grouped for f in frameworks)]
+    curves = {
+        key: stats.best_so_far(np.stack([run.fitness[:budget] for run in group])) * to_speed
+        for key, group in grouped.items()
+    }
+    num_params = {
+        key: int(np.median([run.num_params for run in group])) for key, group in grouped.items()
+    }
+    seconds = {
+        key: [run.seconds for run in group if run.seconds is not None]
+        for key, group in grouped.items()
+    }
+    return StudyData(
+        frameworks=frameworks,
+        robots=robots,
+        left_out=[r for r in all_robots if r not in robots],
+        budget=budget,
+        curves=curves,
+        num_params=num_params,
+        settings=settings,
+        versions=versions,
+        seconds=seconds,
+    )
+
+
+def checkpoints(budget: int) -> tuple[int, int, int]:
+    """The boxplots' evaluations: 200, 600, 1000, or 20%, 60%, 100% of a smaller budget."""
+    if budget >= 1000:
+        return 200, 600, 1000
+    return max(1, round(0.2 * budget)), max(1, round(0.6 * budget)), budget
+
+
+@dataclass(frozen=True)
+class RobotTest:
+    """One pairwise test on one robot: Mann–Whitney U of ``a``'s final best speeds against
+    ``b``'s, its two-sided p and p Holm-corrected among the robot's tests."""
+
+    robot: str
+    a: str
+    b: str
+    u: float
+    p: float
+    p_holm: float
+
+    @property
+    def significant(self) -> bool:
+        return self.p_holm < ALPHA
+
+
+def robot_tests(data: StudyData) -> tuple[list[RobotTest], dict[str, str | None]]:
+    """Every pairwise test on every robot (module docstring), and per robot the framework
+    that is significantly better than every other there (None where none is)."""
+    tests: list[RobotTest] = []
+    best: dict[str, str | None] = {}
+    for robot in data.robots + data.left_out:
+        present = [f for f in data.frameworks if (f, robot) in data.curves]
+        pairs = list(itertools.combinations(present, 2))
+        raw = [stats.mann_whitney(data.final(a, robot), data.final(b, robot)) for a, b in pairs]
+        adjusted = stats.holm([p for _, p in raw]) if raw else []
+        here = [
+            RobotTest(robot, a, b, u, p, float(q))
+            for (a, b), (u, p), q in zip(pairs, raw, adjusted)
+        ]
+        tests += here
+        top = max(present, key=lambda f: data.efficacy(f, robot))
+        beaten = {t.a if t.b == top else t.b for t in here if t.significant and top in (t.a, t.b)}
+        best[robot] = top if len(present) > 1 and len(beaten) == len(present) - 1 else None
+    return tests, best

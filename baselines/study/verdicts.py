@@ -1,0 +1,522 @@
+"""The verdict on each claim of the paper, computed from a study's data.
+
+Every claim gets a measurement with a 95% interval or a test, and one of three verdicts:
+
+- **holds**: the measurement says what the paper says, beyond its uncertainty;
+- **does not hold**: it says otherwise, beyond its uncertainty;
+- **cannot tell**: its uncertainty covers both.
+
+The rules, fixed before the study's data were read:
+
+- Intervals are stratified bootstrap 95% intervals (percentiles 2.5 and 97.5; repetitions
+  resampled within each framework and robot) of the statistic the paper plots: the mean
+  over robots of each robot's mean best-so-far curve.
+- "About x" means x ± 25%. A claim of about x holds when the interval lies inside
+  [0.75 x, 1.25 x], does not hold when it lies outside, and cannot be told otherwise.
+  Evaluation counts the paper gives for a budget of 1000 scale with a smaller budget.
+- "A is ahead of B" holds when the interval of A − B lies above 0 and does not hold when
+  it lies below; "no difference" holds when the interval covers 0.
+- A claim of several parts holds when every part holds, does not hold when any part does
+  not, and cannot be told otherwise.
+- Per-robot significance is :func:`baselines.study.data.robot_tests` (Mann–Whitney U,
+  Holm within the robot, α = 0.05); trends over robots use ``scipy.stats.linregress``
+  (claim 7) and paired Wilcoxon signed-rank tests (claim 6), Holm-corrected together.
+
+A study with fewer than 20 robots, fewer than 5 repetitions or a budget under 1000 gets
+the same verdicts on what it holds, marked preliminary by :func:`preliminary`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats as scipy_stats
+
+from baselines.frameworks import FRAMEWORKS
+from baselines.study import stats
+from baselines.study.data import ALPHA, StudyData, checkpoints, robot_tests
+
+__all__ = ["CANNOT_TELL", "DOES_NOT_HOLD", "HOLDS", "Verdict", "judge", "preliminary"]
+
+HOLDS, DOES_NOT_HOLD, CANNOT_TELL = "holds", "does not hold", "cannot tell"
+ABOUT = 0.25  # "about x" is x ± 25%
+PAPER_BUDGET, PAPER_ROBOTS = 1000, 20
+CPG, ANN, PPO = "cpg-revde", "ann-revde", "drl-ppo"
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """One claim of the paper and where this study puts it.
+
+    Attributes:
+        number: the claim's number, 1 to 8.
+        claim: what the paper states, in short.
+        where: where the paper states it.
+        measured: what this study measured, with its intervals or tests.
+        verdict: :data:`HOLDS`, :data:`DOES_NOT_HOLD` or :data:`CANNOT_TELL`.
+        why: the rule that decided it, on these figures.
+    """
+
+    number: int
+    claim: str
+    where: str
+    measured: str
+    verdict: str
+    why: str
+
+
+def _label(name: str) -> str:
+    return FRAMEWORKS[name].label
+
+
+def _combine(parts: Sequence[str]) -> str:
+    if DOES_NOT_HOLD in parts:
+        return DOES_NOT_HOLD
+    return HOLDS if all(p == HOLDS for p in parts) else CANNOT_TELL
+
+
+def _ahead(low: float, high: float) -> str:
+    """The verdict on "ahead" from the interval of a difference."""
+    return HOLDS if low > 0 else DOES_NOT_HOLD if high < 0 else CANNOT_TELL
+
+
+def _about(low: float, high: float, x: float) -> str:
+    """The verdict on "about x" from an interval."""
+    lo, hi = (1 - ABOUT) * x, (1 + ABOUT) * x
+    if lo <= low and high <= hi:
+        return HOLDS
+    return DOES_NOT_HOLD if high < lo or low > hi else CANNOT_TELL
+
+
+def _interval(samples: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    low, high = np.percentile(samples, [2.5, 97.5], axis=0)
+    return low, high
+
+
+def _ci(point: float, low: float, high: float, digits: int = 2) -> str:
+    return f"{point:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]"
+
+
+class _Curves:
+    """Each framework's mean-over-robots best-so-far curve and its bootstrap resamples."""
+
+    def __init__(self, data: StudyData, n_boot: int, rng: np.random.Generator):
+        self.point: dict[str, np.ndarray] = {}
+        self.boot: dict[str, np.ndarray] = {}
+        for f in data.frameworks:
+            per_robot = [data.curves[f, r] for r in data.robots]
+            self.point[f] = np.mean([c.mean(axis=0) for c in per_robot], axis=0)
+            total = np.zeros((n_boot, data.budget))
+            for c in per_robot:
+                draws = rng.integers(0, len(c), size=(n_boot, len(c)))
+                for k in range(len(c)):
+                    total += c[draws[:, k]] / len(c)
+            self.boot[f] = total / len(per_robot)
+
+    def difference(self, a: str, b: str, evaluation: int) -> tuple[float, float, float]:
+        """A − B at an evaluation (from 1): the point and its interval."""
+        i = evaluation - 1
+        low, high = _interval(self.boot[a][:, i] - self.boot[b][:, i])
+        return float(self.point[a][i] - self.point[b][i]), float(low), float(high)
+
+
+def _reach(curves: np.ndarray, levels: np.ndarray, budget: int) -> np.ndarray:
+    """First evaluation at which each curve reaches its level; budget + 1 where none does."""
+    hits = np.atleast_2d(curves) >= np.reshape(levels, (-1, 1))
+    return np.where(hits.any(axis=1), hits.argmax(axis=1) + 1, budget + 1)
+
+
+def _evaluations(value: float, budget: int) -> str:
+    return f"> {budget}" if value > budget else f"{value:.0f}"
+
+
+def _missing(data: StudyData, needed: Sequence[str]) -> str | None:
+    absent = [f for f in needed if f not in data.frameworks]
+    if absent:
+        return "the study has no runs of " + " or ".join(map(_label, absent))
+    if not data.robots:
+        return "no robot has done runs of every framework"
+    return None
+
+
+# ---------------------------------------------------------------------- the claims
+def _claim_1(data: StudyData, c: _Curves) -> tuple[str, str, str]:
+    a, g = c.point[ANN][-1], c.point[CPG][-1]
+    ratio = a / g
+    low, high = _interval(c.boot[ANN][:, -1] / c.boot[CPG][:, -1])
+    per_robot = [data.efficacy(ANN, r) / data.efficacy(CPG, r) for r in data.robots]
+    measured = (
+        f"Mean best speed over {len(data.robots)} robots after {data.budget} evaluations: "
+        f"{_label(ANN)} {a:.2f} cm/s, {_label(CPG)} {g:.2f} cm/s; ratio "
+        f"{_ci(ratio, low, high)}; per robot the ratio runs from {min(per_robot):.2f} to "
+        f"{max(per_robot):.2f}."
+    )
+    verdict = _about(low, high, 2.0)
+    band = f"{(1 - ABOUT) * 2:g}–{(1 + ABOUT) * 2:g}"
+    if verdict == HOLDS:
+        why = f"The ratio's interval lies inside {band} (twice ± 25%)."
+    elif verdict == DOES_NOT_HOLD:
+        side = "above" if low > 2 else "below"
+        why = f"The ratio's interval lies {side} {band} (twice ± 25%)" + (
+            f"; {_label(ANN)} is ahead of {_label(CPG)} all the same." if low > 1 else "."
+        )
+    else:
+        why = f"The ratio's interval reaches across an end of {band} (twice ± 25%)."
+    return measured, verdict, why
+
+
+def _claim_2(data: StudyData, c: _Curves) -> tuple[str, str, str]:
+    scale = data.budget / PAPER_BUDGET
+    first = max(1, round(100 * scale))
+    latest = (1 + ABOUT) * 200 * scale
+    low, high = _interval(c.boot[ANN] - c.boot[PPO])
+    above = low > 0
+    below = np.flatnonzero(~above)
+    separated = None if not above[-1] else int(below[-1] + 2) if below.size else 1
+    marks = sorted({first, *checkpoints(data.budget)})
+    shown = "; ".join(f"at {m}: {_ci(*c.difference(ANN, PPO, m))}" for m in marks)
+    measured = f"{_label(ANN)} − {_label(PPO)}, mean best speed over robots (cm/s): {shown}. " + (
+        f"Its interval lies above 0 from evaluation {separated} to the end."
+        if separated
+        else "Its interval does not stay above 0 to the end."
+    )
+    at_first = HOLDS if low[first - 1] <= 0 <= high[first - 1] else DOES_NOT_HOLD
+    if separated is not None:
+        later = HOLDS if separated <= latest else DOES_NOT_HOLD
+    else:
+        later = DOES_NOT_HOLD if high[-1] < 0 else CANNOT_TELL
+    why = (
+        f"No difference at first (the interval at evaluation {first} covers 0): {at_first}; "
+        f"clearly higher after about {round(200 * scale)} (the interval above 0 from "
+        f"evaluation {latest:.0f} or earlier to the end): {later}."
+    )
+    return measured, _combine([at_first, later]), why
+
+
+def _claim_3(data: StudyData, c: _Curves) -> tuple[str, str, str]:
+    early, middle, end = checkpoints(data.budget)
+    parts, shown = [], []
+    for mark, leader in ((early, PPO), (middle, ANN), (end, ANN)):
+        means = {f: c.point[f][mark - 1] for f in data.frameworks}
+        order = " > ".join(_label(f) for f in sorted(means, key=means.get, reverse=True))
+        diffs = []
+        for other in (CPG, ANN, PPO):
+            if other == leader:
+                continue
+            point, low, high = c.difference(leader, other, mark)
+            parts.append(_ahead(low, high))
+            diffs.append(f"{_label(leader)} − {_label(other)} {_ci(point, low, high)}")
+        shown.append(f"at {mark}: {order}; " + ", ".join(diffs))
+    measured = "Mean best speed over robots (cm/s), " + "; ".join(shown) + "."
+    why = f"Each difference must lie above 0: {', '.join(parts)} (in the order shown)."
+    return measured, _combine(parts), why
+
+
+def _claim_4(data: StudyData, c: _Curves) -> tuple[str, str, str]:
+    scale = data.budget / PAPER_BUDGET
+    parts, shown = [], []
+    for other, paper in ((CPG, 370), (PPO, 730)):
+        target = paper * scale
+        point = _reach(c.point[ANN], np.array([c.point[other][-1]]), data.budget)[0]
+        boot = _reach(c.boot[ANN], c.boot[other][:, -1], data.budget)
+        low, high = np.percentile(boot, [2.5, 97.5], method="inverted_cdf")
+        parts.append(DOES_NOT_HOLD if point > data.budget else _about(low, high, target))
+        shown.append(
+            f"{_label(other)}'s final level ({c.point[other][-1]:.2f} cm/s) after "
+            f"{_evaluations(point, data.budget)} evaluations [95% "
+            f"{_evaluations(low, data.budget)}, {_evaluations(high, data.budget)}] "
+            f"(paper: {target:.0f})"
+        )
+    measured = (
+        f"{_label(ANN)}'s mean best-so-far curve over robots reaches " + "; ".join(shown) + "."
+    )
+    why = f"Each count's interval must lie within ± 25% of the paper's: {parts[0]} and {parts[1]}."
+    return measured, _combine(parts), why
+
+
+def _wins(data: StudyData) -> tuple[dict[str, int], dict[str, int], dict[str, list[str]]]:
+    """Per framework: robots where it is significantly best, best in the means, and which."""
+    _, best = robot_tests(data)
+    significant = dict.fromkeys(data.frameworks, 0)
+    in_means = dict.fromkeys(data.frameworks, 0)
+    which: dict[str, list[str]] = {f: [] for f in data.frameworks}
+    for robot in data.robots:
+        top = max(data.frameworks, key=lambda f: data.efficacy(f, robot))
+        in_means[top] += 1
+        if best[robot] is not None:
+            significant[best[robot]] += 1
+            which[best[robot]].append(robot)
+    return significant, in_means, which
+
+
+def _claim_5(data: StudyData, c: _Curves) -> tuple[str, str, str]:
+    n = len(data.robots)
+    significant, in_means, which = _wins(data)
+    ann_needs = math.ceil((1 - ABOUT) * 16 * n / PAPER_ROBOTS)
+    ppo_range = (round(2 * n / PAPER_ROBOTS), round(4 * n / PAPER_ROBOTS))
+    reps = sorted({len(data.final(f, r)) for f in data.frameworks for r in data.robots})
+    measured = (
+        f"Of {n} robots ({'/'.join(map(str, reps))} repetitions each), significantly best: "
+        + ", ".join(
+            f"{_label(f)} {significant[f]}" + (f" ({', '.join(which[f])})" if which[f] else "")
+            for f in data.frameworks
+        )
+        + "; best in the means: "
+        + ", ".join(f"{_label(f)} {in_means[f]}" for f in data.frameworks)
+        + "."
+    )
+    if significant[ANN] >= ann_needs:
+        ann = HOLDS
+    elif in_means[ANN] < ann_needs or any(
+        significant[f] > significant[ANN] for f in data.frameworks if f != ANN
+    ):
+        ann = DOES_NOT_HOLD
+    else:
+        ann = CANNOT_TELL
+    if ppo_range[0] <= significant[PPO] <= ppo_range[1]:
+        ppo = HOLDS
+    elif significant[PPO] > ppo_range[1] or in_means[PPO] < ppo_range[0]:
+        ppo = DOES_NOT_HOLD
+    else:
+        ppo = CANNOT_TELL
+    why = (
+        f"{_label(ANN)} significantly best on at least {ann_needs} (16 of 20, − 25%): {ann}; "
+        f"{_label(PPO)} on {ppo_range[0]} to {ppo_range[1]} (3 of 20 ± 1): {ppo}. Where "
+        "a framework is best in the means but not significantly, more repetitions could "
+        "decide it (cannot tell); the paper had 20 repetitions per robot."
+    )
+    return measured, _combine([ann, ppo]), why
+
+
+def _signed_rank(x: np.ndarray, y: np.ndarray) -> float:
+    """Two-sided Wilcoxon signed-rank p of paired x − y (1 where every pair is equal)."""
+    if np.all(x == y):
+        return 1.0
+    return float(scipy_stats.wilcoxon(x, y).pvalue)
+
+
+def _claim_6(data: StudyData, c: _Curves) -> tuple[str, str, str]:
+    def spread(f: str, relative: bool) -> np.ndarray:
+        sd = np.array([np.std(data.final(f, r), ddof=1) for r in data.robots])
+        return sd / np.array([data.efficacy(f, r) for r in data.robots]) if relative else sd
+
+    others = [f for f in data.frameworks if f != CPG]
+    found = {}
+    for relative in (False, True):
+        mine = spread(CPG, relative)
+        theirs = {f: spread(f, relative) for f in others}
+        pvalues = stats.holm([_signed_rank(mine, theirs[f]) for f in others])
+        narrowest = sum(
+            all(mine[i] < theirs[f][i] for f in others) for i in range(len(data.robots))
+        )
+        found[relative] = (mine, theirs, pvalues, narrowest)
+    mine, theirs, pvalues, narrowest = found[False]
+    parts = []
+    for f, p in zip(others, pvalues):
+        lower = np.median(mine - theirs[f]) < 0
+        parts.append(HOLDS if p < ALPHA and lower else DOES_NOT_HOLD if p < ALPHA else CANNOT_TELL)
+    rel_mine, rel_theirs, rel_p, rel_narrowest = found[True]
+
+    def medians(values: np.ndarray, other: dict[str, np.ndarray], digits: int) -> str:
+        return ", ".join(
+            f"{_label(f)} {np.median(v):.{digits}f}" for f, v in [(CPG, values), *other.items()]
+        )
+
+    measured = (
+        f"SD of the best speed across repetitions, per robot, median over robots (cm/s): "
+        f"{medians(mine, theirs, 2)}; {_label(CPG)} the lowest on {narrowest} of "
+        f"{len(data.robots)} robots; signed-rank p (Holm) against "
+        + ", ".join(f"{_label(f)} {p:.2g}" for f, p in zip(others, pvalues))
+        + ". Relative to the robot's mean (CV): "
+        f"{medians(rel_mine, rel_theirs, 3)}; the lowest on {rel_narrowest}; p "
+        + ", ".join(f"{_label(f)} {p:.2g}" for f, p in zip(others, rel_p))
+        + "."
+    )
+    why = (
+        f"The paper's bands are absolute (± 1.96 SE, equal repetitions, so proportional to "
+        f"the SD): {_label(CPG)}'s SD must be significantly lower than each other's over "
+        f"robots: {', '.join(parts)}. A framework that is slower moves less, so the CV says "
+        "whether it is steadier for its speed."
+    )
+    return measured, _combine(parts), why
+
+
+def _claim_7(data: StudyData, c: _Curves) -> tuple[str, str, str]:
+    parts, shown = [], []
+    for f, sign in ((ANN, -1), (PPO, -1), (CPG, +1)):
+        x = np.array([data.num_params[f, r] for r in data.robots], float)
+        y = np.array([data.efficacy(f, r) for r in data.robots])
+        if len(x) < 3 or np.ptp(x) == 0:
+            parts.append(CANNOT_TELL)
+            shown.append(f"{_label(f)}: too few robots for a slope")
+            continue
+        fit = scipy_stats.linregress(x, y)
+        claimed = np.sign(fit.slope) == sign
+        parts.append(CANNOT_TELL if fit.pvalue >= ALPHA else HOLDS if claimed else DOES_NOT_HOLD)
+        shown.append(
+            f"{_label(f)} slope {fit.slope:.3g} cm/s per parameter, r {fit.rvalue:.2f}, "
+            f"p {fit.pvalue:.2g}"
+        )
+    measured = (
+        f"Least-squares line of efficacy against controller parameters over "
+        f"{len(data.robots)} robots: " + "; ".join(shown) + "."
+    )
+    why = (
+        "Each slope must have the claimed sign at p < 0.05 (falling, falling, rising): "
+        f"{', '.join(parts)}. The parameter count grows with the hinge count, so a slope "
+        "here is also a slope in body size."
+    )
+    return measured, _combine(parts), why
+
+
+def _claim_8(
+    data: StudyData, c: _Curves, n_boot: int, rng: np.random.Generator
+) -> tuple[str, str, str]:
+    others = [f for f in data.frameworks if f != ANN]
+    final = {f: [data.final(f, r) for r in data.robots] for f in data.frameworks}
+    efficacy, shown = [], []
+    for f in others:
+        point, low, high = stats.probability_of_improvement(final[ANN], final[f], n_boot, rng)
+        efficacy.append(_ahead(low - 0.5, high - 0.5))
+        shown.append(f"P({_label(ANN)} > {_label(f)}) {_ci(point, low, high)}")
+    efficiency = []
+    for f in others:
+        point = _reach(c.point[ANN], np.array([c.point[f][-1]]), data.budget)[0]
+        boot = _reach(c.boot[ANN], c.boot[f][:, -1], data.budget)
+        high = np.percentile(boot, 97.5, method="inverted_cdf")
+        efficiency.append(
+            DOES_NOT_HOLD if point > data.budget else HOLDS if high <= data.budget else CANNOT_TELL
+        )
+        shown.append(
+            f"reaches {_label(f)}'s final level after {_evaluations(point, data.budget)} "
+            f"(95% up to {_evaluations(high, data.budget)})"
+        )
+    significant, _, _ = _wins(data)
+    rivals = max(significant[f] for f in others)
+    if significant[ANN] > rivals:
+        robust = HOLDS
+    elif rivals > 0 and rivals >= significant[ANN]:
+        robust = DOES_NOT_HOLD
+    else:
+        robust = CANNOT_TELL
+    cv = {}
+    for f in data.frameworks:
+        values = np.array([data.efficacy(f, r) for r in data.robots])
+        cv[f] = np.std(values, ddof=1) / values.mean() if len(values) > 1 else float("nan")
+    shown.append(
+        "significantly best on "
+        + ", ".join(f"{_label(f)} {significant[f]}" for f in data.frameworks)
+        + " robots; CV of efficacy across robots "
+        + ", ".join(f"{_label(f)} {cv[f]:.2f}" for f in data.frameworks)
+    )
+    measured = "; ".join(shown) + "."
+    parts = [_combine(efficacy), _combine(efficiency), robust]
+    why = (
+        f"Efficacy (every P({_label(ANN)} > other) interval above 0.5): {parts[0]}; "
+        f"efficiency ({_label(ANN)} reaches every other framework's final level within the "
+        f"budget in 97.5% of resamples): {parts[1]}; robustness across bodies in the "
+        f"paper's sense (significantly best on more robots than any other): {parts[2]}. "
+        "The CV is shown, not judged: the paper does not use it."
+    )
+    return measured, _combine(parts), why
+
+
+_CLAIMS: list[tuple[str, str, tuple[str, ...], Callable[..., tuple[str, str, str]]]] = [
+    (
+        "ANN+RevDE reaches about twice CPG+RevDE's fitness after 1000 evaluations.",
+        "Results, Efficacy (the mean-fitness figure)",
+        (ANN, CPG),
+        _claim_1,
+    ),
+    (
+        "ANN+RevDE and DRL+PPO do not differ significantly at first; after about 200 "
+        "evaluations ANN+RevDE is clearly higher.",
+        "Results, Efficacy (the mean-fitness figure)",
+        (ANN, PPO),
+        _claim_2,
+    ),
+    (
+        "At 200 evaluations DRL+PPO has the highest mean fitness; at 600 and 1000 "
+        "ANN+RevDE is ahead.",
+        "Results, Efficacy (boxplots at three budgets)",
+        (ANN, PPO, CPG),
+        _claim_3,
+    ),
+    (
+        "ANN+RevDE reaches CPG+RevDE's final level after about 370 evaluations and "
+        "DRL+PPO's after about 730.",
+        "Results, Efficiency",
+        (ANN, PPO, CPG),
+        _claim_4,
+    ),
+    (
+        "ANN+RevDE is significantly best on 16 of the 20 robots, DRL+PPO on 3.",
+        "Results, Robustness; Conclusions",
+        (ANN, PPO, CPG),
+        _claim_5,
+    ),
+    (
+        "CPG+RevDE is the most stable: the narrowest bands and the lowest SD across runs.",
+        "Results, Robustness (per-robot curves); Conclusions",
+        (CPG, ANN, PPO),
+        _claim_6,
+    ),
+    (
+        "Fitness falls with the number of controller parameters for ANN+RevDE and "
+        "DRL+PPO, and rises with it for CPG+RevDE.",
+        "Results, Efficacy (the parameters-against-fitness panel)",
+        (ANN, PPO, CPG),
+        _claim_7,
+    ),
+    (
+        "Overall, ANN+RevDE is the best framework in efficacy, efficiency and robustness.",
+        "Conclusions",
+        (ANN, PPO, CPG),
+        _claim_8,
+    ),
+]
+
+
+def judge(data: StudyData, *, n_boot: int = 2000, seed: int = 0) -> list[Verdict]:
+    """The eight verdicts on a study (module docstring for the rules)."""
+    rng = np.random.default_rng(seed)
+    curves = _Curves(data, n_boot, rng) if data.robots else None
+    single = _repetitions(data) < 2
+    out = []
+    for number, (claim, where, needed, measure) in enumerate(_CLAIMS, start=1):
+        missing = _missing(data, needed) or (
+            "the SD across runs needs two or more repetitions per robot"
+            if single and measure is _claim_6
+            else None
+        )
+        if missing is not None:
+            out.append(Verdict(number, claim, where, "—", CANNOT_TELL, missing + "."))
+            continue
+        extra = (n_boot, rng) if measure is _claim_8 else ()
+        measured, verdict, why = measure(data, curves, *extra)
+        if single:  # every interval would be a point
+            verdict = CANNOT_TELL
+            why += " But one repetition per robot gives no interval, so it cannot be told yet."
+        out.append(Verdict(number, claim, where, measured, verdict, why))
+    return out
+
+
+def _repetitions(data: StudyData) -> int:
+    """The fewest repetitions of any framework on any robot with all of them."""
+    return min((len(data.final(f, r)) for f in data.frameworks for r in data.robots), default=0)
+
+
+def preliminary(data: StudyData) -> str | None:
+    """Why the verdicts on this study are preliminary, or None when it is the full study."""
+    reps = _repetitions(data)
+    short = []
+    if len(data.robots) < PAPER_ROBOTS:
+        short.append(f"{len(data.robots)} of {PAPER_ROBOTS} robots")
+    if reps < 5:
+        short.append(f"{reps} repetitions (under 5)")
+    if data.budget < PAPER_BUDGET:
+        short.append(f"{data.budget} of {PAPER_BUDGET} evaluations")
+    return ", ".join(short) if short else None

@@ -1,0 +1,139 @@
+"""The verdicts on the paper's claims follow their rules on studies whose truth is known:
+invented best-so-far curves with 1% noise between repetitions."""
+
+import numpy as np
+import pytest
+
+from baselines.study import verdicts
+from baselines.study.data import StudyData, robot_tests
+from baselines.study.verdicts import CANNOT_TELL, DOES_NOT_HOLD, HOLDS
+
+CPG, ANN, PPO = "cpg-revde", "ann-revde", "drl-ppo"
+E = np.arange(1, 1001, dtype=float)
+
+
+def study(curves, robots=20, repetitions=5, noise=0.01, scale=None, params=None, seed=0):
+    """A StudyData of curves[framework](evaluations) on every robot, times scale[f][r];
+    noise: the SD of the repetitions' factor, or framework -> that."""
+    rng = np.random.default_rng(seed)
+    names = [f"r{i:02d}" for i in range(robots)]
+    data, num_params = {}, {}
+    for f, curve in curves.items():
+        for i, r in enumerate(names):
+            factor = 1.0 if scale is None else scale[f][i]
+            sd = noise[f] if isinstance(noise, dict) else noise
+            jitter = 1 + sd * rng.standard_normal((repetitions, 1))
+            data[f, r] = factor * jitter * np.maximum.accumulate(curve(E))[None, :]
+            num_params[f, r] = 10 * (i + 1) if params is None else params[f][i]
+    return StudyData(list(curves), names, [], len(E), data, num_params, {}, [])
+
+
+def verdict(data, number):
+    return verdicts.judge(data, n_boot=300)[number - 1]
+
+
+def ramp(final, reach):
+    return lambda e: final * np.minimum(1.0, e / reach)
+
+
+def test_twice_the_cpg_holds_at_two_and_does_not_at_four():
+    cpg = ramp(10.0, 1000)
+    assert verdict(study({CPG: cpg, ANN: ramp(20.0, 500), PPO: cpg}), 1).verdict == HOLDS
+    four = verdict(study({CPG: cpg, ANN: ramp(40.0, 500), PPO: cpg}), 1)
+    assert four.verdict == DOES_NOT_HOLD and "above" in four.why and "ratio 3.99" in four.measured
+    edge = verdict(study({CPG: cpg, ANN: ramp(25.0, 500), PPO: cpg}, noise=0.03), 1)
+    assert edge.verdict == CANNOT_TELL  # 2.5 is the end of "about twice"
+
+
+def test_the_efficiency_counts_hold_at_370_and_730():
+    ann = ramp(20.0, 740)  # CPG's 10 at 370; 20 * 730 / 740 at 730
+    found = verdict(study({CPG: ramp(10.0, 1000), ANN: ann, PPO: ramp(ann(730.0), 900)}), 4)
+    assert found.verdict == HOLDS and "after 371 evaluations [95% 370, 372]" in found.measured
+    early = verdict(study({CPG: ramp(10.0, 1000), ANN: ramp(20.0, 200), PPO: ramp(19, 900)}), 4)
+    assert early.verdict == DOES_NOT_HOLD and "after 101 evaluations" in early.measured
+    never = verdict(study({CPG: ramp(10.0, 1000), ANN: ramp(9.0, 200), PPO: ramp(5, 900)}), 4)
+    assert never.verdict == DOES_NOT_HOLD and "> 1000" in never.measured
+
+
+def test_ppo_first_at_200_then_ann_ahead_holds_and_its_reverse_does_not():
+    ppo = lambda e: 20.0 * np.sqrt(e / 1000)  # noqa: E731
+    ann = ramp(22.0, 600)  # below PPO at 200 (7.3 < 8.9), above at 600 and 1000
+    assert verdict(study({CPG: ramp(3.0, 1000), ANN: ann, PPO: ppo}), 3).verdict == HOLDS
+    swapped = verdict(study({CPG: ramp(3.0, 1000), ANN: ppo, PPO: ann}), 3)
+    assert swapped.verdict == DOES_NOT_HOLD
+
+
+def test_no_difference_at_first_then_ann_clearly_ahead_from_200():
+    ppo = ramp(10.0, 1000)
+    ann = lambda e: np.where(e <= 150, ppo(e), ppo(e) + (e - 150) / 20)  # noqa: E731
+    found = verdict(study({CPG: ppo, ANN: ann, PPO: ppo}), 2)
+    assert found.verdict == HOLDS, found.why
+    late = lambda e: np.where(e <= 500, ppo(e), ppo(e) + (e - 500) / 20)  # noqa: E731
+    assert verdict(study({CPG: ppo, ANN: late, PPO: ppo}), 2).verdict == DOES_NOT_HOLD
+
+
+def test_sixteen_and_three_significant_wins_hold_and_all_twenty_do_not():
+    n = 20
+    ann_wins = [3.0] * 16 + [1.0] * 4
+    ppo_wins = [1.0] * 16 + [3.0] * 3 + [1.0]
+    scale = {CPG: [1.0] * n, ANN: ann_wins, PPO: ppo_wins}
+    data = study({f: ramp(10.0, 500) for f in scale}, scale=scale)
+    _, best = robot_tests(data)  # 5 against 5, fully apart: p 0.0079, Holm x3 = 0.024
+    assert [best[r] for r in data.robots[:16]] == [ANN] * 16
+    assert [best[r] for r in data.robots[16:19]] == [PPO] * 3
+    found = verdict(data, 5)
+    assert found.verdict == HOLDS and "DRL+PPO 3" in found.measured
+    scale = {CPG: [1.0] * n, ANN: [3.0] * n, PPO: [2.0] * n}
+    allwins = verdict(study({f: ramp(10.0, 500) for f in scale}, scale=scale), 5)
+    assert allwins.verdict == DOES_NOT_HOLD  # DRL+PPO wins none, and is best on none
+
+
+def test_the_cpg_is_steadiest_when_its_spread_is_the_smallest_on_every_robot():
+    curves = {f: ramp(10.0, 500) for f in (CPG, ANN, PPO)}
+    found = verdict(study(curves, noise={CPG: 0.01, ANN: 0.1, PPO: 0.1}), 6)
+    assert found.verdict == HOLDS and "of 20 robots" in found.measured
+    wider = verdict(study(curves, noise={CPG: 0.1, ANN: 0.01, PPO: 0.1}), 6)
+    assert wider.verdict == DOES_NOT_HOLD
+
+
+def test_the_parameter_slopes_are_judged_by_sign_and_significance():
+    n = 20
+    params = {f: [10 * (i + 1) for i in range(n)] for f in (CPG, ANN, PPO)}
+    falling = [2.0 - 0.05 * i for i in range(n)]
+    rising = [1.0 + 0.05 * i for i in range(n)]
+    scale = {CPG: rising, ANN: falling, PPO: falling}
+    data = study({f: ramp(10.0, 500) for f in scale}, scale=scale, params=params)
+    assert verdict(data, 7).verdict == HOLDS
+    scale = {CPG: falling, ANN: falling, PPO: falling}
+    data = study({f: ramp(10.0, 500) for f in scale}, scale=scale, params=params)
+    assert verdict(data, 7).verdict == DOES_NOT_HOLD
+
+
+def test_one_repetition_or_a_missing_framework_cannot_tell():
+    curves = {CPG: ramp(10.0, 1000), ANN: ramp(20.0, 500), PPO: ramp(15.0, 500)}
+    single = verdicts.judge(study(curves, repetitions=1), n_boot=50)
+    assert {v.verdict for v in single} == {CANNOT_TELL}
+    assert "one repetition" in single[0].why and "ratio 2.00" in single[0].measured
+    assert verdicts.preliminary(study(curves, robots=3, repetitions=1)) == (
+        "3 of 20 robots, 1 repetitions (under 5)"
+    )
+    no_ppo = verdicts.judge(study({CPG: curves[CPG], ANN: curves[ANN]}), n_boot=50)
+    assert no_ppo[0].verdict == HOLDS  # claim 1 needs only the two RevDE frameworks
+    assert all(v.verdict == CANNOT_TELL and "DRL+PPO" in v.why for v in no_ppo[1:])
+
+
+def test_the_verdicts_are_the_same_for_the_same_seed():
+    curves = {CPG: ramp(10.0, 1000), ANN: ramp(20.0, 500), PPO: ramp(15.0, 500)}
+    data = study(curves, noise=0.2)
+    first = verdicts.judge(data, n_boot=100, seed=3)
+    assert first == verdicts.judge(data, n_boot=100, seed=3)
+    assert [v.number for v in first] == list(range(1, 9))
+
+
+@pytest.mark.parametrize("repetitions", [5, 10])
+def test_a_robot_whose_runs_are_fully_apart_is_significant_at_small_repetitions(repetitions):
+    scale = {CPG: [1.0], ANN: [2.0], PPO: [1.5]}
+    data = study({f: ramp(10.0, 500) for f in scale}, robots=1, scale=scale,
+                 repetitions=repetitions)  # fmt: skip
+    tests, best = robot_tests(data)
+    assert len(tests) == 3 and best["r00"] == ANN
