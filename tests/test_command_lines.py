@@ -100,6 +100,8 @@ MISTAKES = [
     ("study", ["report", "--db", "{root}/study.sqlite", "--out", "{root}/afile"], "--out"),
     ("study", ["report", "--db", "{root}/study.sqlite"], "no done runs"),
     ("study", ["report", "--db", "{root}/afile"], "afile is not an SQLite database"),
+    ("study", ["status", "--db", "{root}/afile"], "afile is not an SQLite database"),
+    ("study", ["status", "--db", "{root}/study.sqlite", "--workers", "0"], "--workers"),
     ("study", ["run", "--db", "{root}/folder", "--robots", "spider"], "folder is not a file"),
     ("study", ["run", "--db", "{root}/no/such/dir.sqlite", "--robots", "spider"], "cannot be"),
     ("study", ["run", "--workers", "0"], "--workers"),

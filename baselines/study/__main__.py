@@ -1,13 +1,16 @@
-"""``python -m baselines.study run|report``: see :mod:`baselines.study`."""
+"""``python -m baselines.study run|status|report``: see :mod:`baselines.study`."""
 
 from __future__ import annotations
 
 import argparse
 import sys
+from collections import Counter
 from pathlib import Path
 
+import numpy as np
+
 from baselines import study, train
-from baselines.study.database import DatabaseError, SettingsMismatch
+from baselines.study.database import Database, DatabaseError, SettingsMismatch
 from baselines.study.report import write_report
 from baselines.study.runner import (
     DEFAULT_FRAMEWORKS,
@@ -53,6 +56,11 @@ def build_parser() -> Parser:
     run.add_argument("--address", help="Ray cluster address (default: start a local Ray)")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.set_defaults(run_parser=run)  # whose flags name the fields of a FieldError
+    status = sub.add_parser("status", help="how far a study has got, and how long the rest takes")
+    status.add_argument("--db", default="study.sqlite", help="SQLite file (study.sqlite)")
+    status.add_argument(
+        "--workers", type=int, default=None, help="for the time to go (default: every core)"
+    )
     report = sub.add_parser("report", help="write figures, tables and report.md")
     report.add_argument("--db", default="study.sqlite", help="SQLite file (study.sqlite)")
     report.add_argument("--out", default="report", help="folder (report)")
@@ -83,6 +91,52 @@ def estimate(
     )
 
 
+def progress(db_path: str | Path, workers: int) -> str:
+    """How far a study has got: runs by status and framework, the repetitions complete,
+    the worker hours spent, and the rest's time from the done runs' own times (a robot's
+    mean where it has done runs, else the mean of all)."""
+    with Database(db_path, readonly=True) as db:
+        rows = db.run_table()
+    if not rows:
+        return f"{db_path}: no runs planned"
+    counts = Counter(row[3] for row in rows)
+    done = [row for row in rows if row[3] == "done"]
+    per_framework = Counter(row[0] for row in done)
+    frameworks = list(dict.fromkeys(row[0] for row in rows))
+    robots = list(dict.fromkeys(row[1] for row in rows))
+    repetitions = sorted({row[2] for row in rows})
+    complete = [k for k in repetitions if all(r[3] == "done" for r in rows if r[2] == k)]
+    current = next((k for k in repetitions if k not in complete), None)
+    text = (
+        f"{db_path}: {len(done)} of {len(rows)} runs done ("
+        + ", ".join(f"{f} {per_framework[f]}" for f in frameworks)
+        + f"), {counts['running']} running, {counts['failed']} failed; "
+        f"repetitions complete: {len(complete)} of {len(repetitions)}"
+    )
+    if current is not None:
+        robots_done = sum(
+            all(r[3] == "done" for r in rows if r[1] == robot and r[2] == current)
+            for robot in robots
+        )
+        text += f", repetition {current}: {robots_done} of {len(robots)} robots"
+    seconds = [row[4] for row in done if row[4] is not None]
+    if seconds:
+        by_robot: dict[str, list[float]] = {}
+        for row in done:
+            if row[4] is not None:
+                by_robot.setdefault(row[1], []).append(row[4])
+        overall = float(np.mean(seconds))
+        rest = sum(
+            float(np.mean(by_robot.get(row[1], [overall]))) for row in rows if row[3] != "done"
+        )
+        text += (
+            f"; {sum(seconds) / 3600:.1f} core-hours so far ({overall:.0f} s a run); "
+            f"to go: about {rest / 3600:.1f} core-hours, {train.duration(rest / workers)} on "
+            f"{workers} workers"
+        )
+    return text + "."
+
+
 def report(args: argparse.Namespace) -> int:
     if not Path(args.db).is_file():
         raise _error(f"no database {args.db}")
@@ -107,6 +161,16 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.command == "report":
         return report(args)
+    if args.command == "status":
+        if not Path(args.db).is_file():
+            raise _error(f"no database {args.db}")
+        if args.workers is not None and args.workers < 1:
+            raise _error(f"--workers must be >= 1, got {args.workers}")
+        try:
+            print(progress(args.db, args.workers or default_workers()))
+        except DatabaseError as exc:
+            raise _error(str(exc)) from None
+        return 0
     run = args.run_parser
     settings = from_args(StudySettings, args, run)
     backend = {"workers": args.workers, "backend": args.backend, "address": args.address}

@@ -483,6 +483,16 @@ class Database:
             for id_, framework, robot, repetition, n, seconds in runs
         ]
 
+    def run_table(self) -> list[tuple[str, str, int, str, float | None]]:
+        """Every planned run: framework, robot, repetition, status, and the seconds its
+        worker took where it is done."""
+        rows = self.conn.execute(
+            "SELECT framework, robot, repetition, status, "
+            "CASE WHEN status = 'done' THEN finished_at - started_at END FROM runs "
+            "ORDER BY repetition, id"
+        )
+        return [tuple(row) for row in rows]
+
     def versions(self) -> list[dict[str, str]]:
         """The distinct version sets the done runs were made with."""
         rows = self.conn.execute(

@@ -6,7 +6,8 @@ Every claim gets a measurement with a 95% interval or a test, and one of three v
 - **does not hold**: it says otherwise, beyond its uncertainty;
 - **cannot tell**: its uncertainty covers both.
 
-The rules, fixed before the study's data were read:
+The rules, fixed when 10 of the study's 300 runs were done (one repetition of four
+robots, too few to decide any verdict):
 
 - Intervals are stratified bootstrap 95% intervals (percentiles 2.5 and 97.5; repetitions
   resampled within each framework and robot) of the statistic the paper plots: the mean

@@ -164,6 +164,19 @@ def test_the_report_writes_every_file_and_its_efficacy_is_the_sql_mean_best(tmp_
     assert "Preliminary: 3 of 20 robots, 4 repetitions (under 5), 30 of 1000" in report
 
 
+def test_status_counts_the_runs_and_projects_the_rest_from_their_own_times(tmp_path, capsys):
+    db = make_database(tmp_path / "study.sqlite")
+    assert cli.main(["status", "--db", str(db), "--workers", "3"]) == 0
+    line = capsys.readouterr().out.strip()
+    assert line.startswith(f"{db}: 36 of 45 runs done (")
+    assert "cpg-revde 12, ann-revde 12, drl-ppo 12), 0 running, 9 failed" in line
+    assert "repetitions complete: 4 of 5, repetition 4: 0 of 3 robots" in line
+    assert "(1 s a run); to go: about 0.0 core-hours, 3 s on 3 workers." in line
+    with pytest.raises(SystemExit) as exit_info:
+        cli.main(["status", "--db", str(tmp_path / "none.sqlite")])
+    assert exit_info.value.code == 2 and "no database" in capsys.readouterr().err
+
+
 def test_statistics_agree_with_their_textbook_definitions():
     np.testing.assert_allclose(stats.holm([0.01, 0.04, 0.03]), [0.03, 0.06, 0.06])
     x, y = np.array([3.0, 1.0, 4.0, 1.5]), np.array([1.0, 2.0, 0.5])
