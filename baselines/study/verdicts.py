@@ -260,7 +260,8 @@ def _claim_5(data: StudyData, c: _Curves) -> tuple[str, str, str]:
     ppo_range = (round(2 * n / PAPER_ROBOTS), round(4 * n / PAPER_ROBOTS))
     reps = sorted({len(data.final(f, r)) for f in data.frameworks for r in data.robots})
     measured = (
-        f"Of {n} robots ({'/'.join(map(str, reps))} repetitions each), significantly best: "
+        f"Of {n} robots ({'/'.join(map(str, reps))} repetition{'s' if reps != [1] else ''} "
+        "each), significantly best: "
         + ", ".join(
             f"{_label(f)} {significant[f]}" + (f" ({', '.join(which[f])})" if which[f] else "")
             for f in data.frameworks
@@ -284,7 +285,7 @@ def _claim_5(data: StudyData, c: _Curves) -> tuple[str, str, str]:
     else:
         ppo = CANNOT_TELL
     why = (
-        f"{_label(ANN)} significantly best on at least {ann_needs} (16 of 20, − 25%): {ann}; "
+        f"{_label(ANN)} significantly best on at least {ann_needs} (16 of 20, less 25%): {ann}; "
         f"{_label(PPO)} on {ppo_range[0]} to {ppo_range[1]} (3 of 20 ± 1): {ppo}. Where "
         "a framework is best in the means but not significantly, more repetitions could "
         "decide it (cannot tell); the paper had 20 repetitions per robot."
@@ -517,7 +518,7 @@ def preliminary(data: StudyData) -> str | None:
     if len(data.robots) < PAPER_ROBOTS:
         short.append(f"{len(data.robots)} of {PAPER_ROBOTS} robots")
     if reps < 5:
-        short.append(f"{reps} repetitions (under 5)")
+        short.append(f"{reps} repetition{'s' if reps != 1 else ''} a robot (under 5)")
     if data.budget < PAPER_BUDGET:
         short.append(f"{data.budget} of {PAPER_BUDGET} evaluations")
     return ", ".join(short) if short else None

@@ -161,7 +161,7 @@ def test_the_report_writes_every_file_and_its_efficacy_is_the_sql_mean_best(tmp_
     with open(out / "verdicts.csv") as f:
         found = list(csv.DictReader(f))
     assert [int(v["number"]) for v in found] == list(range(1, 9))
-    assert "Preliminary: 3 of 20 robots, 4 repetitions (under 5), 30 of 1000" in report
+    assert "Preliminary: 3 of 20 robots, 4 repetitions a robot (under 5), 30 of 1000" in report
 
 
 def test_status_counts_the_runs_and_projects_the_rest_from_their_own_times(tmp_path, capsys):

@@ -115,7 +115,7 @@ def test_one_repetition_or_a_missing_framework_cannot_tell():
     assert {v.verdict for v in single} == {CANNOT_TELL}
     assert "one repetition" in single[0].why and "ratio 2.00" in single[0].measured
     assert verdicts.preliminary(study(curves, robots=3, repetitions=1)) == (
-        "3 of 20 robots, 1 repetitions (under 5)"
+        "3 of 20 robots, 1 repetition a robot (under 5)"
     )
     no_ppo = verdicts.judge(study({CPG: curves[CPG], ANN: curves[ANN]}), n_boot=50)
     assert no_ppo[0].verdict == HOLDS  # claim 1 needs only the two RevDE frameworks
