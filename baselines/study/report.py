@@ -575,7 +575,9 @@ def write_report(
     header = [
         "# Controller comparison study\n",
         f"Database `{Path(db_path).name}`: {s['evaluations']} evaluations per run "
-        f"({data.budget} in the curves), physics `{s['physics']}`, "
+        f"({data.budget} in the curves), physics `{s['physics']}`"
+        + "".join(f", {key} {s[key]}" for key in ("integrator", "timestep") if key in s)
+        + ", "
         f"{s['max_episode_steps']} control steps per evaluation ({s['episode_seconds']:g} s).",
         "Done runs: " + ", ".join(f"{_label(f)} {n}" for f, n in counts.items()) + ".",
         f"Robots with every framework ({len(data.robots)}): {', '.join(data.robots) or 'none'}."
