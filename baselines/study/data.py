@@ -42,6 +42,8 @@ class StudyData:
         settings: the database's meta table.
         versions: the distinct version sets of the runs.
         seconds: (framework, robot) -> each done run's worker seconds, where recorded.
+        diverged: (framework, robot) -> evaluations within the budget that scored exactly
+            0, which only a diverged simulation does (the environment's rule).
     """
 
     frameworks: list[str]
@@ -53,6 +55,7 @@ class StudyData:
     settings: dict[str, Any]
     versions: list[dict[str, str]]
     seconds: dict[tuple[str, str], list[float]] = field(default_factory=dict)
+    diverged: dict[tuple[str, str], int] = field(default_factory=dict)
 
     def final(self, framework: str, robot: str) -> np.ndarray:
         """Each repetition's best speed within the budget."""
@@ -91,6 +94,10 @@ def load(db_path: str | Path) -> StudyData:
         key: [run.seconds for run in group if run.seconds is not None]
         for key, group in grouped.items()
     }
+    diverged = {
+        key: int(sum(np.count_nonzero(run.fitness[:budget] == 0) for run in group))
+        for key, group in grouped.items()
+    }
     return StudyData(
         frameworks=frameworks,
         robots=robots,
@@ -101,6 +108,7 @@ def load(db_path: str | Path) -> StudyData:
         settings=settings,
         versions=versions,
         seconds=seconds,
+        diverged=diverged,
     )
 
 

@@ -572,6 +572,9 @@ def write_report(
     _cost_section(w, data)
     s = data.settings
     counts = {f: sum(len(c) for k, c in data.curves.items() if k[0] == f) for f in data.frameworks}
+    evaluations = {f: data.budget * counts[f] for f in data.frameworks}
+    diverged = {f: sum(n for k, n in data.diverged.items() if k[0] == f) for f in data.frameworks}
+    where = sorted({k[1] for k, n in data.diverged.items() if n}) if data.diverged else []
     header = [
         "# Controller comparison study\n",
         f"Database `{Path(db_path).name}`: {s['evaluations']} evaluations per run "
@@ -580,6 +583,10 @@ def write_report(
         + ", "
         f"{s['max_episode_steps']} control steps per evaluation ({s['episode_seconds']:g} s).",
         "Done runs: " + ", ".join(f"{_label(f)} {n}" for f, n in counts.items()) + ".",
+        "Evaluations that diverged (scored 0, which only a diverged simulation does): "
+        + ", ".join(f"{_label(f)} {diverged[f]} of {evaluations[f]}" for f in data.frameworks)
+        + (f" (on {', '.join(where)})" if where else "")
+        + ".",
         f"Robots with every framework ({len(data.robots)}): {', '.join(data.robots) or 'none'}."
         + (f" With some only: {', '.join(data.left_out)}." if data.left_out else ""),
         "Versions: "

@@ -84,7 +84,7 @@ def test_a_killed_study_resumes_with_every_run_done_exactly_once(tmp_path):
 
 def make_database(path, budget=30):
     """3 frameworks x 3 robots x 4 repetitions of invented fitness; one run overshoots the
-    budget, one failed run has none."""
+    budget, one diverged once, one failed run has none."""
     rng = np.random.default_rng(1)
     with Database(path) as db:
         db.check_settings(
@@ -100,9 +100,12 @@ def make_database(path, budget=30):
             for i, r in enumerate(robots):
                 for k in range(4):
                     n = budget + (10 if (f, r, k) == ("ann-revde", "snake", 0) else 0)
+                    fitness = rng.gamma(2.0, scale * (1 + i), n)
+                    if (f, r, k) == ("cpg-revde", "gecko", 0):
+                        fitness[0] = 0.0  # a diverged evaluation
                     assert db.claim((f, r, k), "test", 60.0) == "claimed"
                     db.record_done(
-                        (f, r, k), "test", fitness=rng.gamma(2.0, scale * (1 + i), n),
+                        (f, r, k), "test", fitness=fitness,
                         timesteps=5 * np.arange(1, n + 1), num_params=100 * (i + 1) * len(f),
                         hyperparameters={}, versions={"numpy": np.__version__}, host="test",
                         started_at=0.0, finished_at=1.0,
@@ -161,6 +164,7 @@ def test_the_report_writes_every_file_and_its_efficacy_is_the_sql_mean_best(tmp_
     with open(out / "verdicts.csv") as f:
         found = list(csv.DictReader(f))
     assert [int(v["number"]) for v in found] == list(range(1, 9))
+    assert "CPG+RevDE 1 of 360, ANN+RevDE 0 of 360, DRL+PPO 0 of 360 (on gecko)." in report
     assert "Preliminary: 3 of 20 robots, 4 repetitions a robot (under 5), 30 of 1000" in report
 
 
