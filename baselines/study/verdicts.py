@@ -224,7 +224,10 @@ def _claim_4(data: StudyData, c: _Curves) -> tuple[str, str, str]:
         point = _reach(c.point[ANN], np.array([c.point[other][-1]]), data.budget)[0]
         boot = _reach(c.boot[ANN], c.boot[other][:, -1], data.budget)
         low, high = np.percentile(boot, [2.5, 97.5], method="inverted_cdf")
-        parts.append(DOES_NOT_HOLD if point > data.budget else _about(low, high, target))
+        part = DOES_NOT_HOLD if point > data.budget else _about(low, high, target)
+        if part == DOES_NOT_HOLD:
+            part += " (sooner)" if high < target else " (later)"
+        parts.append(part)
         shown.append(
             f"{_label(other)}'s final level ({c.point[other][-1]:.2f} cm/s) after "
             f"{_evaluations(point, data.budget)} evaluations [95% "
@@ -235,7 +238,7 @@ def _claim_4(data: StudyData, c: _Curves) -> tuple[str, str, str]:
         f"{_label(ANN)}'s mean best-so-far curve over robots reaches " + "; ".join(shown) + "."
     )
     why = f"Each count's interval must lie within ± 25% of the paper's: {parts[0]} and {parts[1]}."
-    return measured, _combine(parts), why
+    return measured, _combine([p.split(" (")[0] for p in parts]), why
 
 
 def _wins(data: StudyData) -> tuple[dict[str, int], dict[str, int], dict[str, list[str]]]:

@@ -51,6 +51,7 @@ def test_the_efficiency_counts_hold_at_370_and_730():
     assert found.verdict == HOLDS and "after 371 evaluations [95% 370, 372]" in found.measured
     early = verdict(study({CPG: ramp(10.0, 1000), ANN: ramp(20.0, 200), PPO: ramp(19, 900)}), 4)
     assert early.verdict == DOES_NOT_HOLD and "after 101 evaluations" in early.measured
+    assert "does not hold (sooner) and does not hold (sooner)" in early.why
     never = verdict(study({CPG: ramp(10.0, 1000), ANN: ramp(9.0, 200), PPO: ramp(5, 900)}), 4)
     assert never.verdict == DOES_NOT_HOLD and "> 1000" in never.measured
 
