@@ -42,6 +42,12 @@ column             value
 adds the framework, robot and repetition and ``speed_cm_s = 100 * fitness /
 episode_seconds`` (:func:`modbot_gym.speed_cm_s`).
 
+``controllers`` (run_id PRIMARY KEY, vector BLOB): what a done run learned, as
+little-endian float64 bytes of the policy's ``parameters_to_vector()`` after the run: a
+RevDE or CMA-ES run's best controller, a PPO run's final policy. ``policy.load_from_vector``
+takes it back (:meth:`Database.controller`). Added after the first runs of the paper's
+study, so older runs have none; opening a database for writing adds the table.
+
 A run's evaluations are inserted in the same transaction that marks it ``done``; a run
 that is handed out again first loses any evaluation rows in the transaction that claims
 it. A driver killed at any point therefore loses at most the runs in flight.
@@ -117,6 +123,10 @@ CREATE TABLE IF NOT EXISTS evaluations (
     fitness REAL NOT NULL,
     PRIMARY KEY (run_id, evaluation)
 ) WITHOUT ROWID;
+CREATE TABLE IF NOT EXISTS controllers (
+    run_id INTEGER PRIMARY KEY REFERENCES runs (id) ON DELETE CASCADE,
+    vector BLOB NOT NULL
+);
 CREATE VIEW IF NOT EXISTS evaluation_speeds AS
     SELECT r.framework, r.robot, r.repetition, e.run_id, e.evaluation, e.timestep, e.fitness,
            100.0 * e.fitness
@@ -415,8 +425,10 @@ class Database:
         host: str,
         started_at: float,
         finished_at: float,
+        controller: np.ndarray | None = None,
     ) -> bool:
-        """Insert a run's evaluations and mark it done, in one transaction.
+        """Insert a run's evaluations (and what it learned) and mark it done, in one
+        transaction.
 
         Returns False, storing nothing, when ``owner`` no longer holds the run's lease
         (it expired and another driver took the run over).
@@ -434,6 +446,12 @@ class Database:
                     for index, (value, step) in enumerate(zip(fitness, timesteps), start=1)
                 ],
             )
+            self.conn.execute("DELETE FROM controllers WHERE run_id = ?", (run_id,))
+            if controller is not None:
+                self.conn.execute(
+                    "INSERT INTO controllers (run_id, vector) VALUES (?, ?)",
+                    (run_id, np.asarray(controller, dtype="<f8").tobytes()),
+                )
             self.conn.execute(
                 "UPDATE runs SET status = 'done', num_params = ?, hyperparameters = ?, "
                 "versions = ?, host = ?, started_at = ?, finished_at = ?, lease_owner = NULL, "
@@ -482,6 +500,20 @@ class Database:
             RunRecord(id_, framework, robot, repetition, n, np.array(fitness[id_]), seconds)
             for id_, framework, robot, repetition, n, seconds in runs
         ]
+
+    def controller(self, key: tuple[str, str, int]) -> np.ndarray | None:
+        """What a done run learned (the ``controllers`` table), or None if it has none."""
+        has_table = self.conn.execute(
+            "SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = 'controllers'"
+        ).fetchone()
+        if not has_table:
+            return None
+        row = self.conn.execute(
+            "SELECT c.vector FROM controllers c JOIN runs r ON r.id = c.run_id "
+            "WHERE r.framework = ? AND r.robot = ? AND r.repetition = ? AND r.status = 'done'",
+            key,
+        ).fetchone()
+        return None if row is None else np.frombuffer(row[0], dtype="<f8").copy()
 
     def run_table(self) -> list[tuple[str, str, int, str, float | None]]:
         """Every planned run: framework, robot, repetition, status, and the seconds its

@@ -56,6 +56,7 @@ from tqdm.auto import tqdm
 
 import modbot_gym
 from baselines import train
+from baselines.black_box import BlackBoxAlgorithm
 from baselines.callbacks import FitnessLogger
 from baselines.frameworks import DEFAULT_FRAMEWORKS, FRAMEWORKS
 from baselines.study.database import Database, driver_id
@@ -194,6 +195,7 @@ class RunResult:
     host: str
     started_at: float
     finished_at: float
+    controller: np.ndarray | None = None
 
 
 def run_seed(framework: str, robot: str, repetition: int) -> int:
@@ -297,6 +299,14 @@ def _episode_seconds(model: Any, config: train.TrainConfig) -> float:
     return config.max_episode_steps * model.get_env().get_attr("control_period")[0]
 
 
+def learned_vector(model: Any) -> np.ndarray:
+    """What a run learned, as float64: a black-box run's best controller (its fitness is
+    the run's best), a PPO run's final policy."""
+    if isinstance(model, BlackBoxAlgorithm) and model.best_params is not None:
+        return np.array(model.best_params, dtype=np.float64)
+    return np.asarray(model.policy.parameters_to_vector(), dtype=np.float64)
+
+
 def execute_run(spec: RunSpec) -> RunResult:
     """One learning run, start to end, on one core; what a worker executes."""
     started = time.time()
@@ -307,6 +317,7 @@ def execute_run(spec: RunSpec) -> RunResult:
         )
         model.learn(spec.config.total_timesteps, callback=recorder)
         hyperparameters = train.hyperparameters(model)
+        controller = learned_vector(model)
         model.get_env().close()
     return RunResult(
         fitness=np.array(recorder.fitness),
@@ -317,6 +328,7 @@ def execute_run(spec: RunSpec) -> RunResult:
         host=socket.gethostname(),
         started_at=started,
         finished_at=time.time(),
+        controller=controller,
     )
 
 

@@ -16,10 +16,20 @@ import numpy as np
 import pytest
 from scipy import stats as scipy_stats
 
+from baselines import train
 from baselines.study import __main__ as cli
 from baselines.study import stats
 from baselines.study.database import Database
-from baselines.study.runner import StudySettings, plan_runs, run_seed, run_study, study_settings
+from baselines.study.runner import (
+    StudySettings,
+    plan_runs,
+    run_seed,
+    run_study,
+    study_settings,
+    train_config,
+)
+from modbot_gym import speed_cm_s
+from modbot_gym.task import CONTROL_PERIOD
 
 TINY = ["--evaluations", "10", "--max-episode-steps", "5", "--physics", "fast"]
 TINY_SETTINGS = StudySettings(evaluations=10, physics="fast", max_episode_steps=5)
@@ -206,6 +216,23 @@ def test_ray_gives_the_same_fitness_as_local_worker_processes(tmp_path):
     rows = query(local, sql)
     assert {r[0] for r in rows} == {"cpg-revde", "drl-ppo"} and len(rows) == 20 + 20
     assert query(ray, sql) == rows
+
+
+def test_a_run_stores_what_it_learned_and_the_best_controller_replays_its_best(tmp_path):
+    db = tmp_path / "study.sqlite"
+    run_study(db, ["cpg-revde", "drl-ppo"], ["gecko"], 1, TINY_SETTINGS, workers=1,
+              progress=False)  # fmt: skip
+    with Database(db, readonly=True) as opened:
+        runs = {run.framework: run for run in opened.done_runs()}
+        vectors = {f: opened.controller((f, "gecko", 0)) for f in runs}
+        assert opened.controller(("cpg-revde", "spider", 0)) is None
+    for framework, run in runs.items():
+        assert vectors[framework].dtype == np.float64 and len(vectors[framework]) == run.num_params
+    config = train_config("cpg-revde", "gecko", run_seed("cpg-revde", "gecko", 0), TINY_SETTINGS)
+    model = train.build_model(config)
+    replayed = train.deterministic_speed(model, config, vectors["cpg-revde"])
+    seconds = TINY_SETTINGS.max_episode_steps * CONTROL_PERIOD
+    assert replayed == pytest.approx(speed_cm_s(runs["cpg-revde"].fitness.max(), seconds))
 
 
 def test_a_database_with_other_settings_is_refused_in_one_line_with_status_2(tmp_path, capsys):
