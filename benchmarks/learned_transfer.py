@@ -11,15 +11,17 @@ run: its best fitness is printed beside the study database's, with ``--study-db`
 evaluates what it learned, one deterministic episode (what ``baselines.enjoy`` replays):
 the best controller of a RevDE or CMA-ES run, the final policy's mean action of a PPO run,
 
-- under its own integration: the learned speed, reproduced;
-- under its own integration with the core's mass changed by 1e-6: the chaos floor, how far
-  the gait moves by chaos alone;
-- under each ``--against`` integration of the same model.
+- under its own integration, ``--draws`` times: unchanged (the learned speed, reproduced)
+  and with the core's mass changed by 1e-6, 2e-6, ...: the chaos spread, how far the gait
+  moves by chaos alone;
+- under each ``--against`` integration of the same model, with the same draws.
 
-A gait whose speed changes under a finer step by no more than the chaos floor moves it was
-not found by leaning on the step. Each run costs one study run (``--evaluations`` 30 s
-episodes, default 1000, on one core). Results are stored per run as they finish (``--out``,
-default ``benchmarks/results/learned_transfer.json``), so an interrupted run resumes.
+A gait whose speeds under a finer step fall inside its chaos spread was not found by
+leaning on the step; a best fitness far above its own spread was partly luck. The learned
+controllers are stored too (``vector``), as the study stores them. Each run costs one
+study run (``--evaluations`` 30 s episodes, default 1000, on one core). Results are
+stored per run as they finish (``--out``, default
+``benchmarks/results/learned_transfer.json``), so an interrupted run resumes.
 """
 
 from __future__ import annotations
@@ -32,34 +34,42 @@ import gymnasium as gym
 import numpy as np
 
 from baselines import train
-from baselines.black_box import BlackBoxAlgorithm
 from baselines.callbacks import FitnessLogger
 from baselines.frameworks import DEFAULT_FRAMEWORKS, FRAMEWORKS
-from baselines.study.runner import StudySettings, run_seed, single_threaded, train_config
+from baselines.study.runner import (
+    StudySettings,
+    learned_vector,
+    run_seed,
+    single_threaded,
+    train_config,
+)
 from baselines.video import replay
 from benchmarks.convergence import save
 from modbot_gym import speed_cm_s
 from modbot_gym.cli import ListAction, Parser, add_options, add_robots, from_args, parse_integration
 from modbot_gym.task import CONTROL_PERIOD
 
-CHAOS = 1.000001  # the core's mass, relative
+CHAOS = 1e-6  # the relative change of the core's mass from one draw to the next
 
 
-def speed(model, config: train.TrainConfig, integration: str | None, chaos: bool) -> float:
-    """One deterministic episode of the model's learned controller, cm/s."""
+def speeds(model, config: train.TrainConfig, integration: str | None, draws: int) -> list[float]:
+    """Deterministic episodes of the model's learned controller, cm/s: draw k with the
+    core's mass times (1 + k * CHAOS), draw 0 the model unchanged."""
     kwargs = dict(config.env_kwargs)
     if integration is not None:
         integrator, timestep, _ = parse_integration(integration)
         kwargs.update(integrator=integrator, timestep=timestep)
-    env = gym.make(
-        "ModBot-v0", body=config.body, max_episode_steps=config.max_episode_steps, **kwargs
-    )
-    if chaos:
-        model_ = env.unwrapped.model
-        model_.body_mass[model_.body("core").id] *= CHAOS
-    info, _ = replay(model, env)
-    env.close()
-    return float(info["speed_cm_s"])
+    found = []
+    for k in range(draws):
+        env = gym.make(
+            "ModBot-v0", body=config.body, max_episode_steps=config.max_episode_steps, **kwargs
+        )
+        mj_model = env.unwrapped.model
+        mj_model.body_mass[mj_model.body("core").id] *= 1 + k * CHAOS
+        info, _ = replay(model, env)
+        env.close()
+        found.append(float(info["speed_cm_s"]))
+    return found
 
 
 def study_best(
@@ -76,49 +86,57 @@ def study_best(
     return None if row[0] is None else speed_cm_s(row[0], seconds)
 
 
-def learn_again(framework: str, robot: str, settings: StudySettings, against: list[str]) -> dict:
+def learn_again(
+    framework: str, robot: str, settings: StudySettings, against: list[str], draws: int
+) -> dict:
     config = train_config(framework, robot, run_seed(framework, robot, 0), settings)
     seconds = config.max_episode_steps * CONTROL_PERIOD
     with single_threaded():
         model = train.build_model(config)
         recorder = FitnessLogger(None, seconds, max_evaluations=config.evaluations)
         model.learn(config.total_timesteps, callback=recorder)
-        if isinstance(model, BlackBoxAlgorithm):
-            model.policy.load_from_vector(model.best_params)
+        vector = learned_vector(model)
+        model.policy.load_from_vector(vector)
         found = {
             "best_cm_s": speed_cm_s(max(recorder.fitness), seconds),
-            "own": speed(model, config, None, chaos=False),
-            "chaos": speed(model, config, None, chaos=True),
-            "against": {a: speed(model, config, a, chaos=False) for a in against},
+            "own": speeds(model, config, None, draws),
+            "against": {a: speeds(model, config, a, draws) for a in against},
+            "vector": vector.tolist(),
         }
         model.get_env().close()
     return found
 
 
+def _spread(values: list[float] | None) -> str:
+    if not values:
+        return "—"
+    return f"{np.mean(values):.1f} [{min(values):.1f}, {max(values):.1f}]"
+
+
 def summarise(results: dict, keys: list[str], against: list[str]) -> list[str]:
-    header = f"{'run':<22}{'best':>8}{'own':>8}{'chaos':>8}" + "".join(f"{a:>16}" for a in against)
+    columns = ["own", *against]
     lines = [
         f"learned under {results['integration']} ({results['physics']} model), "
-        f"{results['evaluations']} evaluations; deterministic speeds, cm/s",
-        header,
+        f"{results['evaluations']} evaluations; deterministic replays, cm/s: mean [min, max] "
+        f"over {results['draws']} draws of the core's mass (x 1 + k * {CHAOS:g})",
+        f"{'run':<22}{'best':>8}{'replay':>8}" + "".join(f"{c:>22}" for c in columns),
     ]
     for key in keys:
         if key not in results["runs"]:
             continue
         r = results["runs"][key]
-        cells = [r["best_cm_s"], r["own"], r["chaos"], *(r["against"].get(a) for a in against)]
-        study = r.get("study_cm_s")
-        line = f"{key:<22}" + "".join(
-            f"{'—' if v is None else f'{v:.2f}':>{8 if i < 3 else 16}}" for i, v in enumerate(cells)
+        cells = [_spread(r["own"]), *(_spread(r["against"].get(a)) for a in against)]
+        line = f"{key:<22}{r['best_cm_s']:>8.2f}{r['own'][0]:>8.2f}" + "".join(
+            f"{c:>22}" for c in cells
         )
+        study = r.get("study_cm_s")
         if study is not None:
-            line += f"   study {study:.2f}" + (
-                " (same)" if np.isclose(study, r["best_cm_s"]) else ""
-            )
+            same = " (same)" if np.isclose(study, r["best_cm_s"]) else ""
+            line += f"   study {study:.2f}{same}"
         lines.append(line)
     lines.append(
-        "best: the run's best evaluation; own: the learned controller replayed; chaos: the "
-        f"same with the core's mass x {CHAOS}"
+        "best: the run's best evaluation; replay: the learned controller replayed unchanged "
+        "under its own integration"
     )
     return lines
 
@@ -144,6 +162,9 @@ def main(argv: list[str] | None = None) -> dict:
         metavar="INTEGRATOR:TIMESTEP",
         help="integrations to replay the learned controllers under (default rk4:0.0005)",
     )
+    parser.add_argument(
+        "--draws", type=int, default=5, help="replays per integration, masses apart (default 5)"
+    )
     parser.add_argument("--study-db", help="a study database to compare the best fitness with")
     parser.add_argument("--out", help="default benchmarks/results/learned_transfer.json")
     parser.add_argument("--report", action="store_true", help="print the stored results only")
@@ -157,6 +178,8 @@ def main(argv: list[str] | None = None) -> dict:
     unknown = [f for f in args.frameworks if f not in FRAMEWORKS]
     if unknown:
         parser.error(f"--frameworks: unknown framework {unknown[0]!r}")
+    if args.draws < 1:
+        parser.error(f"--draws must be >= 1, got {args.draws}")
     if args.study_db and not Path(args.study_db).is_file():
         parser.error(f"--study-db: no file {args.study_db}")
     own = f"{settings.integrator or 'preset'}:{settings.timestep or 'preset'}"
@@ -165,6 +188,8 @@ def main(argv: list[str] | None = None) -> dict:
         "physics": settings.physics,
         "integration": own,
         "evaluations": settings.evaluations,
+        "max_episode_steps": settings.max_episode_steps,
+        "draws": args.draws,
     }
     results = json.loads(out.read_text()) if out.exists() else {**identity, "runs": {}}
     if {k: results.get(k) for k in identity} != identity:
@@ -177,7 +202,7 @@ def main(argv: list[str] | None = None) -> dict:
             missing = [a for a in args.against if a not in found["against"]]
             if "own" not in found or missing:
                 print(f"{key}: learning {settings.evaluations} evaluations", flush=True)
-                fresh = learn_again(framework, robot, settings, args.against)
+                fresh = learn_again(framework, robot, settings, args.against, args.draws)
                 fresh["against"] = {**found["against"], **fresh["against"]}
                 found.update(fresh)
             if args.study_db:
