@@ -497,15 +497,29 @@ def _parameters_section(w: _Writer, data: StudyData) -> None:
 def _verdicts_section(w: _Writer, data: StudyData, n_boot: int, seed: int) -> None:
     found = verdicts.judge(data, n_boot=n_boot, seed=seed)
     partial = verdicts.preliminary(data)
+    kept, flagged = verdicts.without_diverging(data)
+    second = verdicts.judge(kept, n_boot=n_boot, seed=seed) if flagged and kept.robots else []
     rows = [[v.number, v.claim, v.where, v.measured, v.verdict, v.why] for v in found]
-    summary = _markdown(
-        ["#", "the paper's claim", "where", "verdict"],
-        [[v.number, v.claim, v.where, f"**{v.verdict}**"] for v in found],
-    )
+    header = ["#", "the paper's claim", "where", "verdict"]
+    cells = [[v.number, v.claim, v.where, f"**{v.verdict}**"] for v in found]
+    if second:
+        header.append(f"without {', '.join(flagged)}")
+        for row, v in zip(cells, second):
+            row.append(v.verdict)
+    summary = _markdown(header, cells)
     details = "\n".join(
         f"**{v.number}. {v.claim}** *{v.where}.* Verdict: **{v.verdict}**. {v.measured} {v.why}\n"
         for v in found
     )
+    note = ""
+    if flagged:
+        shares = ", ".join(f"{r} {100 * s:.1f}%" for r, s in flagged.items())
+        note = (
+            f"On {len(flagged)} robot(s) more than {100 * verdicts.DIVERGED_LIMIT:g}% of some "
+            f"framework's evaluations diverged and scored 0 ({shares}: the largest share of "
+            "any framework); there the integration, not only the framework, shapes the "
+            "result, so the last column gives the verdicts without them.\n"
+        )
     w.table("verdicts", ["number", "claim", "where", "measured", "verdict", "why"], rows)
     w.section(
         "Verdicts on the paper's claims",
@@ -513,7 +527,7 @@ def _verdicts_section(w: _Writer, data: StudyData, n_boot: int, seed: int) -> No
         + "Holds / does not hold: the measurement says so beyond its 95% interval or test; "
         "cannot tell: its uncertainty covers both. 'About x' is x ± 25%. Intervals: "
         f"{n_boot} stratified bootstrap resamples of the mean over robots "
-        "(`baselines.study.verdicts` gives every rule).\n",
+        "(`baselines.study.verdicts` gives every rule).\n" + note,
         summary,
         details,
         "([verdicts.csv](verdicts.csv))\n",

@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy import stats as scipy_stats
@@ -40,12 +40,24 @@ from baselines.frameworks import FRAMEWORKS
 from baselines.study import stats
 from baselines.study.data import ALPHA, StudyData, checkpoints, robot_tests
 
-__all__ = ["CANNOT_TELL", "DOES_NOT_HOLD", "HOLDS", "Verdict", "judge", "preliminary"]
+__all__ = [
+    "CANNOT_TELL",
+    "DIVERGED_LIMIT",
+    "DOES_NOT_HOLD",
+    "HOLDS",
+    "Verdict",
+    "judge",
+    "preliminary",
+    "without_diverging",
+]
 
 HOLDS, DOES_NOT_HOLD, CANNOT_TELL = "holds", "does not hold", "cannot tell"
 ABOUT = 0.25  # "about x" is x ± 25%
 PAPER_BUDGET, PAPER_ROBOTS = 1000, 20
 CPG, ANN, PPO = "cpg-revde", "ann-revde", "drl-ppo"
+#: A robot on which more than this share of some framework's evaluations diverged (and
+#: scored 0) is left out of the verdicts' second reading (:func:`without_diverging`).
+DIVERGED_LIMIT = 0.01
 
 
 @dataclass(frozen=True)
@@ -525,3 +537,33 @@ def preliminary(data: StudyData) -> str | None:
     if data.budget < PAPER_BUDGET:
         short.append(f"{data.budget} of {PAPER_BUDGET} evaluations")
     return ", ".join(short) if short else None
+
+
+def without_diverging(
+    data: StudyData, limit: float = DIVERGED_LIMIT
+) -> tuple[StudyData, dict[str, float]]:
+    """The study without the robots on which more than ``limit`` of some framework's
+    evaluations diverged, and those robots with their largest diverged share.
+
+    A diverged evaluation scores 0: it hides a gait, and to PPO it is a return of 0. Where
+    that happens often, the integration, not the framework, shapes the result, so the
+    report gives the verdicts both with and without such robots.
+    """
+    shares: dict[str, float] = {}
+    for (f, r), count in data.diverged.items():
+        runs = len(data.curves[f, r])
+        share = count / (runs * data.budget) if runs else 0.0
+        if share > limit:
+            shares[r] = max(shares.get(r, 0.0), share)
+    if not shares:
+        return data, {}
+    kept = replace(
+        data,
+        robots=[r for r in data.robots if r not in shares],
+        left_out=[r for r in data.left_out if r not in shares],
+        curves={k: v for k, v in data.curves.items() if k[1] not in shares},
+        num_params={k: v for k, v in data.num_params.items() if k[1] not in shares},
+        seconds={k: v for k, v in data.seconds.items() if k[1] not in shares},
+        diverged={k: v for k, v in data.diverged.items() if k[1] not in shares},
+    )
+    return kept, shares

@@ -1,6 +1,8 @@
 """The verdicts on the paper's claims follow their rules on studies whose truth is known:
 invented best-so-far curves with 1% noise between repetitions."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -138,3 +140,15 @@ def test_a_robot_whose_runs_are_fully_apart_is_significant_at_small_repetitions(
                  repetitions=repetitions)  # fmt: skip
     tests, best = robot_tests(data)
     assert len(tests) == 3 and best["r00"] == ANN
+
+
+def test_robots_whose_evaluations_diverge_often_are_left_out_of_the_second_reading():
+    curves = {CPG: ramp(10.0, 1000), ANN: ramp(20.0, 500), PPO: ramp(15.0, 500)}
+    data = study(curves, robots=3)
+    diverged = {(f, r): 0 for f in curves for r in data.robots}
+    diverged[PPO, "r01"] = 51  # of 5 x 1000: just over 1%
+    diverged[ANN, "r02"] = 50  # exactly 1%: kept
+    kept, flagged = verdicts.without_diverging(replace(data, diverged=diverged))
+    assert flagged == {"r01": pytest.approx(0.0102)}
+    assert kept.robots == ["r00", "r02"] and all(k[1] != "r01" for k in kept.curves)
+    assert verdicts.without_diverging(data) == (data, {})
