@@ -4,9 +4,12 @@
     python -m benchmarks.divergence --model paper --settings euler:0.001 --report
 
 For every robot, the random CPGs and ANNs of :mod:`benchmarks.convergence` (the same draws:
-seeded by the robot's index in the suite) are evaluated for 30 s under each setting of
-``--settings``. An evaluation diverges when the environment ends it as diverged (a NaN or
-an Inf, a MuJoCo instability warning, or a core faster than 10 m/s); it then scores 0. Each
+seeded by the robot's index in the suite), and as many episodes of random targets (kind
+``noise``: every control step a target per hinge drawn from N(0, 1) and clipped to the
+action range, as PPO's first policy explores, its log-std 0), are evaluated for 30 s under
+each setting of ``--settings``. An evaluation diverges when the environment ends it as
+diverged (a NaN or an Inf, a MuJoCo instability warning, or a core faster than 10 m/s);
+it then scores 0. Each
 controller that diverged is evaluated again under ``--recheck``, which tells a gait the
 integration loses from a gait that diverges anyway. It costs one convergence candidate:
 30 evaluations per robot and setting, batched on every core.
@@ -28,25 +31,58 @@ from modbot_gym import PHYSICS_PRESETS, SUITE, SUITE_SPECS, ModBotEnv, speed_cm_
 from modbot_gym.cli import Parser, add_robots, parse_integration
 from modbot_gym.task import EPISODE_SECONDS
 
+ALL_KINDS = [*KINDS, "noise"]
+
+
+def evaluate_noise(
+    spec: str, model: str, setting: str, episodes: list[int], robot_index: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Displacements (m) and divergences of random-target episodes (module docstring);
+    episode i draws its targets from ``default_rng([robot_index, i])``."""
+    integrator, timestep, _ = parse_integration(setting)
+    env = ModBotEnv(spec, physics=model, integrator=integrator, timestep=timestep)
+    fitness, diverged = [], []
+    for episode in episodes:
+        rng = np.random.default_rng([robot_index, episode])
+        env.reset(seed=episode)
+        while True:
+            action = np.clip(rng.standard_normal(env.action_space.shape), -1.0, 1.0)
+            _, _, terminated, truncated, info = env.step(action)
+            if terminated or truncated:
+                break
+        fitness.append(info["distance_from_origin"])
+        diverged.append(bool(info["diverged"]))
+    env.close()
+    return np.array(fitness), np.array(diverged)
+
+
+def _evaluate(name: str, args, kind: str, chosen: list[int], setting: str):
+    spec = SUITE_SPECS[name]
+    if kind == "noise":
+        return evaluate_noise(spec, args.model, setting, chosen, SUITE.index(name))
+    body = ModBotEnv(spec, physics=args.model).body
+    params = (
+        KINDS[kind]
+        .from_body(body)
+        .sample_initial_population(np.random.default_rng(SUITE.index(name)), args.controllers)
+    )
+    fitness, diverged, _ = evaluate(spec, args.model, kind, params[chosen], setting)
+    return fitness, diverged
+
 
 def run_robot(name: str, args, row: dict, save_all) -> None:
     """Fill ``row`` (one robot's stored results) with what is missing."""
-    spec = SUITE_SPECS[name]
-    body = ModBotEnv(spec, physics=args.model).body
-    for kind, controller_class in KINDS.items():
-        params = controller_class.from_body(body).sample_initial_population(
-            np.random.default_rng(SUITE.index(name)), args.controllers
-        )
+    everything = list(range(args.controllers))
+    for kind in args.kinds:
         for setting in args.settings:
             key = f"{kind} {setting}"
             if key not in row:
-                fitness, diverged, _ = evaluate(spec, args.model, kind, params, setting)
+                fitness, diverged = _evaluate(name, args, kind, everything, setting)
                 row[key] = {"diverged": np.flatnonzero(diverged).tolist(), "rechecks": {}}
                 save_all()
             found = row[key]
             if args.recheck and found["diverged"] and args.recheck not in found["rechecks"]:
-                chosen = params[found["diverged"]]
-                fitness, diverged, _ = evaluate(spec, args.model, kind, chosen, args.recheck)
+                fitness, diverged = _evaluate(name, args, kind, found["diverged"], args.recheck)
                 found["rechecks"][args.recheck] = {
                     "speed_cm_s": [speed_cm_s(d, EPISODE_SECONDS) for d in fitness],
                     "diverged": diverged.tolist(),
@@ -55,12 +91,14 @@ def run_robot(name: str, args, row: dict, save_all) -> None:
 
 
 def summarise(results: dict, names: list[str], settings: list[str]) -> list[str]:
+    kinds = [k for k in ALL_KINDS if any(f"{k} {s}" in row for row in results["robots"].values()
+                                         for s in settings)]  # fmt: skip
     lines = [
-        f"model {results['model']!r}, {results['controllers']} CPGs + "
-        f"{results['controllers']} ANNs per robot: diverged evaluations, CPG | ANN"
+        f"model {results['model']!r}, {results['controllers']} of each kind per robot: "
+        f"diverged evaluations, {' | '.join(kinds)}"
     ]
-    lines.append(f"{'robot':<11}" + "".join(f"{s:>22}" for s in settings))
-    totals = {(k, s): 0 for k in KINDS for s in settings}
+    lines.append(f"{'robot':<11}" + "".join(f"{s:>24}" for s in settings))
+    totals = {(k, s): 0 for k in kinds for s in settings}
     robots = [n for n in names if n in results["robots"]]
     rechecks = []
     for name in robots:
@@ -68,7 +106,7 @@ def summarise(results: dict, names: list[str], settings: list[str]) -> list[str]
         cells = []
         for setting in settings:
             counts = []
-            for kind in KINDS:
+            for kind in kinds:
                 found = row.get(f"{kind} {setting}")
                 if found is None:
                     counts.append("—")
@@ -84,17 +122,16 @@ def summarise(results: dict, names: list[str], settings: list[str]) -> list[str]
                             + ("diverged too" if lost else f"{speed:.2f} cm/s")
                         )
             cells.append(" | ".join(counts))
-        lines.append(f"{name:<11}" + "".join(f"{c:>22}" for c in cells))
+        lines.append(f"{name:<11}" + "".join(f"{c:>24}" for c in cells))
     n = results["controllers"] * len(robots)
     lines.append(
         f"{'total':<11}"
         + "".join(
-            f"{f'{totals[next(iter(KINDS)), s]} | {totals[list(KINDS)[1], s]} of {n}':>22}"
-            for s in settings
+            f"{' | '.join(str(totals[k, s]) for k in kinds) + f' of {n}':>24}" for s in settings
         )
     )
     if rechecks:
-        lines += ["", "the diverged controllers, evaluated again:", *rechecks]
+        lines += ["", "the diverged evaluations, run again:", *rechecks]
     return lines
 
 
@@ -107,7 +144,16 @@ def main(argv: list[str] | None = None) -> dict:
         help="the preset whose servo model is tested (default %(default)s)",
     )
     add_robots(parser)
-    parser.add_argument("--controllers", type=int, default=15, help="per kind (CPG, ANN)")
+    parser.add_argument(
+        "--controllers", type=int, default=15, help="per kind (CPG, ANN, noise episodes)"
+    )
+    parser.add_argument(
+        "--kinds",
+        nargs="+",
+        default=ALL_KINDS,
+        choices=ALL_KINDS,
+        help="what to evaluate (default: all three)",
+    )
     parser.add_argument(
         "--settings",
         nargs="+",
