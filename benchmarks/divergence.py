@@ -29,7 +29,7 @@ import numpy as np
 from benchmarks.convergence import KINDS, evaluate, save
 from modbot_gym import PHYSICS_PRESETS, SUITE, SUITE_SPECS, ModBotEnv, speed_cm_s
 from modbot_gym.cli import Parser, add_robots, parse_integration
-from modbot_gym.task import EPISODE_SECONDS
+from modbot_gym.task import EPISODE_SECONDS, MAX_EPISODE_STEPS
 
 ALL_KINDS = [*KINDS, "noise"]
 
@@ -45,10 +45,10 @@ def evaluate_noise(
     for episode in episodes:
         rng = np.random.default_rng([robot_index, episode])
         env.reset(seed=episode)
-        while True:
+        for _ in range(MAX_EPISODE_STEPS):  # the bare env has no time limit
             action = np.clip(rng.standard_normal(env.action_space.shape), -1.0, 1.0)
-            _, _, terminated, truncated, info = env.step(action)
-            if terminated or truncated:
+            _, _, terminated, _, info = env.step(action)
+            if terminated:
                 break
         fitness.append(info["distance_from_origin"])
         diverged.append(bool(info["diverged"]))
