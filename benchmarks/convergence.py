@@ -259,6 +259,20 @@ def save(out: Path, results: dict) -> None:
     partial.replace(out)
 
 
+def load_results(out: Path, model: str, controllers: int, parser: Parser) -> dict:
+    """The stored results of ``out`` to resume, or new ones; another model's or count's
+    file is refused (exit 2)."""
+    if not out.exists():
+        return {"model": model, "controllers": controllers, "robots": {}}
+    results = json.loads(out.read_text())
+    if (results["model"], results["controllers"]) != (model, controllers):
+        parser.error(
+            f"{out} holds model {results['model']!r} with {results['controllers']} "
+            "controllers per kind: pass the same, or another --out"
+        )
+    return results
+
+
 def main(argv: list[str] | None = None) -> dict:
     parser = Parser(prog="python -m benchmarks.convergence", description=__doc__.splitlines()[0])
     parser.add_argument(
@@ -293,14 +307,7 @@ def main(argv: list[str] | None = None) -> dict:
             except ValueError as error:
                 parser.error(f"{flag}: {error}")
     out = Path(args.out or f"benchmarks/results/convergence_{args.model}.json")
-    results = json.loads(out.read_text()) if out.exists() else None
-    if results is None:
-        results = {"model": args.model, "controllers": args.controllers, "robots": {}}
-    elif (results["model"], results["controllers"]) != (args.model, args.controllers):
-        parser.error(
-            f"{out} holds model {results['model']!r} with {results['controllers']} "
-            "controllers per kind: pass the same, or another --out"
-        )
+    results = load_results(out, args.model, args.controllers, parser)
     if not args.report:
         for name in args.robots:
             print(f"{name}:", flush=True)

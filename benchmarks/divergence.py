@@ -21,12 +21,11 @@ speed. Results are stored per robot as they finish (``--out``, default
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 
-from benchmarks.convergence import KINDS, evaluate, save
+from benchmarks.convergence import KINDS, evaluate, load_results, save
 from modbot_gym import PHYSICS_PRESETS, SUITE, SUITE_SPECS, ModBotEnv, speed_cm_s
 from modbot_gym.cli import Parser, add_robots, parse_integration
 from modbot_gym.task import EPISODE_SECONDS, MAX_EPISODE_STEPS
@@ -177,14 +176,7 @@ def main(argv: list[str] | None = None) -> dict:
             except ValueError as error:
                 parser.error(f"{flag}: {error}")
     out = Path(args.out or f"benchmarks/results/divergence_{args.model}.json")
-    results = json.loads(out.read_text()) if out.exists() else None
-    if results is None:
-        results = {"model": args.model, "controllers": args.controllers, "robots": {}}
-    elif (results["model"], results["controllers"]) != (args.model, args.controllers):
-        parser.error(
-            f"{out} holds model {results['model']!r} with {results['controllers']} "
-            "controllers per kind: pass the same, or another --out"
-        )
+    results = load_results(out, args.model, args.controllers, parser)
     if not args.report:
         for name in args.robots:
             print(f"{name}:", flush=True)

@@ -27,7 +27,6 @@ stored per run as they finish (``--out``, default
 from __future__ import annotations
 
 import json
-import sqlite3
 from pathlib import Path
 
 import gymnasium as gym
@@ -36,6 +35,7 @@ import numpy as np
 from baselines import train
 from baselines.callbacks import FitnessLogger
 from baselines.frameworks import DEFAULT_FRAMEWORKS, FRAMEWORKS
+from baselines.study.database import Database
 from baselines.study.runner import (
     StudySettings,
     learned_vector,
@@ -44,9 +44,18 @@ from baselines.study.runner import (
     train_config,
 )
 from baselines.video import replay
-from benchmarks.convergence import save
+from benchmarks.convergence import apply_options, save
 from modbot_gym import speed_cm_s
-from modbot_gym.cli import ListAction, Parser, add_options, add_robots, from_args, parse_integration
+from modbot_gym.cli import (
+    FieldError,
+    ListAction,
+    Parser,
+    add_options,
+    add_robots,
+    choose_all,
+    from_args,
+    parse_integration,
+)
 from modbot_gym.task import CONTROL_PERIOD
 
 CHAOS = 1e-6  # the relative change of the core's mass from one draw to the next
@@ -64,26 +73,19 @@ def speeds(model, config: train.TrainConfig, integration: str | None, draws: int
         env = gym.make(
             "ModBot-v0", body=config.body, max_episode_steps=config.max_episode_steps, **kwargs
         )
-        mj_model = env.unwrapped.model
-        mj_model.body_mass[mj_model.body("core").id] *= 1 + k * CHAOS
+        apply_options(env.unwrapped, {"core_mass": str(1 + k * CHAOS)})
         info, _ = replay(model, env)
         env.close()
         found.append(float(info["speed_cm_s"]))
     return found
 
 
-def study_best(
-    db: Path, framework: str, robot: str, evaluations: int, seconds: float
-) -> float | None:
+def study_best(db: Path, framework: str, robot: str, budget: int, seconds: float) -> float | None:
     """The study database's repetition-0 best speed of the run, cm/s, if it is done."""
-    with sqlite3.connect(f"file:{db}?mode=ro", uri=True) as conn:
-        row = conn.execute(
-            "SELECT MAX(e.fitness) FROM evaluations e JOIN runs r ON r.id = e.run_id "
-            "WHERE r.framework = ? AND r.robot = ? AND r.repetition = 0 AND r.status = 'done' "
-            "AND e.evaluation <= ?",
-            (framework, robot, evaluations),
-        ).fetchone()
-    return None if row[0] is None else speed_cm_s(row[0], seconds)
+    with Database(db, readonly=True) as opened:
+        runs = opened.done_runs()
+    found = [r for r in runs if (r.framework, r.robot, r.repetition) == (framework, robot, 0)]
+    return speed_cm_s(float(found[0].fitness[:budget].max()), seconds) if found else None
 
 
 def learn_again(
@@ -175,9 +177,10 @@ def main(argv: list[str] | None = None) -> dict:
             parse_integration(integration)
         except ValueError as error:
             parser.error(f"--against: {error}")
-    unknown = [f for f in args.frameworks if f not in FRAMEWORKS]
-    if unknown:
-        parser.error(f"--frameworks: unknown framework {unknown[0]!r}")
+    try:
+        args.frameworks = choose_all(args.frameworks, list(FRAMEWORKS), "framework")
+    except FieldError as error:
+        parser.error(f"--frameworks: {error}")
     if args.draws < 1:
         parser.error(f"--draws must be >= 1, got {args.draws}")
     if args.study_db and not Path(args.study_db).is_file():
