@@ -1,4 +1,4 @@
-"""``python -m baselines.study run|status|report``: see :mod:`baselines.study`."""
+"""``python -m baselines.study run|status|replay|report``: see :mod:`baselines.study`."""
 
 from __future__ import annotations
 
@@ -11,6 +11,7 @@ import numpy as np
 
 from baselines import study, train
 from baselines.study.database import Database, DatabaseError, SettingsMismatch
+from baselines.study.replay import AGAINST, DRAWS, replay_study
 from baselines.study.report import write_report
 from baselines.study.runner import (
     DEFAULT_FRAMEWORKS,
@@ -61,6 +62,34 @@ def build_parser() -> Parser:
     status.add_argument(
         "--workers", type=int, default=None, help="for the time to go (default: every core)"
     )
+    replay = sub.add_parser(
+        "replay", help="replay every done run's learned controller, under other integrations too"
+    )
+    replay.add_argument("--db", default="study.sqlite", help="SQLite file (study.sqlite)")
+    replay.add_argument(
+        "--against",
+        nargs="+",
+        action=ListAction,
+        default=list(AGAINST),
+        metavar="INTEGRATOR:TIMESTEP",
+        help=f"integrations besides the study's own (default {','.join(AGAINST)})",
+    )
+    replay.add_argument(
+        "--draws",
+        type=int,
+        default=DRAWS,
+        help=f"episodes per run and integration: draw 0 and perturbed starts (default {DRAWS})",
+    )
+    replay.add_argument(
+        "--threads", type=int, default=1, help="MuJoCo threads of each batch of draws (default 1)"
+    )
+    replay.add_argument(
+        "--relearn",
+        action="store_true",
+        help="learn again (one study run each) the runs that stored no controller",
+    )
+    replay.add_argument("--quiet", action="store_true", help="no progress bar")
+    replay.set_defaults(replay_parser=replay)
     report = sub.add_parser("report", help="write figures, tables and report.md")
     report.add_argument("--db", default="study.sqlite", help="SQLite file (study.sqlite)")
     report.add_argument("--out", default="report", help="folder (report)")
@@ -156,11 +185,42 @@ def report(args: argparse.Namespace) -> int:
     return 0
 
 
+def replay(args: argparse.Namespace) -> int:
+    if not Path(args.db).is_file():
+        raise _error(f"no database {args.db}")
+    try:
+        done = replay_study(
+            args.db,
+            args.against,
+            draws=args.draws,
+            threads=args.threads,
+            relearn_missing=args.relearn,
+            progress=not args.quiet,
+        )
+    except FieldError as error:
+        raise args.replay_parser.fail(error) from None
+    except DatabaseError as exc:
+        raise _error(str(exc)) from None
+    runs = len(done.missing)
+    left = len(done.without_controller)
+    print(
+        f"{args.db}: replayed {runs} run(s) under {', '.join(done.integrations)}"
+        + (
+            f"; {left} done run(s) stored no controller (--relearn learns them again)"
+            if left and not args.relearn
+            else ""
+        )
+    )
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if args.command == "report":
         return report(args)
+    if args.command == "replay":
+        return replay(args)
     if args.command == "status":
         if not Path(args.db).is_file():
             raise _error(f"no database {args.db}")

@@ -23,7 +23,15 @@ from baselines.frameworks import FRAMEWORKS
 from baselines.study import stats
 from baselines.study.database import Database
 
-__all__ = ["ALPHA", "RobotTest", "StudyData", "checkpoints", "load", "robot_tests"]
+__all__ = [
+    "ALPHA",
+    "RobotTest",
+    "StudyData",
+    "checkpoints",
+    "load",
+    "load_replays",
+    "robot_tests",
+]
 
 ALPHA = 0.05
 
@@ -44,6 +52,7 @@ class StudyData:
         seconds: (framework, robot) -> each done run's worker seconds, where recorded.
         diverged: (framework, robot) -> evaluations within the budget that scored exactly
             0, which only a diverged simulation does (the environment's rule).
+        measure: what a run's final value is, in words (for the verdicts' texts).
     """
 
     frameworks: list[str]
@@ -56,6 +65,11 @@ class StudyData:
     versions: list[dict[str, str]]
     seconds: dict[tuple[str, str], list[float]] = field(default_factory=dict)
     diverged: dict[tuple[str, str], int] = field(default_factory=dict)
+    measure: str = ""
+
+    def __post_init__(self) -> None:
+        if not self.measure:
+            object.__setattr__(self, "measure", f"best speed after {self.budget} evaluations")
 
     def final(self, framework: str, robot: str) -> np.ndarray:
         """Each repetition's best speed within the budget."""
@@ -63,6 +77,16 @@ class StudyData:
 
     def efficacy(self, framework: str, robot: str) -> float:
         return float(self.final(framework, robot).mean())
+
+
+def _order(grouped: dict[tuple[str, str], Any]) -> tuple[list[str], list[str], list[str]]:
+    """The frameworks (in FRAMEWORKS order), the robots with all of them and the robots
+    with some only (suite order) of (framework, robot) keys."""
+    frameworks = [name for name in FRAMEWORKS if any(key[0] == name for key in grouped)]
+    suite_order = {name: index for index, name in enumerate(modbot_gym.SUITE)}
+    found = sorted({key[1] for key in grouped}, key=lambda r: (suite_order.get(r, 1e9), r))
+    robots = [r for r in found if all((f, r) in grouped for f in frameworks)]
+    return frameworks, robots, [r for r in found if r not in robots]
 
 
 def load(db_path: str | Path) -> StudyData:
@@ -79,10 +103,7 @@ def load(db_path: str | Path) -> StudyData:
     grouped: dict[tuple[str, str], list] = {}
     for run in runs:
         grouped.setdefault((run.framework, run.robot), []).append(run)
-    frameworks = [name for name in FRAMEWORKS if any(key[0] == name for key in grouped)]
-    suite_order = {name: index for index, name in enumerate(modbot_gym.SUITE)}
-    all_robots = sorted({key[1] for key in grouped}, key=lambda r: (suite_order.get(r, 1e9), r))
-    robots = [r for r in all_robots if all((f, r) in grouped for f in frameworks)]
+    frameworks, robots, left_out = _order(grouped)
     curves = {
         key: stats.best_so_far(np.stack([run.fitness[:budget] for run in group])) * to_speed
         for key, group in grouped.items()
@@ -101,7 +122,7 @@ def load(db_path: str | Path) -> StudyData:
     return StudyData(
         frameworks=frameworks,
         robots=robots,
-        left_out=[r for r in all_robots if r not in robots],
+        left_out=left_out,
         budget=budget,
         curves=curves,
         num_params=num_params,
@@ -109,6 +130,52 @@ def load(db_path: str | Path) -> StudyData:
         versions=versions,
         seconds=seconds,
         diverged=diverged,
+    )
+
+
+def load_replays(db_path: str | Path, integration: str) -> StudyData | None:
+    """The study's replayed runs under ``integration`` as a study of one "evaluation" each:
+    a run's value is the mean speed of its perturbed draws (draw 1 and on, cm/s; a diverged
+    draw counts 0), :mod:`baselines.study.replay`. None where no run was replayed so.
+
+    Only the verdicts on final speeds apply to it (claims 1, 5, 6 and 7); ``diverged``
+    counts diverged draws.
+    """
+    with Database(db_path, readonly=True) as db:
+        settings = db.settings()
+        replays = db.replays(integration)
+        runs = {(r.framework, r.robot, r.repetition): r for r in db.done_runs()}
+        versions = db.versions()
+    replays = {key: found for key, found in replays.items() if len(found[0]) > 1}
+    if not replays:
+        return None
+    draws = min(len(fitness) for fitness, _ in replays.values())
+    to_speed = modbot_gym.speed_cm_s(1.0, float(settings["episode_seconds"]))
+    # (framework, robot) -> each run's (replayed speed, diverged draws, parameters)
+    grouped: dict[tuple[str, str], list[tuple[float, int, int]]] = {}
+    for key in sorted(replays):
+        fitness, diverged = replays[key]
+        grouped.setdefault(key[:2], []).append(
+            (
+                float(np.mean(fitness[1:draws])) * to_speed,
+                int(np.count_nonzero(diverged[1:draws])),
+                runs[key].num_params,
+            )
+        )
+    frameworks, robots, left_out = _order(grouped)
+    return StudyData(
+        frameworks=frameworks,
+        robots=robots,
+        left_out=left_out,
+        budget=1,
+        curves={key: np.array([[v] for v, _, _ in group]) for key, group in grouped.items()},
+        num_params={
+            key: int(np.median([n for _, _, n in group])) for key, group in grouped.items()
+        },
+        settings=settings,
+        versions=versions,
+        diverged={key: sum(b for _, b, _ in group) for key, group in grouped.items()},
+        measure=f"replayed speed ({integration}, mean of {draws - 1} perturbed starts)",
     )
 
 

@@ -48,6 +48,12 @@ RevDE or CMA-ES run's best controller, a PPO run's final policy. ``policy.load_f
 takes it back (:meth:`Database.controller`). Added after the first runs of the paper's
 study, so older runs have none; opening a database for writing adds the table.
 
+``replays`` (run_id, integration, draw) PRIMARY KEY: deterministic episodes of a done
+run's learned controller (:mod:`baselines.study.replay`), ``integration`` as
+``integrator:timestep`` (the study's own or another), ``draw`` 0 the unperturbed start
+and draw k every hinge started k × 1e-6 rad off, ``fitness`` the episode's xy
+displacement, m (0 where it diverged), ``diverged`` 1 where the simulation blew up.
+
 A run's evaluations are inserted in the same transaction that marks it ``done``; a run
 that is handed out again first loses any evaluation rows in the transaction that claims
 it. A driver killed at any point therefore loses at most the runs in flight.
@@ -127,6 +133,14 @@ CREATE TABLE IF NOT EXISTS controllers (
     run_id INTEGER PRIMARY KEY REFERENCES runs (id) ON DELETE CASCADE,
     vector BLOB NOT NULL
 );
+CREATE TABLE IF NOT EXISTS replays (
+    run_id INTEGER NOT NULL REFERENCES runs (id) ON DELETE CASCADE,
+    integration TEXT NOT NULL,
+    draw INTEGER NOT NULL CHECK (draw >= 0),
+    fitness REAL NOT NULL,
+    diverged INTEGER NOT NULL CHECK (diverged IN (0, 1)),
+    PRIMARY KEY (run_id, integration, draw)
+) WITHOUT ROWID;
 CREATE VIEW IF NOT EXISTS evaluation_speeds AS
     SELECT r.framework, r.robot, r.repetition, e.run_id, e.evaluation, e.timestep, e.fitness,
            100.0 * e.fitness
@@ -447,6 +461,7 @@ class Database:
                 ],
             )
             self.conn.execute("DELETE FROM controllers WHERE run_id = ?", (run_id,))
+            self.conn.execute("DELETE FROM replays WHERE run_id = ?", (run_id,))
             if controller is not None:
                 self.conn.execute(
                     "INSERT INTO controllers (run_id, vector) VALUES (?, ?)",
@@ -503,10 +518,7 @@ class Database:
 
     def controller(self, key: tuple[str, str, int]) -> np.ndarray | None:
         """What a done run learned (the ``controllers`` table), or None if it has none."""
-        has_table = self.conn.execute(
-            "SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = 'controllers'"
-        ).fetchone()
-        if not has_table:
+        if not self._has_table("controllers"):
             return None
         row = self.conn.execute(
             "SELECT c.vector FROM controllers c JOIN runs r ON r.id = c.run_id "
@@ -514,6 +526,81 @@ class Database:
             key,
         ).fetchone()
         return None if row is None else np.frombuffer(row[0], dtype="<f8").copy()
+
+    def store_controller(self, key: tuple[str, str, int], vector: np.ndarray) -> None:
+        """Store what a done run learned, where it has none yet (a run relearned with its
+        seed, :func:`baselines.study.replay.relearn`)."""
+        with self.transaction():
+            run_id = self._done_id(key)
+            self.conn.execute(
+                "INSERT OR REPLACE INTO controllers (run_id, vector) VALUES (?, ?)",
+                (run_id, np.asarray(vector, dtype="<f8").tobytes()),
+            )
+
+    def record_replays(
+        self,
+        key: tuple[str, str, int],
+        integration: str,
+        fitness: np.ndarray,
+        diverged: np.ndarray,
+    ) -> None:
+        """Store a done run's replays under one integration, draw 0 first, replacing any."""
+        with self.transaction():
+            run_id = self._done_id(key)
+            self.conn.execute(
+                "DELETE FROM replays WHERE run_id = ? AND integration = ?", (run_id, integration)
+            )
+            self.conn.executemany(
+                "INSERT INTO replays (run_id, integration, draw, fitness, diverged) "
+                "VALUES (?, ?, ?, ?, ?)",
+                [
+                    (run_id, integration, draw, float(value), int(bool(blew)))
+                    for draw, (value, blew) in enumerate(zip(fitness, diverged))
+                ],
+            )
+
+    def replays(
+        self, integration: str
+    ) -> dict[tuple[str, str, int], tuple[np.ndarray, np.ndarray]]:
+        """Every done run's replays under ``integration``: (fitness, m; diverged) by draw."""
+        if not self._has_table("replays"):
+            return {}
+        rows = self.conn.execute(
+            "SELECT r.framework, r.robot, r.repetition, p.fitness, p.diverged "
+            "FROM replays p JOIN runs r ON r.id = p.run_id "
+            "WHERE p.integration = ? AND r.status = 'done' ORDER BY r.id, p.draw",
+            (integration,),
+        )
+        found: dict[tuple[str, str, int], tuple[list[float], list[bool]]] = {}
+        for framework, robot, repetition, value, blew in rows:
+            fitness, diverged = found.setdefault((framework, robot, repetition), ([], []))
+            fitness.append(value)
+            diverged.append(bool(blew))
+        return {key: (np.array(f), np.array(d)) for key, (f, d) in found.items()}
+
+    def replay_integrations(self) -> list[str]:
+        """The integrations any run was replayed under, sorted."""
+        if not self._has_table("replays"):
+            return []
+        rows = self.conn.execute("SELECT DISTINCT integration FROM replays ORDER BY 1")
+        return [integration for (integration,) in rows]
+
+    def _has_table(self, name: str) -> bool:
+        return bool(
+            self.conn.execute(
+                "SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = ?", (name,)
+            ).fetchone()
+        )
+
+    def _done_id(self, key: tuple[str, str, int]) -> int:
+        row = self.conn.execute(
+            "SELECT id FROM runs WHERE framework = ? AND robot = ? AND repetition = ? "
+            "AND status = 'done'",
+            key,
+        ).fetchone()
+        if row is None:
+            raise DatabaseError(f"{self.path} has no done run {'/'.join(map(str, key))}")
+        return row[0]
 
     def run_table(self) -> list[tuple[str, str, int, str, float | None]]:
         """Every planned run: framework, robot, repetition, status, and the seconds its

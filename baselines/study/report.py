@@ -33,6 +33,11 @@ file                             what it shows
 ``regression``                   robots, with the least-squares line (``linregress``)
 ``verdicts``                      each claim of the paper: what was measured, and whether
                                  it holds (:mod:`baselines.study.verdicts`)
+``replays``                       per run: its best speed in learning and its learned
+                                 controller replayed (:mod:`baselines.study.replay`) under
+                                 each integration: draw 0 and the mean of the perturbed
+                                 draws; ``replay_verdicts``: claims 1, 5, 6, 7 judged on
+                                 those speeds (only once ``study replay`` has run)
 ``cost``                         per framework: runs, worker hours, mean seconds per run
 ``report.md``                    all of the above
 ===============================  ===========================================================
@@ -58,7 +63,16 @@ from scipy import stats as scipy_stats
 
 from baselines.frameworks import FRAMEWORKS
 from baselines.study import stats, verdicts
-from baselines.study.data import ALPHA, StudyData, checkpoints, load, robot_tests
+from baselines.study.data import (
+    ALPHA,
+    StudyData,
+    checkpoints,
+    load,
+    load_replays,
+    robot_tests,
+)
+from baselines.study.database import Database
+from baselines.study.replay import CHAOS_RAD, own_integration
 
 __all__ = ["StudyData", "checkpoints", "load", "write_report"]
 
@@ -534,6 +548,101 @@ def _verdicts_section(w: _Writer, data: StudyData, n_boot: int, seed: int) -> No
     )
 
 
+def _replay_section(
+    w: _Writer, db_path: str | Path, data: StudyData, n_boot: int, seed: int
+) -> None:
+    with Database(db_path, readonly=True) as db:
+        integrations = db.replay_integrations()
+        if not integrations:
+            return
+        own = own_integration(data.settings)
+        integrations = sorted(integrations, key=lambda i: (i != own, i))
+        found = {i: db.replays(i) for i in integrations}
+        best = {(r.framework, r.robot, r.repetition): r.fitness[: data.budget].max()
+                for r in db.done_runs()}  # fmt: skip
+    to_speed = 100.0 / float(data.settings["episode_seconds"])
+    keys = sorted(set.intersection(*(set(found[i]) for i in integrations)))
+    rows = []
+    for key in keys:
+        row = [*key, best[key] * to_speed]
+        for i in integrations:
+            fitness, diverged = found[i][key]
+            row += [fitness[0] * to_speed, float(np.mean(fitness[1:])) * to_speed,
+                    int(np.count_nonzero(diverged[1:])), len(fitness) - 1]  # fmt: skip
+        rows.append(row)
+    header = ["framework", "robot", "repetition", "best_cm_s"]
+    for i in integrations:
+        header += [f"{i} draw0_cm_s", f"{i} replayed_cm_s", f"{i} diverged", f"{i} draws"]
+    w.table("replays", header, rows)
+    summary = []
+    for f in data.frameworks:
+        mine = [row for row in rows if row[0] == f]
+        if not mine:
+            continue
+        cells = [_label(f), len(mine), _fmt(float(np.mean([row[3] for row in mine])))]
+        for k, _ in enumerate(integrations):
+            column = 4 + 4 * k
+            cells.append(_fmt(float(np.mean([row[column] for row in mine]))))
+            cells.append(_fmt(float(np.mean([row[column + 1] for row in mine]))))
+            blew = sum(row[column + 2] for row in mine)
+            cells.append(f"{blew} of {sum(row[column + 3] for row in mine)}")
+        summary.append(cells)
+    md_header = ["framework", "runs", "best in learning"]
+    for i in integrations:
+        md_header += [f"{i} draw 0", f"{i} replayed", f"{i} diverged draws"]
+    readings = {i: load_replays(db_path, i) for i in integrations}
+    judged = {
+        i: verdicts.judge(r, n_boot=n_boot, seed=seed, claims=verdicts.FINAL_CLAIMS)
+        for i, r in readings.items()
+        if r is not None and r.robots
+    }
+    learned = {
+        v.number: v
+        for v in verdicts.judge(data, n_boot=n_boot, seed=seed, claims=verdicts.FINAL_CLAIMS)
+    }
+    verdict_rows, csv_rows = [], []
+    for number in verdicts.FINAL_CLAIMS:
+        cells = [number, learned[number].claim, learned[number].verdict]
+        for i in integrations:
+            v = next((v for v in judged.get(i, []) if v.number == number), None)
+            cells.append(v.verdict if v else "—")
+            if v:
+                csv_rows.append([number, i, v.measured, v.verdict, v.why])
+        verdict_rows.append(cells)
+    w.table("replay_verdicts", ["number", "replayed under", "measured", "verdict", "why"],
+            csv_rows)  # fmt: skip
+    details = "\n".join(
+        f"**{v.number}, replayed under {i}.** Verdict: **{v.verdict}**. {v.measured} {v.why}\n"
+        for i, found_verdicts in judged.items()
+        for v in found_verdicts
+    )
+    w.section(
+        "Learned controllers replayed",
+        "Every run's learned controller (a RevDE run's best, a PPO run's final policy) "
+        "replayed, deterministic 30 s episodes batched (`python -m baselines.study replay`): "
+        "draw 0 from the start state, the other draws with every hinge started k × "
+        f"{CHAOS_RAD:g} rad off, under the study's own integration ({own}) and others of the "
+        "same model. A CPG's or ANN's draw 0 under its own integration is its best "
+        "episode of learning again; the optimiser picked that episode as its best of all, "
+        "so a run's replayed speed is the mean of its perturbed draws. Means over the "
+        f"{len(keys)} runs replayed under every integration (cm/s):\n",
+        _markdown(md_header, summary),
+        "\nThe claims that rest on final speeds, judged on the learning's best speeds and "
+        "again on the replayed speeds (the learning curves cannot be replayed):\n",
+        _markdown(
+            [
+                "#",
+                "the paper's claim",
+                "learning's best",
+                *(f"replayed, {i}" for i in integrations),
+            ],
+            verdict_rows,
+        ),
+        details,
+        "([replays.csv](replays.csv), [replay_verdicts.csv](replay_verdicts.csv))\n",
+    )
+
+
 def _cost_section(w: _Writer, data: StudyData) -> None:
     rows = []
     for f in data.frameworks:
@@ -583,6 +692,7 @@ def write_report(
     _efficiency_section(w, data, aggregate)
     _robustness_section(w, data)
     _parameters_section(w, data)
+    _replay_section(w, db_path, data, n_boot, seed)
     _cost_section(w, data)
     s = data.settings
     counts = {f: sum(len(c) for k, c in data.curves.items() if k[0] == f) for f in data.frameworks}

@@ -44,6 +44,7 @@ __all__ = [
     "CANNOT_TELL",
     "DIVERGED_LIMIT",
     "DOES_NOT_HOLD",
+    "FINAL_CLAIMS",
     "HOLDS",
     "Verdict",
     "judge",
@@ -162,7 +163,7 @@ def _claim_1(data: StudyData, c: _Curves) -> tuple[str, str, str]:
     low, high = _interval(c.boot[ANN][:, -1] / c.boot[CPG][:, -1])
     per_robot = [data.efficacy(ANN, r) / data.efficacy(CPG, r) for r in data.robots]
     measured = (
-        f"Mean best speed over {len(data.robots)} robots after {data.budget} evaluations: "
+        f"Mean {data.measure} over {len(data.robots)} robots: "
         f"{_label(ANN)} {a:.2f} cm/s, {_label(CPG)} {g:.2f} cm/s; ratio "
         f"{_ci(ratio, low, high)}; per robot the ratio runs from {min(per_robot):.2f} to "
         f"{max(per_robot):.2f}."
@@ -343,7 +344,7 @@ def _claim_6(data: StudyData, c: _Curves) -> tuple[str, str, str]:
         )
 
     measured = (
-        f"SD of the best speed across repetitions, per robot, median over robots (cm/s): "
+        f"SD of the {data.measure} across repetitions, per robot, median over robots (cm/s): "
         f"{medians(mine, theirs, 2)}; {_label(CPG)} the lowest on {narrowest} of "
         f"{len(data.robots)} robots; signed-rank p (Holm) against "
         + ", ".join(f"{_label(f)} {p:.2g}" for f, p in zip(others, pvalues))
@@ -497,13 +498,22 @@ _CLAIMS: list[tuple[str, str, tuple[str, ...], Callable[..., tuple[str, str, str
 ]
 
 
-def judge(data: StudyData, *, n_boot: int = 2000, seed: int = 0) -> list[Verdict]:
-    """The eight verdicts on a study (module docstring for the rules)."""
+#: The claims that rest on final speeds alone, which a replay of the learned controllers
+#: can judge again; the others rest on the learning curves.
+FINAL_CLAIMS = (1, 5, 6, 7)
+
+
+def judge(
+    data: StudyData, *, n_boot: int = 2000, seed: int = 0, claims: Sequence[int] | None = None
+) -> list[Verdict]:
+    """The verdicts on a study (module docstring for the rules): all eight, or ``claims``."""
     rng = np.random.default_rng(seed)
     curves = _Curves(data, n_boot, rng) if data.robots else None
     single = _repetitions(data) < 2
     out = []
     for number, (claim, where, needed, measure) in enumerate(_CLAIMS, start=1):
+        if claims is not None and number not in claims:
+            continue
         missing = _missing(data, needed) or (
             "the SD across runs needs two or more repetitions per robot"
             if single and measure is _claim_6

@@ -1,0 +1,157 @@
+"""Replaying a study's learned controllers: draw 0 is the learned episode again, the
+replays resume, a run without a controller is learned again exactly, the report judges
+the final-speed claims on the replays."""
+
+import csv
+import sqlite3
+
+import numpy as np
+import pytest
+
+from baselines import train
+from baselines.study import __main__ as cli
+from baselines.study.data import load_replays
+from baselines.study.database import Database, DatabaseError
+from baselines.study.replay import (
+    _config,
+    _policy_model,
+    plan,
+    replay_controller,
+    replay_study,
+)
+from baselines.study.report import write_report
+from baselines.study.runner import StudySettings, run_study
+from modbot_gym import speed_cm_s
+
+SETTINGS = StudySettings(evaluations=10, physics="fast", max_episode_steps=5)
+FRAMEWORKS = ["cpg-revde", "ann-revde", "drl-ppo"]
+OWN = "implicitfast:0.002"  # the fast preset's integration
+AGAINST = ["rk4:0.001"]
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    db = tmp_path_factory.mktemp("replay") / "study.sqlite"
+    run_study(db, FRAMEWORKS, ["gecko"], 2, SETTINGS, workers=2, progress=False)
+    return db
+
+
+@pytest.fixture(scope="module")
+def replayed(study, tmp_path_factory):
+    db = tmp_path_factory.mktemp("replayed") / "study.sqlite"
+    with sqlite3.connect(study) as source, sqlite3.connect(db) as copy:
+        source.backup(copy)
+    replay_study(db, AGAINST, draws=3, progress=False)
+    return db
+
+
+def test_draw_0_under_the_own_integration_is_the_learned_episode_for_cpg_and_ann(replayed):
+    with Database(replayed, readonly=True) as db:
+        own = db.replays(OWN)
+        other = db.replays(AGAINST[0])
+        runs = {(r.framework, r.robot, r.repetition): r for r in db.done_runs()}
+    assert set(own) == set(other) == set(runs)
+    for key, run in runs.items():
+        fitness, diverged = own[key]
+        assert len(fitness) == 3 and not diverged.any()
+        if key[0] != "drl-ppo":  # a RevDE run's controller is its best episode's
+            assert fitness[0] == pytest.approx(run.fitness.max(), abs=1e-12)
+        assert len(other[key][0]) == 3 and np.isfinite(other[key][0]).all()
+
+
+def test_a_batched_replay_is_the_single_environment_episode(study):
+    with Database(study, readonly=True) as db:
+        key = ("drl-ppo", "gecko", 1)
+        config, vector = _config(db, key), db.controller(key)
+    model = _policy_model(config)
+    model.policy.load_from_vector(vector)
+    fitness, _ = replay_controller(model, config, OWN, draws=2)
+    alone = train.deterministic_speed(model, config, vector)
+    assert speed_cm_s(fitness[0], config.max_episode_steps * 0.2) == pytest.approx(alone)
+    assert fitness[1] != fitness[0]  # the perturbed start is another episode
+
+
+def test_replays_resume_and_a_second_call_replays_nothing(replayed):
+    with Database(replayed) as db:
+        assert plan(db, [OWN, *AGAINST], 3).missing == []
+        assert len(plan(db, [OWN, *AGAINST], 4).missing) == 6  # one draw more for each
+    assert replay_study(replayed, AGAINST, draws=3, progress=False).missing == []
+
+
+def test_a_run_without_a_controller_is_left_out_or_learned_again_exactly(study, tmp_path, capsys):
+    db = tmp_path / "study.sqlite"
+    with sqlite3.connect(study) as source, sqlite3.connect(db) as copy:
+        source.backup(copy)
+    key = ("ann-revde", "gecko", 0)
+    with Database(db) as opened:
+        learned = opened.controller(key)
+    with sqlite3.connect(db) as conn:
+        conn.execute(
+            "DELETE FROM controllers WHERE run_id = (SELECT id FROM runs WHERE framework = ? "
+            "AND robot = ? AND repetition = ?)",
+            key,
+        )
+    assert cli.main(["replay", "--db", str(db), "--against", "rk4:0.001", "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert "replayed 5 run(s)" in out and "1 done run(s) stored no controller" in out
+    done = replay_study(db, AGAINST, relearn_missing=True, progress=False)
+    assert [k for k, _ in done.missing] == [key] and done.without_controller == []
+    with Database(db, readonly=True) as opened:
+        np.testing.assert_array_equal(opened.controller(key), learned)
+        assert len(opened.replays(OWN)) == 6
+
+
+def test_a_relearned_run_that_differs_from_the_stored_one_is_refused(study, tmp_path):
+    db = tmp_path / "study.sqlite"
+    with sqlite3.connect(study) as source, sqlite3.connect(db) as copy:
+        source.backup(copy)
+        copy.execute("DELETE FROM controllers")
+        copy.execute("UPDATE evaluations SET fitness = fitness + 1 WHERE evaluation = 3")
+    with pytest.raises(DatabaseError, match=r"run \(first at evaluation 3\)"):
+        replay_study(db, AGAINST, relearn_missing=True, progress=False)
+    with Database(db, readonly=True) as opened:
+        assert opened.controller(("cpg-revde", "gecko", 0)) is None
+
+
+def test_the_report_judges_the_final_speed_claims_on_the_replays(replayed, tmp_path):
+    reading = load_replays(replayed, AGAINST[0])
+    assert reading.budget == 1 and reading.robots == ["gecko"]
+    with Database(replayed, readonly=True) as db:
+        fitness, _ = db.replays(AGAINST[0])[("cpg-revde", "gecko", 1)]
+    expected = speed_cm_s(float(np.mean(fitness[1:])), 1.0)  # 5 steps of 0.2 s
+    assert reading.final("cpg-revde", "gecko")[1] == pytest.approx(expected)
+    report = write_report(replayed, tmp_path / "report", n_boot=50).read_text()
+    assert "## Learned controllers replayed" in report
+    with open(tmp_path / "report" / "replays.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 6 and {r["framework"] for r in rows} == set(FRAMEWORKS)
+    for row in rows:
+        assert float(row[f"{OWN} replayed_cm_s"]) >= 0 and row[f"{AGAINST[0]} draws"] == "2"
+    with open(tmp_path / "report" / "replay_verdicts.csv") as f:
+        judged = list(csv.DictReader(f))
+    assert sorted({(int(r["number"]), r["replayed under"]) for r in judged}) == [
+        (n, i) for n in (1, 5, 6, 7) for i in sorted([OWN, *AGAINST])
+    ]
+
+
+def test_a_report_without_replays_has_no_replay_section(study, tmp_path):
+    report = write_report(study, tmp_path / "report", n_boot=50).read_text()
+    assert "## Learned controllers replayed" not in report
+    assert not (tmp_path / "report" / "replays.csv").exists()
+
+
+@pytest.mark.parametrize(
+    ("flags", "message"),
+    [
+        (["--draws", "0"], "--draws must be >= 1, got 0"),
+        (["--against", "rk4"], "--against: 'rk4': write integrator:timestep"),
+        (["--against", "verlet:0.001"], "--against 'verlet:0.001': unknown integrator"),
+        (["--threads", "0"], "--threads must be >= 1, got 0"),
+    ],
+)
+def test_bad_replay_flags_end_in_one_line_with_status_2(study, flags, message, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        cli.main(["replay", "--db", str(study), "--quiet", *flags])
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and message in err
