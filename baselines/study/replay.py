@@ -31,9 +31,9 @@ each of them again with its seed and settings (one study run each, on one core),
 that every evaluation comes out as stored (the same seed gives the same result), and then
 stores what it learned.
 
-Cost: one replay of ``draws`` episodes is ``draws`` 30 s episodes, a few seconds on one
-core under RK4 at 0.5 ms; the study's 300 runs at 4 draws and two integrations take
-about an hour on one core.
+Cost: a run's replays are ``draws`` 30 s episodes per integration. At 5 draws under
+Euler 1 ms and RK4 0.5 ms, 22 runs of the paper's model took 8 min 10 s on one core
+beside a study's two workers on a 2-core machine (22 s a run, most of it RK4's).
 """
 
 from __future__ import annotations
