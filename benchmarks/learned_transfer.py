@@ -3,6 +3,11 @@
     python -m benchmarks.learned_transfer --robots insect babyb \
         --physics paper --integrator euler --timestep 0.001 --against rk4:0.0005 rk4:0.00025
 
+For a study database whose runs stored their controllers, ``python -m baselines.study
+replay`` does the same for every run without learning it again (and perturbs the start
+hinge angles, not a mass, so that its draws share one batched model); this benchmark
+learns a run again, for a study not run yet or runs that stored nothing.
+
 The convergence benchmark checks an integration on random controllers; an optimiser may
 still find gaits that lean on the integration's error, and a learned gait is faster and
 harder on the integrator than a random one. So for every robot and framework this learns
