@@ -574,6 +574,19 @@ def _replay_section(
     for i in integrations:
         header += [f"{i} draw0_cm_s", f"{i} replayed_cm_s", f"{i} diverged", f"{i} draws"]
     w.table("replays", header, rows)
+    fig = Figure(figsize=(4.2 * len(integrations), 4), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(1, len(integrations), sharex=True, sharey=True))
+    top = max(max(row[3], *row[5::4]) for row in rows) * 1.05
+    for k, (ax, integration) in enumerate(zip(axes, integrations)):
+        for f in data.frameworks:
+            mine = [row for row in rows if row[0] == f]
+            ax.scatter([row[3] for row in mine], [row[5 + 4 * k] for row in mine], s=14,
+                       color=_colour(f), label=_label(f), alpha=0.8)  # fmt: skip
+        ax.plot([0, top], [0, top], ":", color="black", linewidth=1)
+        ax.set(xlim=(0, top), ylim=(0, top), title=f"replayed under {integration}")
+        ax.set_xlabel("best speed in learning (cm/s)")
+    axes[0].set_ylabel("replayed speed, mean of perturbed starts (cm/s)")
+    axes[0].legend(fontsize=8)
     summary = []
     for f in data.frameworks:
         mine = [row for row in rows if row[0] == f]
@@ -627,6 +640,9 @@ def _replay_section(
         "so a run's replayed speed is the mean of its perturbed draws. Means over the "
         f"{len(keys)} runs replayed under every integration (cm/s):\n",
         _markdown(md_header, summary),
+        "\n" + w.figure("replays", fig),
+        "Each point a run; on the dotted line a run's replays walk as fast as its best "
+        "episode of learning. Every run: [replays.md](replays.md).\n",
         "\nThe claims that rest on final speeds, judged on the learning's best speeds and "
         "again on the replayed speeds (the learning curves cannot be replayed):\n",
         _markdown(

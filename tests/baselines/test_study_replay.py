@@ -121,7 +121,8 @@ def test_the_report_judges_the_final_speed_claims_on_the_replays(replayed, tmp_p
     expected = speed_cm_s(float(np.mean(fitness[1:])), 1.0)  # 5 steps of 0.2 s
     assert reading.final("cpg-revde", "gecko")[1] == pytest.approx(expected)
     report = write_report(replayed, tmp_path / "report", n_boot=50).read_text()
-    assert "## Learned controllers replayed" in report
+    assert "## Learned controllers replayed" in report and "![replays](replays.png)" in report
+    assert (tmp_path / "report" / "replays.png").stat().st_size > 0
     with open(tmp_path / "report" / "replays.csv") as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == 6 and {r["framework"] for r in rows} == set(FRAMEWORKS)
