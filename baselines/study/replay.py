@@ -60,9 +60,12 @@ __all__ = [
     "DRAWS",
     "ReplayPlan",
     "own_integration",
+    "plan",
+    "policy_model",
     "relearn",
     "replay_controller",
     "replay_study",
+    "run_config",
 ]
 
 #: The start offset of every hinge from one draw to the next, rad.
@@ -101,14 +104,14 @@ def _integration(text: str) -> tuple[str, float]:
     return integrator, timestep
 
 
-def _config(db: Database, key: tuple[str, str, int]) -> train.TrainConfig:
+def run_config(db: Database, key: tuple[str, str, int]) -> train.TrainConfig:
     row = db.conn.execute(
         "SELECT config FROM runs WHERE framework = ? AND robot = ? AND repetition = ?", key
     ).fetchone()
     return train.TrainConfig(**json.loads(row[0]))
 
 
-def _policy_model(config: train.TrainConfig):
+def policy_model(config: train.TrainConfig):
     """A model of the run's algorithm and policy whose policy takes the learned vector
     (PPO on one plain environment: only its policy is used)."""
     if config.algo == "ppo":
@@ -118,7 +121,12 @@ def _policy_model(config: train.TrainConfig):
 
 
 def replay_controller(
-    model, config: train.TrainConfig, integration: str, draws: int = DRAWS, threads: int = 1
+    model,
+    config: train.TrainConfig,
+    integration: str,
+    draws: int = DRAWS,
+    threads: int = 1,
+    chaos: float = CHAOS_RAD,
 ) -> tuple[np.ndarray, np.ndarray]:
     """``draws`` deterministic episodes of ``model``'s policy, batched.
 
@@ -126,8 +134,9 @@ def replay_controller(
         model: an SB3 model whose policy holds the controller to replay.
         config: the run's config (body, physics, episode length).
         integration: ``integrator:timestep`` to run the run's physics under.
-        draws: episodes; draw k starts every hinge k × :data:`CHAOS_RAD` rad off.
+        draws: episodes; draw k starts every hinge k × ``chaos`` rad off.
         threads: MuJoCo threads of the batch.
+        chaos: the start offset from one draw to the next, rad.
 
     Returns:
         each draw's xy displacement after the episode (m, 0 where it diverged), and
@@ -137,7 +146,7 @@ def replay_controller(
     kwargs = {**config.env_kwargs, "integrator": integrator, "timestep": timestep}
     env = ModBotEnv(config.body, **kwargs)
     core = ModBotBatch(env, draws, nthread=threads)
-    offsets = CHAOS_RAD * np.arange(draws, dtype=np.float64)[:, None]
+    offsets = chaos * np.arange(draws, dtype=np.float64)[:, None]
     core.reset(hinge_offsets=np.repeat(offsets, env.num_hinges, axis=1))
     alive = np.ones(draws, dtype=bool)
     state, start = None, np.ones(draws, dtype=bool)
@@ -187,7 +196,7 @@ def relearn(db: Database, key: tuple[str, str, int]) -> np.ndarray:
         DatabaseError: the relearned run's evaluations differ from the stored ones (then
             nothing is stored, and the study's results are not reproducible here).
     """
-    config = _config(db, key)
+    config = run_config(db, key)
     stored = next(r.fitness for r in db.done_runs() if (r.framework, r.robot, r.repetition) == key)
     result = execute_run(RunSpec(*key, config))
     if len(result.fitness) != len(stored) or not np.array_equal(result.fitness, stored):
@@ -205,9 +214,9 @@ def _steps(
     db: Database, todo: ReplayPlan, draws: int, threads: int
 ) -> Iterator[tuple[tuple[str, str, int], str]]:
     for key, integrations in todo.missing:
-        config = _config(db, key)
+        config = run_config(db, key)
         with single_threaded():
-            model = _policy_model(config)
+            model = policy_model(config)
             model.policy.load_from_vector(db.controller(key))
             for integration in integrations:
                 fitness, diverged = replay_controller(model, config, integration, draws, threads)

@@ -13,11 +13,11 @@ from baselines.study import __main__ as cli
 from baselines.study.data import load_replays
 from baselines.study.database import Database, DatabaseError
 from baselines.study.replay import (
-    _config,
-    _policy_model,
     plan,
+    policy_model,
     replay_controller,
     replay_study,
+    run_config,
 )
 from baselines.study.report import write_report
 from baselines.study.runner import StudySettings, run_study
@@ -62,8 +62,8 @@ def test_draw_0_under_the_own_integration_is_the_learned_episode_for_cpg_and_ann
 def test_a_batched_replay_is_the_single_environment_episode(study):
     with Database(study, readonly=True) as db:
         key = ("drl-ppo", "gecko", 1)
-        config, vector = _config(db, key), db.controller(key)
-    model = _policy_model(config)
+        config, vector = run_config(db, key), db.controller(key)
+    model = policy_model(config)
     model.policy.load_from_vector(vector)
     fitness, _ = replay_controller(model, config, OWN, draws=2)
     alone = train.deterministic_speed(model, config, vector)
