@@ -105,9 +105,16 @@ def _integration(text: str) -> tuple[str, float]:
 
 
 def run_config(db: Database, key: tuple[str, str, int]) -> train.TrainConfig:
+    """The :class:`~baselines.train.TrainConfig` a study's run was learned with.
+
+    Raises:
+        DatabaseError: the study has no such run.
+    """
     row = db.conn.execute(
         "SELECT config FROM runs WHERE framework = ? AND robot = ? AND repetition = ?", key
     ).fetchone()
+    if row is None:
+        raise DatabaseError(f"{db.path} has no run {'/'.join(map(str, key))}")
     return train.TrainConfig(**json.loads(row[0]))
 
 
@@ -175,7 +182,7 @@ class ReplayPlan:
 
 def plan(db: Database, integrations: list[str], draws: int) -> ReplayPlan:
     """The done runs with a controller and fewer than ``draws`` replays of some integration."""
-    done = [(r.framework, r.robot, r.repetition) for r in db.done_runs()]
+    done = [tuple(row[:3]) for row in db.run_table() if row[3] == "done"]
     stored = {i: db.replays(i) for i in integrations}
     missing, without = [], []
     for key in done:
