@@ -126,6 +126,7 @@ def progress(db_path: str | Path, workers: int) -> str:
     mean where it has done runs, else the mean of all)."""
     with Database(db_path, readonly=True) as db:
         rows = db.run_table()
+        replayed, without = db.replay_counts()
     if not rows:
         return f"{db_path}: no runs planned"
     counts = Counter(row[3] for row in rows)
@@ -162,6 +163,12 @@ def progress(db_path: str | Path, workers: int) -> str:
             f"; {sum(seconds) / 3600:.1f} core-hours so far ({overall:.0f} s a run); "
             f"to go: about {rest / 3600:.1f} core-hours, {train.duration(rest / workers)} on "
             f"{workers} workers"
+        )
+    if replayed:
+        text += (
+            "; replayed: "
+            + ", ".join(f"{n} under {i}" for i, n in replayed.items())
+            + f" ({without} done run{'s' if without != 1 else ''} stored no controller)"
         )
     return text + "."
 

@@ -585,6 +585,22 @@ class Database:
         rows = self.conn.execute("SELECT DISTINCT integration FROM replays ORDER BY 1")
         return [integration for (integration,) in rows]
 
+    def replay_counts(self) -> tuple[dict[str, int], int]:
+        """The done runs replayed under each integration, and the done runs that stored
+        no controller (and cannot be replayed without learning them again)."""
+        counts: dict[str, int] = {}
+        if self._has_table("replays"):
+            rows = self.conn.execute(
+                "SELECT p.integration, COUNT(DISTINCT p.run_id) FROM replays p "
+                "JOIN runs r ON r.id = p.run_id WHERE r.status = 'done' GROUP BY 1 ORDER BY 1"
+            )
+            counts = dict(rows.fetchall())
+        stored = "SELECT run_id FROM controllers" if self._has_table("controllers") else "SELECT 0"
+        (without,) = self.conn.execute(
+            f"SELECT COUNT(*) FROM runs WHERE status = 'done' AND id NOT IN ({stored})"
+        ).fetchone()
+        return counts, int(without)
+
     def _has_table(self, name: str) -> bool:
         return bool(
             self.conn.execute(

@@ -156,3 +156,13 @@ def test_bad_replay_flags_end_in_one_line_with_status_2(study, flags, message, c
     assert exit_info.value.code == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and message in err
+
+
+def test_status_counts_the_replayed_runs(replayed, study, capsys):
+    assert cli.main(["status", "--db", str(replayed), "--workers", "2"]) == 0
+    line = capsys.readouterr().out.strip()
+    assert line.endswith(
+        f"; replayed: 6 under {OWN}, 6 under {AGAINST[0]} (0 done runs stored no controller)."
+    )
+    assert cli.main(["status", "--db", str(study), "--workers", "2"]) == 0
+    assert "replayed" not in capsys.readouterr().out
