@@ -508,7 +508,9 @@ def _parameters_section(w: _Writer, data: StudyData) -> None:
     )
 
 
-def _verdicts_section(w: _Writer, data: StudyData, n_boot: int, seed: int) -> None:
+def _verdicts_section(
+    w: _Writer, data: StudyData, n_boot: int, seed: int, replayed: bool = False
+) -> None:
     found = verdicts.judge(data, n_boot=n_boot, seed=seed)
     partial = verdicts.preliminary(data)
     kept, flagged = verdicts.without_diverging(data)
@@ -541,7 +543,14 @@ def _verdicts_section(w: _Writer, data: StudyData, n_boot: int, seed: int) -> No
         + "Holds / does not hold: the measurement says so beyond its 95% interval or test; "
         "cannot tell: its uncertainty covers both. 'About x' is x ± 25%. Intervals: "
         f"{n_boot} stratified bootstrap resamples of the mean over robots "
-        "(`baselines.study.verdicts` gives every rule).\n" + note,
+        "(`baselines.study.verdicts` gives every rule).\n"
+        + note
+        + (
+            "Claims 1, 5, 6 and 7 are judged again on the learned controllers' replayed "
+            "speeds in [Learned controllers replayed](#learned-controllers-replayed).\n"
+            if replayed
+            else ""
+        ),
         summary,
         details,
         "([verdicts.csv](verdicts.csv))\n",
@@ -699,7 +708,9 @@ def write_report(
         raise ValueError(f"{db_path}: no robot has done runs of every framework")
     w = _Writer(Path(out))
     aggregate = _aggregate_curves(data)
-    _verdicts_section(w, data, n_boot, seed)
+    with Database(db_path, readonly=True) as db:
+        replayed = bool(db.replay_integrations())
+    _verdicts_section(w, data, n_boot, seed, replayed)
     _curves_section(w, data, aggregate)
     _checkpoint_section(w, data)
     _efficacy_section(w, data)

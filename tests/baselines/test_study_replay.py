@@ -123,6 +123,7 @@ def test_the_report_judges_the_final_speed_claims_on_the_replays(replayed, tmp_p
     report = write_report(replayed, tmp_path / "report", n_boot=50).read_text()
     assert "## Learned controllers replayed" in report and "![replays](replays.png)" in report
     assert (tmp_path / "report" / "replays.png").stat().st_size > 0
+    assert "judged again on the learned controllers' replayed speeds" in report
     with open(tmp_path / "report" / "replays.csv") as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == 6 and {r["framework"] for r in rows} == set(FRAMEWORKS)
@@ -137,7 +138,7 @@ def test_the_report_judges_the_final_speed_claims_on_the_replays(replayed, tmp_p
 
 def test_a_report_without_replays_has_no_replay_section(study, tmp_path):
     report = write_report(study, tmp_path / "report", n_boot=50).read_text()
-    assert "## Learned controllers replayed" not in report
+    assert "## Learned controllers replayed" not in report and "judged again" not in report
     assert not (tmp_path / "report" / "replays.csv").exists()
 
 
