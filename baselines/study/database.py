@@ -578,13 +578,6 @@ class Database:
             diverged.append(bool(blew))
         return {key: (np.array(f), np.array(d)) for key, (f, d) in found.items()}
 
-    def replay_integrations(self) -> list[str]:
-        """The integrations any run was replayed under, sorted."""
-        if not self._has_table("replays"):
-            return []
-        rows = self.conn.execute("SELECT DISTINCT integration FROM replays ORDER BY 1")
-        return [integration for (integration,) in rows]
-
     def replay_counts(self) -> tuple[dict[str, int], int]:
         """The done runs replayed under each integration, and the done runs that stored
         no controller (and cannot be replayed without learning them again)."""

@@ -510,7 +510,8 @@ def _parameters_section(w: _Writer, data: StudyData) -> None:
 
 def _verdicts_section(
     w: _Writer, data: StudyData, n_boot: int, seed: int, replayed: bool = False
-) -> None:
+) -> list[verdicts.Verdict]:
+    """Writes the verdicts section; returns the verdicts."""
     found = verdicts.judge(data, n_boot=n_boot, seed=seed)
     partial = verdicts.preliminary(data)
     kept, flagged = verdicts.without_diverging(data)
@@ -555,17 +556,23 @@ def _verdicts_section(
         details,
         "([verdicts.csv](verdicts.csv))\n",
     )
+    return found
 
 
 def _replay_section(
-    w: _Writer, db_path: str | Path, data: StudyData, n_boot: int, seed: int
+    w: _Writer,
+    db_path: str | Path,
+    data: StudyData,
+    integrations: list[str],
+    learned: list[verdicts.Verdict],
+    n_boot: int,
+    seed: int,
 ) -> None:
+    """The replays under ``integrations`` and claims 1, 5, 6, 7 on them, beside
+    ``learned``, the verdicts on the learning's best speeds."""
+    own = own_integration(data.settings)
+    integrations = sorted(integrations, key=lambda i: (i != own, i))
     with Database(db_path, readonly=True) as db:
-        integrations = db.replay_integrations()
-        if not integrations:
-            return
-        own = own_integration(data.settings)
-        integrations = sorted(integrations, key=lambda i: (i != own, i))
         found = {i: db.replays(i) for i in integrations}
         best = {(r.framework, r.robot, r.repetition): r.fitness[: data.budget].max()
                 for r in db.done_runs()}  # fmt: skip
@@ -618,13 +625,10 @@ def _replay_section(
         for i, r in readings.items()
         if r is not None and r.robots
     }
-    learned = {
-        v.number: v
-        for v in verdicts.judge(data, n_boot=n_boot, seed=seed, claims=verdicts.FINAL_CLAIMS)
-    }
+    by_number = {v.number: v for v in learned}
     verdict_rows, csv_rows = [], []
     for number in verdicts.FINAL_CLAIMS:
-        cells = [number, learned[number].claim, learned[number].verdict]
+        cells = [number, by_number[number].claim, by_number[number].verdict]
         for i in integrations:
             v = next((v for v in judged.get(i, []) if v.number == number), None)
             cells.append(v.verdict if v else "—")
@@ -709,8 +713,8 @@ def write_report(
     w = _Writer(Path(out))
     aggregate = _aggregate_curves(data)
     with Database(db_path, readonly=True) as db:
-        replayed = bool(db.replay_integrations())
-    _verdicts_section(w, data, n_boot, seed, replayed)
+        integrations = list(db.replay_counts()[0])
+    learned = _verdicts_section(w, data, n_boot, seed, replayed=bool(integrations))
     _curves_section(w, data, aggregate)
     _checkpoint_section(w, data)
     _efficacy_section(w, data)
@@ -719,7 +723,8 @@ def write_report(
     _efficiency_section(w, data, aggregate)
     _robustness_section(w, data)
     _parameters_section(w, data)
-    _replay_section(w, db_path, data, n_boot, seed)
+    if integrations:
+        _replay_section(w, db_path, data, integrations, learned, n_boot, seed)
     _cost_section(w, data)
     s = data.settings
     counts = {f: sum(len(c) for k, c in data.curves.items() if k[0] == f) for f in data.frameworks}
