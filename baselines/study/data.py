@@ -53,6 +53,9 @@ class StudyData:
         diverged: (framework, robot) -> evaluations within the budget that scored exactly
             0, which only a diverged simulation does (the environment's rule).
         measure: what a run's final value is, in words (for the verdicts' texts).
+        learning: whether ``curves`` are learning curves; False for a replay reading
+            (:func:`load_replays`), whose one "evaluation" is a replayed speed, so the
+            verdicts judge only what rests on final speeds.
     """
 
     frameworks: list[str]
@@ -66,6 +69,7 @@ class StudyData:
     seconds: dict[tuple[str, str], list[float]] = field(default_factory=dict)
     diverged: dict[tuple[str, str], int] = field(default_factory=dict)
     measure: str = ""
+    learning: bool = True
 
     def __post_init__(self) -> None:
         if not self.measure:
@@ -138,8 +142,8 @@ def load_replays(db_path: str | Path, integration: str) -> StudyData | None:
     a run's value is the mean speed of its perturbed draws (draw 1 and on, cm/s; a diverged
     draw counts 0), :mod:`baselines.study.replay`. None where no run was replayed so.
 
-    Only the verdicts on final speeds apply to it (claims 1, 5, 6 and 7); ``diverged``
-    counts diverged draws.
+    Only the verdicts on final speeds apply to it
+    (:data:`~baselines.study.verdicts.FINAL_CLAIMS`); ``diverged`` counts diverged draws.
     """
     with Database(db_path, readonly=True) as db:
         settings = db.settings()
@@ -176,6 +180,7 @@ def load_replays(db_path: str | Path, integration: str) -> StudyData | None:
         versions=versions,
         diverged={key: sum(b for _, b, _ in group) for key, group in grouped.items()},
         measure=f"replayed speed ({integration}, mean of {draws - 1} perturbed starts)",
+        learning=False,
     )
 
 

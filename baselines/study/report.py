@@ -36,7 +36,7 @@ file                             what it shows
 ``replays``                       per run: its best speed in learning and its learned
                                  controller replayed (:mod:`baselines.study.replay`) under
                                  each integration: draw 0 and the mean of the perturbed
-                                 draws; ``replay_verdicts``: claims 1, 5, 6, 7 judged on
+                                 draws; ``replay_verdicts``: claims 1, 5, 6, 7, 8 judged on
                                  those speeds (only once ``study replay`` has run)
 ``cost``                         per framework: runs, worker hours, mean seconds per run
 ``report.md``                    all of the above
@@ -77,6 +77,14 @@ from baselines.study.replay import CHAOS_RAD, own_integration
 __all__ = ["StudyData", "checkpoints", "load", "write_report"]
 
 Z95 = 1.96
+#: "1, 5, 6, 7 and 8 (its efficacy and robustness parts)": the claims a replay judges again
+_FINAL = " and ".join(
+    (
+        ", ".join(map(str, verdicts.FINAL_CLAIMS[:-1])),
+        f"{verdicts.FINAL_CLAIMS[-1]}"
+        + (" (its efficacy and robustness parts)" if verdicts.FINAL_CLAIMS[-1] == 8 else ""),
+    )
+)
 
 
 # ---------------------------------------------------------------------------- tables
@@ -547,7 +555,7 @@ def _verdicts_section(
         "(`baselines.study.verdicts` gives every rule).\n"
         + note
         + (
-            "Claims 1, 5, 6 and 7 are judged again on the learned controllers' replayed "
+            f"Claims {_FINAL} are judged again on the learned controllers' replayed "
             "speeds in [Learned controllers replayed](#learned-controllers-replayed).\n"
             if replayed
             else ""
@@ -568,7 +576,7 @@ def _replay_section(
     n_boot: int,
     seed: int,
 ) -> None:
-    """The replays under ``integrations`` and claims 1, 5, 6, 7 on them, beside
+    """The replays under ``integrations`` and the claims on final speeds on them, beside
     ``learned``, the verdicts on the learning's best speeds."""
     own = own_integration(data.settings)
     integrations = sorted(integrations, key=lambda i: (i != own, i))
@@ -657,7 +665,8 @@ def _replay_section(
         "Each point a run; on the dotted line a run's replays walk as fast as its best "
         "episode of learning. Every run: [replays.md](replays.md).\n",
         "\nThe claims that rest on final speeds, judged on the learning's best speeds and "
-        "again on the replayed speeds (the learning curves cannot be replayed):\n",
+        "again on the replayed speeds (the learning curves cannot be replayed, so claim 8 "
+        "is judged on its efficacy and robustness parts only):\n",
         _markdown(
             [
                 "#",

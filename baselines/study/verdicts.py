@@ -401,7 +401,7 @@ def _claim_8(
         efficacy.append(_ahead(low - 0.5, high - 0.5))
         shown.append(f"P({_label(ANN)} > {_label(f)}) {_ci(point, low, high)}")
     efficiency = []
-    for f in others:
+    for f in others if data.learning else ():
         point = _reach(c.point[ANN], np.array([c.point[f][-1]]), data.budget)[0]
         boot = _reach(c.boot[ANN], c.boot[f][:, -1], data.budget)
         high = np.percentile(boot, 97.5, method="inverted_cdf")
@@ -431,13 +431,25 @@ def _claim_8(
         + ", ".join(f"{_label(f)} {cv[f]:.2f}" for f in data.frameworks)
     )
     measured = "; ".join(shown) + "."
-    parts = [_combine(efficacy), _combine(efficiency), robust]
+    parts = [_combine(efficacy), robust]
+    efficacy_rule = f"Efficacy (every P({_label(ANN)} > other) interval above 0.5): {parts[0]}; "
+    robust_rule = (
+        f"robustness across bodies in the paper's sense (significantly best on more robots "
+        f"than any other): {robust}. The CV is shown, not judged: the paper does not use it."
+    )
+    if not data.learning:
+        why = (
+            efficacy_rule
+            + robust_rule
+            + " Efficiency needs the learning curves, so this verdict is on the efficacy "
+            "and robustness parts only."
+        )
+        return measured, _combine(parts), why
+    parts.insert(1, _combine(efficiency))
     why = (
-        f"Efficacy (every P({_label(ANN)} > other) interval above 0.5): {parts[0]}; "
-        f"efficiency ({_label(ANN)} reaches every other framework's final level within the "
-        f"budget in 97.5% of resamples): {parts[1]}; robustness across bodies in the "
-        f"paper's sense (significantly best on more robots than any other): {parts[2]}. "
-        "The CV is shown, not judged: the paper does not use it."
+        efficacy_rule
+        + f"efficiency ({_label(ANN)} reaches every other framework's final level within the "
+        f"budget in 97.5% of resamples): {parts[1]}; " + robust_rule
     )
     return measured, _combine(parts), why
 
@@ -498,9 +510,10 @@ _CLAIMS: list[tuple[str, str, tuple[str, ...], Callable[..., tuple[str, str, str
 ]
 
 
-#: The claims that rest on final speeds alone, which a replay of the learned controllers
-#: can judge again; the others rest on the learning curves.
-FINAL_CLAIMS = (1, 5, 6, 7)
+#: The claims that rest on final speeds, which a replay of the learned controllers can
+#: judge again: 1, 5, 6, 7 wholly, 8 in its efficacy and robustness parts (its efficiency
+#: part, like claims 2, 3 and 4, rests on the learning curves).
+FINAL_CLAIMS = (1, 5, 6, 7, 8)
 
 
 def judge(
@@ -517,6 +530,8 @@ def judge(
         missing = _missing(data, needed) or (
             "the SD across runs needs two or more repetitions per robot"
             if single and measure is _claim_6
+            else "it rests on the learning curves, which a replay does not give"
+            if not data.learning and number not in FINAL_CLAIMS
             else None
         )
         if missing is not None:

@@ -132,7 +132,7 @@ def test_the_report_judges_the_final_speed_claims_on_the_replays(replayed, tmp_p
     with open(tmp_path / "report" / "replay_verdicts.csv") as f:
         judged = list(csv.DictReader(f))
     assert sorted({(int(r["number"]), r["replayed under"]) for r in judged}) == [
-        (n, i) for n in (1, 5, 6, 7) for i in sorted([OWN, *AGAINST])
+        (n, i) for n in (1, 5, 6, 7, 8) for i in sorted([OWN, *AGAINST])
     ]
 
 

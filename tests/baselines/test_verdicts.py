@@ -125,6 +125,26 @@ def test_one_repetition_or_a_missing_framework_cannot_tell():
     assert all(v.verdict == CANNOT_TELL and "DRL+PPO" in v.why for v in no_ppo[1:])
 
 
+def test_a_replay_reading_judges_claim_8_without_its_efficiency_part():
+    curves = {CPG: ramp(10.0, 1000), ANN: ramp(20.0, 500), PPO: ramp(15.0, 500)}
+    learned = study(curves)
+    finals = {key: values[:, -1:] for key, values in learned.curves.items()}
+    replayed = replace(learned, budget=1, curves=finals, measure="replayed", learning=False)
+    whole = verdict(learned, 8)
+    assert whole.verdict == HOLDS and "reaches" in whole.measured and "efficiency" in whole.why
+    part = verdicts.judge(replayed, n_boot=300, claims=verdicts.FINAL_CLAIMS)
+    assert [v.number for v in part] == [1, 5, 6, 7, 8]
+    assert part[-1].verdict == HOLDS and "reaches" not in part[-1].measured
+    assert "efficacy and robustness parts only" in part[-1].why
+    assert (
+        part[-1].measured
+        == whole.measured[: whole.measured.index("; reaches")]
+        + (whole.measured[whole.measured.index("; significantly") :])
+    )
+    for v in verdicts.judge(replayed, n_boot=50, claims=(2, 3, 4)):
+        assert v.verdict == CANNOT_TELL and "learning curves" in v.why
+
+
 def test_the_verdicts_are_the_same_for_the_same_seed():
     curves = {CPG: ramp(10.0, 1000), ANN: ramp(20.0, 500), PPO: ramp(15.0, 500)}
     data = study(curves, noise=0.2)
