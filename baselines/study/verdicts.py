@@ -305,8 +305,31 @@ def _claim_5(data: StudyData, c: _Curves) -> tuple[str, str, str]:
         f"{_label(PPO)} on {ppo_range[0]} to {ppo_range[1]} (3 of 20 ± 1): {ppo}. Where "
         "a framework is best in the means but not significantly, more repetitions could "
         "decide it (cannot tell); the paper had 20 repetitions per robot."
-    )
+    ) + _out_of_reach(min(reps), "this verdict rests on the best in the means until")
     return measured, _combine([ann, ppo]), why
+
+
+def _out_of_reach(repetitions: int, then: str) -> str:
+    """Why no robot can be significantly best at ``repetitions`` a framework, and ``then``
+    what follows, up to the repetitions that can; "" where they can.
+
+    The smallest two-sided p of a Mann–Whitney U test of n runs against n is 2 / C(2n, n);
+    to be best a framework must win both of its robot's tests, the first after Holm's
+    factor of 3 (three pairwise tests a robot).
+    """
+
+    def smallest(n: int) -> float:
+        return 2 / math.comb(2 * n, n)
+
+    if 3 * smallest(repetitions) < ALPHA:
+        return ""
+    need = next(n for n in range(repetitions, 100) if 3 * smallest(n) < ALPHA)
+    return (
+        f" At {repetitions} repetition{'s' if repetitions != 1 else ''} a framework no "
+        f"robot can be significantly best: a U test of {repetitions} runs against "
+        f"{repetitions} gives p ≥ {smallest(repetitions):.2g}, "
+        f"{min(1.0, 3 * smallest(repetitions)):.2g} after Holm, so {then} {need} repetitions."
+    )
 
 
 def _signed_rank(x: np.ndarray, y: np.ndarray) -> float:
@@ -436,7 +459,7 @@ def _claim_8(
     robust_rule = (
         f"robustness across bodies in the paper's sense (significantly best on more robots "
         f"than any other): {robust}. The CV is shown, not judged: the paper does not use it."
-    )
+    ) + _out_of_reach(_repetitions(data), "the robustness part cannot be told before")
     if not data.learning:
         why = (
             efficacy_rule

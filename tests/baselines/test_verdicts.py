@@ -89,6 +89,21 @@ def test_sixteen_and_three_significant_wins_hold_and_all_twenty_do_not():
     scale = {CPG: [1.0] * n, ANN: [3.0] * n, PPO: [2.0] * n}
     allwins = verdict(study({f: ramp(10.0, 500) for f in scale}, scale=scale), 5)
     assert allwins.verdict == DOES_NOT_HOLD  # DRL+PPO wins none, and is best on none
+    assert "no robot can be" not in found.why + verdict(data, 8).why
+
+
+@pytest.mark.parametrize("repetitions", [2, 4])
+def test_below_five_repetitions_the_verdicts_say_no_robot_can_be_significantly_best(
+    repetitions,
+):
+    scale = {CPG: [1.0] * 20, ANN: [3.0] * 20, PPO: [2.0] * 20}
+    data = study({f: ramp(10.0, 500) for f in scale}, scale=scale, repetitions=repetitions)
+    assert set(robot_tests(data)[1].values()) == {None}  # fully apart, yet not significant
+    claim_5, claim_8 = verdict(data, 5), verdict(data, 8)
+    reach = f"At {repetitions} repetitions a framework no robot can be significantly best"
+    assert reach in claim_5.why and "rests on the best in the means until 5" in claim_5.why
+    assert reach in claim_8.why and "robustness part cannot be told before 5" in claim_8.why
+    assert claim_5.verdict == DOES_NOT_HOLD  # DRL+PPO is best in the means on none
 
 
 def test_the_cpg_is_steadiest_when_its_spread_is_the_smallest_on_every_robot():
