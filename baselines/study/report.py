@@ -31,9 +31,11 @@ file                             what it shows
                                  the mean best speed (2 × 1.96 SE)
 ``params_vs_fitness.png``,       per framework: efficacy against controller parameters over
 ``regression``                   robots, with the least-squares line (``linregress``)
-``verdicts``                      each claim of the paper: what was measured, and whether
+``verdicts``                     each claim of the paper: what was measured, and whether
                                  it holds (:mod:`baselines.study.verdicts`)
-``replays``                       per run: its best speed in learning and its learned
+``verdicts_summary``             every claim's verdict under every reading of the runs
+                                 (the report's first table)
+``replays``                      per run: its best speed in learning and its learned
                                  controller replayed (:mod:`baselines.study.replay`) under
                                  each integration: draw 0 and the mean of the perturbed
                                  draws; ``replay_verdicts``: claims 1, 5, 6, 7, 8 judged on
@@ -77,6 +79,7 @@ from baselines.study.replay import CHAOS_RAD, own_integration
 __all__ = ["StudyData", "checkpoints", "load", "write_report"]
 
 Z95 = 1.96
+LEARNED = "learning's best"  # the reading of the verdicts on the paper's own measure
 #: "1, 5, 6, 7 and 8 (its efficacy and robustness parts)": the claims a replay judges again
 _FINAL = " and ".join(
     (
@@ -518,20 +521,18 @@ def _parameters_section(w: _Writer, data: StudyData) -> None:
 
 def _verdicts_section(
     w: _Writer, data: StudyData, n_boot: int, seed: int, replayed: bool = False
-) -> list[verdicts.Verdict]:
-    """Writes the verdicts section; returns the verdicts."""
+) -> dict[str, list[verdicts.Verdict]]:
+    """Writes the verdicts section; returns its readings: the verdicts on the learning's
+    best speeds under ``"learning's best"``, and without the robots whose evaluations
+    diverged often (if any) under ``"without <robots>"``."""
     found = verdicts.judge(data, n_boot=n_boot, seed=seed)
     partial = verdicts.preliminary(data)
     kept, flagged = verdicts.without_diverging(data)
     second = verdicts.judge(kept, n_boot=n_boot, seed=seed) if flagged and kept.robots else []
     rows = [[v.number, v.claim, v.where, v.measured, v.verdict, v.why] for v in found]
-    header = ["#", "the paper's claim", "where", "verdict"]
-    cells = [[v.number, v.claim, v.where, f"**{v.verdict}**"] for v in found]
+    readings = {LEARNED: found}
     if second:
-        header.append(f"without {', '.join(flagged)}")
-        for row, v in zip(cells, second):
-            row.append(v.verdict)
-    summary = _markdown(header, cells)
+        readings[f"without {', '.join(flagged)}"] = second
     details = "\n".join(
         f"**{v.number}. {v.claim}** *{v.where}.* Verdict: **{v.verdict}**. {v.measured} {v.why}\n"
         for v in found
@@ -543,7 +544,8 @@ def _verdicts_section(
             f"On {len(flagged)} robot(s) more than {100 * verdicts.DIVERGED_LIMIT:g}% of some "
             f"framework's evaluations diverged and scored 0 ({shares}: the largest share of "
             "any framework); there the integration, not only the framework, shapes the "
-            "result, so the last column gives the verdicts without them.\n"
+            "result, so [the table above](#verdicts-at-a-glance) also gives the verdicts "
+            "without them.\n"
         )
     w.table("verdicts", ["number", "claim", "where", "measured", "verdict", "why"], rows)
     w.section(
@@ -560,11 +562,50 @@ def _verdicts_section(
             if replayed
             else ""
         ),
-        summary,
         details,
         "([verdicts.csv](verdicts.csv))\n",
     )
-    return found
+    return readings
+
+
+def _glance_section(
+    w: _Writer, data: StudyData, readings: dict[str, list[verdicts.Verdict]]
+) -> str:
+    """Every verdict of every reading in one table (``verdicts_summary.md``, which the
+    README shows too); returns its Markdown."""
+    first = readings[LEARNED]
+    header = ["number", "claim", *readings]
+    rows = []
+    for v in first:
+        cells = [v.number, v.claim]
+        for found in readings.values():
+            mine = next((u for u in found if u.number == v.number), None)
+            cells.append("—" if mine is None else mine.verdict)
+        rows.append(cells)
+    md_rows = [[*row[:2], f"**{row[2]}**", *row[3:]] for row in rows]
+    text = w.table("verdicts_summary", header, rows, ["#", "the paper's claim", *readings], md_rows)
+    partial = verdicts.preliminary(data)
+    others = []
+    if any(name.startswith("without") for name in readings):
+        others.append("without the robots whose evaluations diverged often")
+    if any(name.startswith("replayed") for name in readings):
+        others.append(
+            "each learned controller replayed from perturbed starts under each integration "
+            "([Learned controllers replayed](#learned-controllers-replayed); —: a claim a "
+            "replay cannot judge)"
+        )
+    w.sections.insert(
+        0,
+        "## Verdicts at a glance\n\n"
+        + (f"*Preliminary: {partial}.*\n" if partial else "")
+        + f"Each claim of the paper judged on the {data.measure}, the paper's measure "
+        "([Verdicts on the paper's claims](#verdicts-on-the-papers-claims) gives what was "
+        "measured and the rule)"
+        + (", and on other readings of the same runs: " + "; ".join(others) if others else "")
+        + ".\n\n"
+        + text,
+    )
+    return text
 
 
 def _replay_section(
@@ -572,12 +613,11 @@ def _replay_section(
     db_path: str | Path,
     data: StudyData,
     integrations: list[str],
-    learned: list[verdicts.Verdict],
     n_boot: int,
     seed: int,
-) -> None:
-    """The replays under ``integrations`` and the claims on final speeds on them, beside
-    ``learned``, the verdicts on the learning's best speeds."""
+) -> dict[str, list[verdicts.Verdict]]:
+    """The replays under ``integrations``; returns the claims on final speeds judged on
+    them, per reading (``"replayed, <integration>"``)."""
     own = own_integration(data.settings)
     integrations = sorted(integrations, key=lambda i: (i != own, i))
     with Database(db_path, readonly=True) as db:
@@ -633,16 +673,13 @@ def _replay_section(
         for i, r in readings.items()
         if r is not None and r.robots
     }
-    by_number = {v.number: v for v in learned}
-    verdict_rows, csv_rows = [], []
-    for number in verdicts.FINAL_CLAIMS:
-        cells = [number, by_number[number].claim, by_number[number].verdict]
-        for i in integrations:
-            v = next((v for v in judged.get(i, []) if v.number == number), None)
-            cells.append(v.verdict if v else "—")
-            if v:
-                csv_rows.append([number, i, v.measured, v.verdict, v.why])
-        verdict_rows.append(cells)
+    csv_rows = [
+        [v.number, i, v.measured, v.verdict, v.why]
+        for number in verdicts.FINAL_CLAIMS
+        for i in integrations
+        for v in judged.get(i, [])
+        if v.number == number
+    ]
     w.table("replay_verdicts", ["number", "replayed under", "measured", "verdict", "why"],
             csv_rows)  # fmt: skip
     details = "\n".join(
@@ -664,21 +701,13 @@ def _replay_section(
         "\n" + w.figure("replays", fig),
         "Each point a run; on the dotted line a run's replays walk as fast as its best "
         "episode of learning. Every run: [replays.md](replays.md).\n",
-        "\nThe claims that rest on final speeds, judged on the learning's best speeds and "
-        "again on the replayed speeds (the learning curves cannot be replayed, so claim 8 "
-        "is judged on its efficacy and robustness parts only):\n",
-        _markdown(
-            [
-                "#",
-                "the paper's claim",
-                "learning's best",
-                *(f"replayed, {i}" for i in integrations),
-            ],
-            verdict_rows,
-        ),
+        f"\nClaims {_FINAL} rest on final speeds, so they are judged again on the "
+        "replayed speeds ([Verdicts at a glance](#verdicts-at-a-glance) sets them beside "
+        "the learning's best; the learning curves cannot be replayed):\n",
         details,
         "([replays.csv](replays.csv), [replay_verdicts.csv](replay_verdicts.csv))\n",
     )
+    return {f"replayed, {i}": found for i, found in judged.items()}
 
 
 def _cost_section(w: _Writer, data: StudyData) -> None:
@@ -723,7 +752,7 @@ def write_report(
     aggregate = _aggregate_curves(data)
     with Database(db_path, readonly=True) as db:
         integrations = list(db.replay_counts()[0])
-    learned = _verdicts_section(w, data, n_boot, seed, replayed=bool(integrations))
+    readings = _verdicts_section(w, data, n_boot, seed, replayed=bool(integrations))
     _curves_section(w, data, aggregate)
     _checkpoint_section(w, data)
     _efficacy_section(w, data)
@@ -733,8 +762,9 @@ def write_report(
     _robustness_section(w, data)
     _parameters_section(w, data)
     if integrations:
-        _replay_section(w, db_path, data, integrations, learned, n_boot, seed)
+        readings |= _replay_section(w, db_path, data, integrations, n_boot, seed)
     _cost_section(w, data)
+    _glance_section(w, data, readings)
     s = data.settings
     counts = {f: sum(len(c) for k, c in data.curves.items() if k[0] == f) for f in data.frameworks}
     evaluations = {f: data.budget * counts[f] for f in data.frameworks}

@@ -174,6 +174,13 @@ def test_the_report_writes_every_file_and_its_efficacy_is_the_sql_mean_best(tmp_
     with open(out / "verdicts.csv") as f:
         found = list(csv.DictReader(f))
     assert [int(v["number"]) for v in found] == list(range(1, 9))
+    with open(out / "verdicts_summary.csv") as f:  # no replays: the learning's best alone
+        glance = list(csv.DictReader(f))
+    assert [(r["number"], r["learning's best"]) for r in glance] == [
+        (v["number"], v["verdict"]) for v in found
+    ]
+    assert list(glance[0]) == ["number", "claim", "learning's best"]
+    assert report.startswith("# Controller") and "\n## Verdicts at a glance\n" in report
     assert "CPG+RevDE 1 of 360, ANN+RevDE 0 of 360, DRL+PPO 0 of 360 (on gecko)." in report
     assert "Preliminary: 3 of 20 robots, 4 repetitions a robot (under 5), 30 of 1000" in report
 

@@ -134,6 +134,16 @@ def test_the_report_judges_the_final_speed_claims_on_the_replays(replayed, tmp_p
     assert sorted({(int(r["number"]), r["replayed under"]) for r in judged}) == [
         (n, i) for n in (1, 5, 6, 7, 8) for i in sorted([OWN, *AGAINST])
     ]
+    with open(tmp_path / "report" / "verdicts_summary.csv") as f:
+        glance = list(csv.DictReader(f))
+    readings = [f"replayed, {i}" for i in [OWN, *AGAINST]]
+    assert list(glance[0])[2:] == ["learning's best", *readings]
+    by_claim = {(int(r["number"]), i): r[f"replayed, {i}"] for r in glance for i in [OWN, *AGAINST]}
+    replay_verdicts = {(int(r["number"]), r["replayed under"]): r["verdict"] for r in judged}
+    assert by_claim == {
+        (n, i): replay_verdicts.get((n, i), "—") for n in range(1, 9) for i in [OWN, *AGAINST]
+    }
+    assert report.index("## Verdicts at a glance") < report.index("## Verdicts on the paper")
 
 
 def test_a_report_without_replays_has_no_replay_section(study, tmp_path):
