@@ -35,11 +35,12 @@ file                             what it shows
                                  it holds (:mod:`baselines.study.verdicts`)
 ``verdicts_summary``             every claim's verdict under every reading of the runs
                                  (the report's first table)
-``replays``                      per run: its best speed in learning and its learned
+``replays``, ``replay_summary``  per run: its best speed in learning and its learned
                                  controller replayed (:mod:`baselines.study.replay`) under
                                  each integration: draw 0 and the mean of the perturbed
-                                 draws; ``replay_verdicts``: claims 1, 5, 6, 7, 8 judged on
-                                 those speeds (only once ``study replay`` has run)
+                                 draws; their means per framework; ``replay_verdicts``:
+                                 claims 1, 5, 6, 7, 8 judged on those speeds (only once
+                                 ``study replay`` has run)
 ``cost``                         per framework: runs, worker hours, mean seconds per run
 ``report.md``                    all of the above
 ===============================  ===========================================================
@@ -651,22 +652,26 @@ def _replay_section(
         ax.set_xlabel("best speed in learning (cm/s)")
     axes[0].set_ylabel("replayed speed, mean of perturbed starts (cm/s)")
     axes[0].legend(fontsize=8)
-    summary = []
+    summary, md_summary = [], []
     for f in data.frameworks:
-        mine = [row for row in rows if row[0] == f]
-        if not mine:
+        mine = np.array([row[3:] for row in rows if row[0] == f], dtype=float)
+        if not mine.size:
             continue
-        cells = [_label(f), len(mine), _fmt(float(np.mean([row[3] for row in mine])))]
+        raw = [f, len(mine), mine[:, 0].mean()]
+        cells = [_label(f), len(mine), _fmt(raw[-1])]
         for k, _ in enumerate(integrations):
-            column = 4 + 4 * k
-            cells.append(_fmt(float(np.mean([row[column] for row in mine]))))
-            cells.append(_fmt(float(np.mean([row[column + 1] for row in mine]))))
-            blew = sum(row[column + 2] for row in mine)
-            cells.append(f"{blew} of {sum(row[column + 3] for row in mine)}")
-        summary.append(cells)
+            draw0, replayed, blew, draws = mine[:, 1 + 4 * k : 5 + 4 * k].T
+            raw += [draw0.mean(), replayed.mean(), int(blew.sum()), int(draws.sum())]
+            cells += [_fmt(draw0.mean()), _fmt(replayed.mean()),
+                      f"{int(blew.sum())} of {int(draws.sum())}"]  # fmt: skip
+        summary.append(raw)
+        md_summary.append(cells)
+    header = ["framework", "runs", "best_cm_s"]
     md_header = ["framework", "runs", "best in learning"]
     for i in integrations:
+        header += [f"{i} draw0_cm_s", f"{i} replayed_cm_s", f"{i} diverged", f"{i} draws"]
         md_header += [f"{i} draw 0", f"{i} replayed", f"{i} diverged draws"]
+    summary_table = w.table("replay_summary", header, summary, md_header, md_summary)
     readings = {i: load_replays(db_path, i) for i in integrations}
     judged = {
         i: verdicts.judge(r, n_boot=n_boot, seed=seed, claims=verdicts.FINAL_CLAIMS)
@@ -697,7 +702,7 @@ def _replay_section(
         "episode of learning again; the optimiser picked that episode as its best of all, "
         "so a run's replayed speed is the mean of its perturbed draws. Means over the "
         f"{len(keys)} runs replayed under every integration (cm/s):\n",
-        _markdown(md_header, summary),
+        summary_table,
         "\n" + w.figure("replays", fig),
         "Each point a run; on the dotted line a run's replays walk as fast as its best "
         "episode of learning. Every run: [replays.md](replays.md).\n",

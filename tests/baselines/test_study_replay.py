@@ -129,6 +129,14 @@ def test_the_report_judges_the_final_speed_claims_on_the_replays(replayed, tmp_p
     assert len(rows) == 6 and {r["framework"] for r in rows} == set(FRAMEWORKS)
     for row in rows:
         assert float(row[f"{OWN} replayed_cm_s"]) >= 0 and row[f"{AGAINST[0]} draws"] == "2"
+    with open(tmp_path / "report" / "replay_summary.csv") as f:
+        means = {r["framework"]: r for r in csv.DictReader(f)}
+    for framework, mean in means.items():
+        mine = [r for r in rows if r["framework"] == framework]
+        assert int(mean["runs"]) == len(mine) == 2
+        for column in ("best_cm_s", f"{AGAINST[0]} replayed_cm_s"):
+            expected = np.mean([float(r[column]) for r in mine])
+            assert float(mean[column]) == pytest.approx(expected, rel=1e-12)
     with open(tmp_path / "report" / "replay_verdicts.csv") as f:
         judged = list(csv.DictReader(f))
     assert sorted({(int(r["number"]), r["replayed under"]) for r in judged}) == [
