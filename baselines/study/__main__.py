@@ -127,6 +127,7 @@ def progress(db_path: str | Path, workers: int) -> str:
     with Database(db_path, readonly=True) as db:
         rows = db.run_table()
         replayed, without = db.replay_counts()
+        abandoned = db.abandoned()
     if not rows:
         return f"{db_path}: no runs planned"
     counts = Counter(row[3] for row in rows)
@@ -140,7 +141,9 @@ def progress(db_path: str | Path, workers: int) -> str:
     text = (
         f"{db_path}: {len(done)} of {len(rows)} runs done ("
         + ", ".join(f"{f} {per_framework[f]}" for f in frameworks)
-        + f"), {counts['running']} running, {counts['failed']} failed; "
+        + f"), {counts['running']} running"
+        + (f" ({abandoned} of them abandoned: `study run` takes them over)" if abandoned else "")
+        + f", {counts['failed']} failed; "
         f"repetitions complete: {len(complete)} of {len(repetitions)}"
     )
     if current is not None:

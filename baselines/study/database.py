@@ -374,6 +374,15 @@ class Database:
             out[key] = row[0]
         return out
 
+    def abandoned(self) -> int:
+        """Runs left running by a driver that is gone: their lease ran out, or their
+        driver is a dead process of this host. The next driver takes them over."""
+        now = time.time()
+        rows = self.conn.execute(
+            "SELECT lease_owner, lease_expires FROM runs WHERE status = 'running'"
+        ).fetchall()
+        return sum((expires or 0.0) <= now or _owner_is_dead(owner) for owner, expires in rows)
+
     def claim(self, key: tuple[str, str, int], owner: str, lease_s: float) -> str:
         """Take the run under ``owner``'s lease for ``lease_s`` seconds, if it is free.
 

@@ -19,7 +19,7 @@ from scipy import stats as scipy_stats
 from baselines import train
 from baselines.study import __main__ as cli
 from baselines.study import stats
-from baselines.study.database import Database
+from baselines.study.database import Database, driver_id
 from baselines.study.runner import (
     StudySettings,
     plan_runs,
@@ -196,6 +196,26 @@ def test_status_counts_the_runs_and_projects_the_rest_from_their_own_times(tmp_p
     with pytest.raises(SystemExit) as exit_info:
         cli.main(["status", "--db", str(tmp_path / "none.sqlite")])
     assert exit_info.value.code == 2 and "no database" in capsys.readouterr().err
+
+
+def test_status_tells_the_runs_whose_driver_is_gone(tmp_path, capsys):
+    db = make_database(tmp_path / "study.sqlite")
+    gone = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True, check=True).stdout.strip()  # fmt: skip
+    owners = {
+        "gecko": (driver_id(), 600.0),  # this live process
+        "snake": (f"{socket.gethostname()}:{gone}:dead", 600.0),  # a dead driver of this host
+        "spider": ("elsewhere:1:lapsed", -1.0),  # another host's, its lease run out
+    }
+    with Database(db) as opened:
+        keys = [("cpg-revde", robot, 4) for robot in owners]
+        opened.restart_failed(keys)
+        for key in keys:
+            assert opened.claim(key, *owners[key[1]]) == "claimed"
+        assert opened.abandoned() == 2
+    cli.main(["status", "--db", str(db)])
+    line = capsys.readouterr().out
+    assert "3 running (2 of them abandoned: `study run` takes them over), 6 failed" in line
 
 
 def test_statistics_agree_with_their_textbook_definitions():
