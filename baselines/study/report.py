@@ -715,7 +715,19 @@ def _replay_section(
     return {f"replayed, {i}": found for i, found in judged.items()}
 
 
-def _cost_section(w: _Writer, data: StudyData) -> None:
+def _busy_seconds(intervals: Sequence[tuple[float, float]]) -> float:
+    """The length of the union of ``intervals``: the wall time some run was in progress."""
+    total, end = 0.0, -math.inf
+    for start, finish in sorted(intervals):
+        if finish > end:
+            total += finish - max(start, end)
+            end = finish
+    return total
+
+
+def _cost_section(w: _Writer, data: StudyData, db_path: str | Path) -> None:
+    with Database(db_path, readonly=True) as db:
+        intervals = [(start, finish) for _, start, finish in db.done_intervals()]
     rows = []
     for f in data.frameworks:
         seconds = [s for (g, _), values in data.seconds.items() if g == f for s in values]
@@ -725,10 +737,19 @@ def _cost_section(w: _Writer, data: StudyData) -> None:
     if not rows:
         return
     total = sum(r[2] for r in rows)
+    busy = _busy_seconds(intervals) / 3600
+    wall = ""
+    if busy > 0:
+        first, last = min(s for s, _ in intervals), max(f for _, f in intervals)
+        wall = (
+            f" Wall time with some run in progress (the union of the done runs' spans): "
+            f"{busy:.1f} h, {total / busy:.2f} runs at a time on average; from the first "
+            f"start to the last finish {(last - first) / 3600:.1f} h."
+        )
     w.section(
         "Cost",
         "Worker time of every done run (its worker's clock, start to finish; one core "
-        f"each): {total:.1f} core-hours in all.\n",
+        f"each): {total:.1f} core-hours in all.{wall}\n",
         w.table(
             "cost",
             ["framework", "runs", "core_hours", "mean_s", "min_s", "max_s"],
@@ -768,7 +789,7 @@ def write_report(
     _parameters_section(w, data)
     if integrations:
         readings |= _replay_section(w, db_path, data, integrations, n_boot, seed)
-    _cost_section(w, data)
+    _cost_section(w, data, db_path)
     _glance_section(w, data, readings)
     s = data.settings
     counts = {f: sum(len(c) for k, c in data.curves.items() if k[0] == f) for f in data.frameworks}

@@ -18,6 +18,7 @@ from scipy import stats as scipy_stats
 
 from baselines import train
 from baselines.study import __main__ as cli
+from baselines.study import report as report_module
 from baselines.study import stats
 from baselines.study.database import Database, driver_id
 from baselines.study.runner import (
@@ -171,6 +172,7 @@ def test_the_report_writes_every_file_and_its_efficacy_is_the_sql_mean_best(tmp_
     assert {f: (int(r["runs"]), float(r["core_hours"])) for f, r in cost.items()} == {
         f: (12, 12 / 3600) for f in ("cpg-revde", "ann-revde", "drl-ppo")
     }
+    assert "0.0 h, 36.00 runs at a time on average" in report  # all 36 ran from 0 s to 1 s
     with open(out / "verdicts.csv") as f:
         found = list(csv.DictReader(f))
     assert [int(v["number"]) for v in found] == list(range(1, 9))
@@ -216,6 +218,12 @@ def test_status_tells_the_runs_whose_driver_is_gone(tmp_path, capsys):
     cli.main(["status", "--db", str(db)])
     line = capsys.readouterr().out
     assert "3 running (2 of them abandoned: `study run` takes them over), 6 failed" in line
+
+
+def test_the_wall_time_is_the_union_of_the_runs_spans():
+    assert report_module._busy_seconds([(5.0, 6.0), (0.0, 2.0), (1.0, 3.0)]) == 4.0
+    assert report_module._busy_seconds([(0.0, 10.0), (1.0, 2.0)]) == 10.0
+    assert report_module._busy_seconds([]) == 0.0
 
 
 def test_statistics_agree_with_their_textbook_definitions():
