@@ -2,11 +2,18 @@
 
     python -m baselines.enjoy --run logs/revde_cpg/Spider_1
     python -m baselines.enjoy --run logs/ppo_drl/Snake_2 --video gait.mp4
+    python -m baselines.enjoy --run logs/revde_ann/Spider_1 --draws 5
 
 Loads the run's model and its best parameters, runs one deterministic episode on the
 run's body and physics, and prints the speed in cm/s. For the deterministic controllers
 (CPG and ANN) that is the best fitness logged during training; for PPO it is the mean
 action of the policy that produced the best episode, which sampled its actions.
+
+A learned gait is often chaotic, and the best of many episodes a lucky one. ``--draws N``
+also plays N episodes at once in one batch (MuJoCo's batched stepping): draw 0 from the
+start state, draw k with every hinge started k × 1e-6 rad off, and prints each draw's
+speed and the mean of the perturbed ones: what the controller walks at when it is not
+started exactly where it learned (``baselines.study replay`` does this for a study).
 
 Nothing in the run folder is unpickled, so a run folder from anyone is safe to replay:
 a file that is not what it should be ends the command with one line naming it (exit
@@ -27,6 +34,7 @@ import torch
 
 from baselines.archive import read_member
 from baselines.frameworks import ALGORITHMS
+from baselines.study.replay import CHAOS_RAD, replay_controller
 from baselines.train import TrainConfig, build_model, make_env
 from baselines.video import replay, write_video
 from modbot_gym.cli import ArgumentError, FieldError, Parser
@@ -94,11 +102,41 @@ def read_best(config: TrainConfig, model, run: Path) -> np.ndarray:
     return best
 
 
+def draws(model, config: TrainConfig, env, n: int) -> np.ndarray:
+    """Prints ``n`` batched replays of ``model`` under ``env``'s integration (see the
+    module docstring); returns their speeds (cm/s, 0 where one diverged)."""
+    physics = env.physics
+    integration = f"{physics.integrator}:{physics.timestep!r}"
+    distance, diverged = replay_controller(model, config, integration, n)
+    speeds = 100.0 * distance / (config.max_episode_steps * env.control_period)
+    shown = ", ".join(
+        f"{v:.2f}" + (" (diverged)" if blew else "") for v, blew in zip(speeds, diverged)
+    )
+    print(f"{n} draws under {integration}, cm/s: {shown}")
+    perturbed = speeds[1:]
+    line = f"perturbed starts (draws 1-{n - 1}): mean {perturbed.mean():.2f}"
+    if len(perturbed) > 1:
+        line += f" ± {perturbed.std(ddof=1):.2f} (SD)"
+    if speeds[0] > 0:
+        line += f", {perturbed.mean() / speeds[0]:.0%} of draw 0"
+    print(line)
+    return speeds
+
+
 def main(argv: list[str] | None = None) -> float:
     parser = Parser(prog="python -m baselines.enjoy", description=__doc__.splitlines()[0])
     parser.add_argument("--run", required=True, help="a run folder written by baselines.train")
     parser.add_argument("--video", help="write the episode to this .gif or .mp4 file")
+    parser.add_argument(
+        "--draws",
+        type=int,
+        default=1,
+        help="also replay from this many starts at once: draw 0 the start state, draw k "
+        f"every hinge k x {CHAOS_RAD:g} rad off (default 1: the one episode only)",
+    )
     args = parser.parse_args(argv)
+    if args.draws < 1:
+        raise ArgumentError(f"--draws must be >= 1, got {args.draws}")
 
     run = Path(args.run)
     if not (run / "config.json").is_file():
@@ -126,6 +164,8 @@ def main(argv: list[str] | None = None) -> float:
     speed = info["speed_cm_s"]
     seconds = env.unwrapped.data.time
     print(f"{run}: {speed:.3f} cm/s ({info['distance_from_origin']:.4f} m in {seconds:.0f} s)")
+    if args.draws > 1:
+        draws(model, config, env.unwrapped, args.draws)
     if args.video:
         try:
             print(f"wrote {write_video(frames, args.video, fps=env.metadata['render_fps'])}")

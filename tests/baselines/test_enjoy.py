@@ -129,3 +129,22 @@ def test_a_damaged_run_folder_gets_one_line_naming_the_file(
     run = copy_run(runs["revde"], tmp_path / "run")
     doctor(run)
     assert message in enjoy_fails(run, capsys)
+
+
+@pytest.mark.parametrize("algo", ["revde", "ppo"])
+def test_draws_replay_the_controller_from_perturbed_starts_batched(runs, algo, capsys):
+    speed = enjoy.main(["--run", str(runs[algo]), "--draws", "3"])
+    out = capsys.readouterr().out.splitlines()
+    assert out[1].startswith("3 draws under implicitfast:0.002, cm/s: ")
+    shown = [float(v.split()[0]) for v in out[1].split("cm/s: ")[1].split(", ")]
+    assert len(shown) == 3 and shown[0] == pytest.approx(speed, abs=0.005)  # draw 0: the episode
+    assert out[2].startswith("perturbed starts (draws 1-2): mean ")
+    mean = float(out[2].split("mean ")[1].split()[0].rstrip(","))
+    assert mean == pytest.approx(np.mean(shown[1:]), abs=0.01)
+
+
+def test_draws_below_one_are_refused_in_one_line(runs, capsys):
+    with pytest.raises(SystemExit) as caught:
+        enjoy.main(["--run", str(runs["revde"]), "--draws", "0"])
+    assert caught.value.code == 2
+    assert capsys.readouterr().err.strip().endswith("--draws must be >= 1, got 0")
