@@ -83,12 +83,9 @@ Z95 = 1.96
 LEARNED = "learning's best"  # the reading of the verdicts on the paper's own measure
 #: "1, 5, 6, 7 and 8 (its efficacy and robustness parts)": the claims a replay judges again
 _FINAL = " and ".join(
-    (
-        ", ".join(map(str, verdicts.FINAL_CLAIMS[:-1])),
-        f"{verdicts.FINAL_CLAIMS[-1]}"
-        + (" (its efficacy and robustness parts)" if verdicts.FINAL_CLAIMS[-1] == 8 else ""),
-    )
-)
+    ", ".join(f"{n} ({verdicts.FINAL_PARTS[n]})" if n in verdicts.FINAL_PARTS else str(n)
+              for n in verdicts.FINAL_CLAIMS).rsplit(", ", 1)
+)  # fmt: skip
 
 
 # ---------------------------------------------------------------------------- tables

@@ -45,6 +45,7 @@ __all__ = [
     "DIVERGED_LIMIT",
     "DOES_NOT_HOLD",
     "FINAL_CLAIMS",
+    "FINAL_PARTS",
     "HOLDS",
     "Verdict",
     "judge",
@@ -537,6 +538,8 @@ _CLAIMS: list[tuple[str, str, tuple[str, ...], Callable[..., tuple[str, str, str
 #: judge again: 1, 5, 6, 7 wholly, 8 in its efficacy and robustness parts (its efficiency
 #: part, like claims 2, 3 and 4, rests on the learning curves).
 FINAL_CLAIMS = (1, 5, 6, 7, 8)
+#: The claims of FINAL_CLAIMS that a replay judges in part, and which part.
+FINAL_PARTS = {8: "its efficacy and robustness parts"}
 
 
 def judge(
