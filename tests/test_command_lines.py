@@ -7,6 +7,7 @@ reaches the terminal.
 
 from __future__ import annotations
 
+import gzip
 import importlib
 import subprocess
 import sys
@@ -43,6 +44,7 @@ def places(tmp_path_factory):
     (root / "bad_suite" / "a.txt").write_text("C[F:X0]")
     with Database(root / "study.sqlite") as db:
         db.check_settings({"evaluations": 1})
+    (root / "study.sqlite.gz").write_bytes(gzip.compress((root / "study.sqlite").read_bytes()))
     run = train.main(["--algo", "revde", "--log-dir", str(root / "logs"), *TINY])
     for name, damage in DAMAGED_RUNS.items():
         copy = root / name
@@ -101,6 +103,7 @@ MISTAKES = [
     ("study", ["report", "--db", "{root}/study.sqlite"], "no done runs"),
     ("study", ["report", "--db", "{root}/afile"], "afile is not an SQLite database"),
     ("study", ["status", "--db", "{root}/afile"], "afile is not an SQLite database"),
+    ("study", ["status", "--db", "{root}/study.sqlite.gz"], "gzip-compressed: `gunzip -k"),
     ("study", ["status", "--db", "{root}/study.sqlite", "--workers", "0"], "--workers"),
     ("study", ["run", "--db", "{root}/folder", "--robots", "spider"], "folder is not a file"),
     ("study", ["run", "--db", "{root}/no/such/dir.sqlite", "--robots", "spider"], "cannot be"),

@@ -206,8 +206,14 @@ def check_file(path: Path, *, must_hold_study: bool) -> None:
             raise DatabaseError(f"{path} holds no study (no such file, or an empty one)")
         return
     with open(path, "rb") as f:
-        if f.read(len(_SQLITE_HEADER)) != _SQLITE_HEADER:
-            raise DatabaseError(f"{path} is not an SQLite database")
+        head = f.read(len(_SQLITE_HEADER))
+    if head.startswith(b"\x1f\x8b"):  # gzip's magic number
+        raise DatabaseError(
+            f"{path} is gzip-compressed: `gunzip -k {path}` first, then give --db the "
+            "uncompressed file"
+        )
+    if head != _SQLITE_HEADER:
+        raise DatabaseError(f"{path} is not an SQLite database")
     try:
         conn = sqlite3.connect(_read_only_uri(path), uri=True, timeout=30.0)
     except sqlite3.Error as exc:
