@@ -37,6 +37,7 @@ from baselines.frameworks import ALGORITHMS
 from baselines.study.replay import CHAOS_RAD, replay_controller
 from baselines.train import TrainConfig, build_model, make_env
 from baselines.video import replay, write_video
+from modbot_gym import speed_cm_s
 from modbot_gym.cli import ArgumentError, FieldError, Parser
 
 
@@ -108,7 +109,7 @@ def draws(model, config: TrainConfig, env, n: int) -> np.ndarray:
     physics = env.physics
     integration = f"{physics.integrator}:{physics.timestep!r}"
     distance, diverged = replay_controller(model, config, integration, n)
-    speeds = 100.0 * distance / (config.max_episode_steps * env.control_period)
+    speeds = speed_cm_s(distance, config.max_episode_steps * env.control_period)
     shown = ", ".join(
         f"{v:.2f}" + (" (diverged)" if blew else "") for v, blew in zip(speeds, diverged)
     )

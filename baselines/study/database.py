@@ -636,11 +636,10 @@ class Database:
         )
         return [tuple(row) for row in rows]
 
-    def done_intervals(self) -> list[tuple[str, float, float]]:
-        """Each done run's framework and its worker's start and finish (epoch seconds),
-        where recorded."""
+    def done_intervals(self) -> list[tuple[float, float]]:
+        """Each done run's worker start and finish (epoch seconds), where recorded."""
         rows = self.conn.execute(
-            "SELECT framework, started_at, finished_at FROM runs WHERE status = 'done' "
+            "SELECT started_at, finished_at FROM runs WHERE status = 'done' "
             "AND started_at IS NOT NULL AND finished_at IS NOT NULL ORDER BY started_at"
         )
         return [tuple(row) for row in rows]

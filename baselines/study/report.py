@@ -82,10 +82,9 @@ __all__ = ["StudyData", "checkpoints", "load", "write_report"]
 Z95 = 1.96
 LEARNED = "learning's best"  # the reading of the verdicts on the paper's own measure
 #: "1, 5, 6, 7 and 8 (its efficacy and robustness parts)": the claims a replay judges again
-_FINAL = " and ".join(
-    ", ".join(f"{n} ({verdicts.FINAL_PARTS[n]})" if n in verdicts.FINAL_PARTS else str(n)
-              for n in verdicts.FINAL_CLAIMS).rsplit(", ", 1)
-)  # fmt: skip
+_SHOWN = [f"{n} ({verdicts.FINAL_PARTS[n]})" if n in verdicts.FINAL_PARTS else str(n)
+          for n in verdicts.FINAL_CLAIMS]  # fmt: skip
+_FINAL = ", ".join(_SHOWN[:-1]) + " and " + _SHOWN[-1]
 
 
 # ---------------------------------------------------------------------------- tables
@@ -724,7 +723,7 @@ def _busy_seconds(intervals: Sequence[tuple[float, float]]) -> float:
 
 def _cost_section(w: _Writer, data: StudyData, db_path: str | Path) -> None:
     with Database(db_path, readonly=True) as db:
-        intervals = [(start, finish) for _, start, finish in db.done_intervals()]
+        intervals = db.done_intervals()
     rows = []
     for f in data.frameworks:
         seconds = [s for (g, _), values in data.seconds.items() if g == f for s in values]

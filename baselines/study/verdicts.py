@@ -306,30 +306,33 @@ def _claim_5(data: StudyData, c: _Curves) -> tuple[str, str, str]:
         f"{_label(PPO)} on {ppo_range[0]} to {ppo_range[1]} (3 of 20 ± 1): {ppo}. Where "
         "a framework is best in the means but not significantly, more repetitions could "
         "decide it (cannot tell); the paper had 20 repetitions per robot."
-    ) + _out_of_reach(min(reps), "this verdict rests on the best in the means until")
+    ) + _out_of_reach(data, "this verdict rests on the best in the means until")
     return measured, _combine([ann, ppo]), why
 
 
-def _out_of_reach(repetitions: int, then: str) -> str:
-    """Why no robot can be significantly best at ``repetitions`` a framework, and ``then``
+def _out_of_reach(data: StudyData, then: str) -> str:
+    """Why no robot can be significantly best at the study's repetitions, and ``then``
     what follows, up to the repetitions that can; "" where they can.
 
     The smallest two-sided p of a Mann–Whitney U test of n runs against n is 2 / C(2n, n);
-    to be best a framework must win both of its robot's tests, the first after Holm's
-    factor of 3 (three pairwise tests a robot).
+    to be best a framework must win all its tests on the robot, the first after Holm's
+    factor (the robot's pairwise tests, :func:`~baselines.study.data.robot_tests`).
     """
+    repetitions = _repetitions(data)
+    holm = math.comb(len(data.frameworks), 2)
 
     def smallest(n: int) -> float:
         return 2 / math.comb(2 * n, n)
 
-    if 3 * smallest(repetitions) < ALPHA:
+    if holm * smallest(repetitions) < ALPHA:
         return ""
-    need = next(n for n in range(repetitions, 100) if 3 * smallest(n) < ALPHA)
+    need = next(n for n in range(repetitions, 100) if holm * smallest(n) < ALPHA)
     return (
         f" At {repetitions} repetition{'s' if repetitions != 1 else ''} a framework no "
         f"robot can be significantly best: a U test of {repetitions} runs against "
         f"{repetitions} gives p ≥ {smallest(repetitions):.2g}, "
-        f"{min(1.0, 3 * smallest(repetitions)):.2g} after Holm, so {then} {need} repetitions."
+        f"{min(1.0, holm * smallest(repetitions)):.2g} after Holm, so {then} {need} "
+        "repetitions."
     )
 
 
@@ -455,25 +458,29 @@ def _claim_8(
         + ", ".join(f"{_label(f)} {cv[f]:.2f}" for f in data.frameworks)
     )
     measured = "; ".join(shown) + "."
-    parts = [_combine(efficacy), robust]
-    efficacy_rule = f"Efficacy (every P({_label(ANN)} > other) interval above 0.5): {parts[0]}; "
-    robust_rule = (
-        f"robustness across bodies in the paper's sense (significantly best on more robots "
-        f"than any other): {robust}. The CV is shown, not judged: the paper does not use it."
-    ) + _out_of_reach(_repetitions(data), "the robustness part cannot be told before")
-    if not data.learning:
-        why = (
-            efficacy_rule
-            + robust_rule
-            + " Efficiency needs the learning curves, so this verdict is on the efficacy "
+    parts = [_combine(efficacy)]
+    rules = [f"Efficacy (every P({_label(ANN)} > other) interval above 0.5): {parts[-1]}"]
+    if data.learning:
+        parts.append(_combine(efficiency))
+        rules.append(
+            f"efficiency ({_label(ANN)} reaches every other framework's final level within "
+            f"the budget in 97.5% of resamples): {parts[-1]}"
+        )
+    parts.append(robust)
+    rules.append(
+        "robustness across bodies in the paper's sense (significantly best on more robots "
+        f"than any other): {robust}"
+    )
+    why = (
+        "; ".join(rules)
+        + ". The CV is shown, not judged: the paper does not use it."
+        + _out_of_reach(data, "the robustness part cannot be told before")
+        + (
+            ""
+            if data.learning
+            else " Efficiency needs the learning curves, so this verdict is on the efficacy "
             "and robustness parts only."
         )
-        return measured, _combine(parts), why
-    parts.insert(1, _combine(efficiency))
-    why = (
-        efficacy_rule
-        + f"efficiency ({_label(ANN)} reaches every other framework's final level within the "
-        f"budget in 97.5% of resamples): {parts[1]}; " + robust_rule
     )
     return measured, _combine(parts), why
 
@@ -553,13 +560,11 @@ def judge(
     for number, (claim, where, needed, measure) in enumerate(_CLAIMS, start=1):
         if claims is not None and number not in claims:
             continue
-        missing = _missing(data, needed) or (
-            "the SD across runs needs two or more repetitions per robot"
-            if single and measure is _claim_6
-            else "it rests on the learning curves, which a replay does not give"
-            if not data.learning and number not in FINAL_CLAIMS
-            else None
-        )
+        missing = _missing(data, needed)
+        if missing is None and single and measure is _claim_6:
+            missing = "the SD across runs needs two or more repetitions per robot"
+        if missing is None and not data.learning and number not in FINAL_CLAIMS:
+            missing = "it rests on the learning curves, which a replay does not give"
         if missing is not None:
             out.append(Verdict(number, claim, where, "—", CANNOT_TELL, missing + "."))
             continue
