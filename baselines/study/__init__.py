@@ -5,6 +5,7 @@
     python -m baselines.study run --backend ray --address auto   # on a Ray cluster
     python -m baselines.study status --db study.sqlite     # how far, and how long the rest
     python -m baselines.study replay --db study.sqlite     # learned controllers, under RK4 too
+    python -m baselines.study gaits --db study.sqlite --robot spider   # one robot's gaits
     python -m baselines.study report --db study.sqlite --out report/
 
 ``run`` makes one learning run per (framework, robot, repetition), each one ``learn()``
@@ -19,7 +20,9 @@ arguments the same way before it opens the database. ``status`` prints one line:
 runs by status and framework, the repetitions complete, the worker hours spent and the
 rest's time projected from the done runs' own times. ``replay`` replays what every done
 run learned, under the study's integration and others, from a few perturbed starts
-(:mod:`baselines.study.replay`), resumably, into the same database. ``report`` writes
+(:mod:`baselines.study.replay`), resumably, into the same database; ``gaits`` draws the
+paths one robot's learned controllers take from those starts (:mod:`baselines.study.gaits`).
+``report`` writes
 the paper's figures and tables, the KPIs and a verdict on each of the paper's claims
 (:mod:`baselines.study.report`, :mod:`baselines.study.verdicts`), reading the database
 without writing to it, so it can run while the study does.

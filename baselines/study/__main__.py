@@ -1,4 +1,4 @@
-"""``python -m baselines.study run|status|replay|report``: see :mod:`baselines.study`."""
+"""``python -m baselines.study run|status|replay|gaits|report``: see :mod:`baselines.study`."""
 
 from __future__ import annotations
 
@@ -11,6 +11,7 @@ import numpy as np
 
 from baselines import study, train
 from baselines.study.database import Database, DatabaseError, SettingsMismatch
+from baselines.study.gaits import gait_figure, trace_gaits
 from baselines.study.replay import AGAINST, DRAWS, replay_study
 from baselines.study.report import write_report
 from baselines.study.runner import (
@@ -90,6 +91,25 @@ def build_parser() -> Parser:
     )
     replay.add_argument("--quiet", action="store_true", help="no progress bar")
     replay.set_defaults(replay_parser=replay)
+    gaits = sub.add_parser(
+        "gaits", help="draw one robot's learned gaits: the core's path from perturbed starts"
+    )
+    gaits.add_argument("--db", default="study.sqlite", help="SQLite file (study.sqlite)")
+    gaits.add_argument("--robot", required=True, help="a robot of the study")
+    gaits.add_argument("--repetition", type=int, default=0, help="whose runs to draw (default 0)")
+    gaits.add_argument(
+        "--integration",
+        metavar="INTEGRATOR:TIMESTEP",
+        help="to replay under (default: the study's own)",
+    )
+    gaits.add_argument(
+        "--draws",
+        type=int,
+        default=DRAWS,
+        help=f"episodes per run: draw 0 and perturbed starts (default {DRAWS})",
+    )
+    gaits.add_argument("--out", help="the figure, .png or .pdf (default gaits_<robot>.png)")
+    gaits.set_defaults(gaits_parser=gaits)
     report = sub.add_parser("report", help="write figures, tables and report.md")
     report.add_argument("--db", default="study.sqlite", help="SQLite file (study.sqlite)")
     report.add_argument("--out", default="report", help="folder (report)")
@@ -224,6 +244,34 @@ def replay(args: argparse.Namespace) -> int:
     return 0
 
 
+def gaits(args: argparse.Namespace) -> int:
+    if not Path(args.db).is_file():
+        raise _error(f"no database {args.db}")
+    out = Path(args.out or f"gaits_{args.robot}.png")
+    if out.is_dir():
+        raise _error(f"--out {out} is a folder, not a file")
+    try:
+        traced, integration = trace_gaits(
+            args.db, args.robot, args.repetition, args.integration, args.draws
+        )
+    except FieldError as error:
+        raise args.gaits_parser.fail(error) from None
+    except DatabaseError as exc:
+        raise _error(str(exc)) from None
+    try:
+        gait_figure(traced, args.robot, integration).savefig(out, dpi=120)
+    except (OSError, ValueError) as exc:
+        raise _error(f"--out {out}: {getattr(exc, 'strerror', None) or exc}") from None
+    for gait in traced:
+        print(
+            f"{gait.framework}/{args.robot}/{args.repetition}: best in learning "
+            f"{gait.best_cm_s:.2f} cm/s, replayed {gait.replayed_cm_s:.2f} "
+            f"({args.draws} draws under {integration})"
+        )
+    print(f"gaits: {out}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -231,6 +279,8 @@ def main(argv: list[str] | None = None) -> int:
         return report(args)
     if args.command == "replay":
         return replay(args)
+    if args.command == "gaits":
+        return gaits(args)
     if args.command == "status":
         if not Path(args.db).is_file():
             raise _error(f"no database {args.db}")

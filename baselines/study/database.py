@@ -531,6 +531,17 @@ class Database:
             for id_, framework, robot, repetition, n, seconds in runs
         ]
 
+    def best_fitness(self, key: tuple[str, str, int]) -> float:
+        """A done run's best fitness in learning (m).
+
+        Raises:
+            DatabaseError: the study has no such done run.
+        """
+        (best,) = self.conn.execute(
+            "SELECT MAX(fitness) FROM evaluations WHERE run_id = ?", (self._done_id(key),)
+        ).fetchone()
+        return float(best)
+
     def controller(self, key: tuple[str, str, int]) -> np.ndarray | None:
         """What a done run learned (the ``controllers`` table), or None if it has none."""
         if not self._has_table("controllers"):

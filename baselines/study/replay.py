@@ -39,7 +39,7 @@ beside a study's two workers on a 2-core machine (22 s a run, most of it RK4's).
 from __future__ import annotations
 
 import json
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -59,6 +59,8 @@ __all__ = [
     "CHAOS_RAD",
     "DRAWS",
     "ReplayPlan",
+    "Trace",
+    "check_integration",
     "own_integration",
     "plan",
     "policy_model",
@@ -66,6 +68,7 @@ __all__ = [
     "replay_controller",
     "replay_study",
     "run_config",
+    "trace_controller",
 ]
 
 #: The start offset of every hinge from one draw to the next, rad.
@@ -86,21 +89,20 @@ def own_integration(settings: dict) -> str:
     return f"{integrator}:{float(timestep):g}"
 
 
-def _integration(text: str) -> tuple[str, float]:
-    """An ``integrator:timestep`` of ``--against``, checked."""
+def check_integration(text: str, field: str = "against") -> tuple[str, float]:
+    """An ``integrator:timestep`` to replay under, checked; errors name ``field``."""
     try:
         integrator, timestep, options = parse_integration(text)
     except ValueError as error:
-        raise FieldError(f"{{against}}: {error}", "against") from None
+        raise FieldError(f"{{{field}}}: {error}", field) from None
     if options:
         raise FieldError(
-            f"{{against}} {text!r}: a replay takes integrator:timestep only, no options",
-            "against",
+            f"{{{field}}} {text!r}: a replay takes integrator:timestep only, no options", field
         )
     try:
         check_physics(DEFAULT_PHYSICS, timestep, integrator)
     except FieldError as error:
-        raise FieldError(f"{{against}} {text!r}: {error}", "against") from None
+        raise FieldError(f"{{{field}}} {text!r}: {error}", field) from None
     return integrator, timestep
 
 
@@ -127,6 +129,44 @@ def policy_model(config: train.TrainConfig):
     return train.build_model(config)
 
 
+def _rollout(
+    model,
+    config: train.TrainConfig,
+    integration: str,
+    draws: int,
+    threads: int,
+    chaos: float,
+    on_step: Callable[[ModBotBatch], None] | None = None,
+) -> tuple[ModBotBatch, np.ndarray]:
+    """``draws`` deterministic episodes of ``model``'s policy in one batch; returns the
+    batch at the end and which draws diverged. ``on_step`` sees the batch at the start
+    and after every control step."""
+    integrator, timestep = check_integration(integration)
+    kwargs = {**config.env_kwargs, "integrator": integrator, "timestep": timestep}
+    env = ModBotEnv(config.body, **kwargs)
+    core = ModBotBatch(env, draws, nthread=threads)
+    offsets = chaos * np.arange(draws, dtype=np.float64)[:, None]
+    core.reset(hinge_offsets=np.repeat(offsets, env.num_hinges, axis=1))
+    alive = np.ones(draws, dtype=bool)
+    state, start = None, np.ones(draws, dtype=bool)
+    if on_step is not None:
+        on_step(core)
+    for _ in range(config.max_episode_steps):
+        ids = np.flatnonzero(alive)
+        if not ids.size:
+            break
+        action, state = model.policy.predict(
+            core.observations(), state=state, episode_start=start, deterministic=True
+        )
+        start = np.zeros(draws, dtype=bool)
+        result = core.step(np.asarray(action)[ids], ids)
+        alive[ids[result.diverged]] = False
+        if on_step is not None:
+            on_step(core)
+    env.close()
+    return core, ~alive
+
+
 def replay_controller(
     model,
     config: train.TrainConfig,
@@ -149,26 +189,46 @@ def replay_controller(
         each draw's xy displacement after the episode (m, 0 where it diverged), and
         whether it diverged.
     """
-    integrator, timestep = _integration(integration)
-    kwargs = {**config.env_kwargs, "integrator": integrator, "timestep": timestep}
-    env = ModBotEnv(config.body, **kwargs)
-    core = ModBotBatch(env, draws, nthread=threads)
-    offsets = chaos * np.arange(draws, dtype=np.float64)[:, None]
-    core.reset(hinge_offsets=np.repeat(offsets, env.num_hinges, axis=1))
-    alive = np.ones(draws, dtype=bool)
-    state, start = None, np.ones(draws, dtype=bool)
-    for _ in range(config.max_episode_steps):
-        ids = np.flatnonzero(alive)
-        if not ids.size:
-            break
-        action, state = model.policy.predict(
-            core.observations(), state=state, episode_start=start, deterministic=True
-        )
-        start = np.zeros(draws, dtype=bool)
-        result = core.step(np.asarray(action)[ids], ids)
-        alive[ids[result.diverged]] = False
-    env.close()
-    return core.distance.copy(), ~alive
+    core, diverged = _rollout(model, config, integration, draws, threads, chaos)
+    return core.distance.copy(), diverged
+
+
+@dataclass(frozen=True)
+class Trace:
+    """The episodes of :func:`trace_controller`, at the start and after every control step.
+
+    Attributes:
+        xy: (steps + 1, draws, 2) the core's xy position less its start, m; a draw that
+            diverged keeps its last finite position.
+        distance: (steps + 1, draws) the core's xy distance from its start, m (0 from the
+            step a draw diverged on: its score).
+        diverged: (draws,) whether each draw diverged.
+        control_period: seconds from one row to the next.
+    """
+
+    xy: np.ndarray
+    distance: np.ndarray
+    diverged: np.ndarray
+    control_period: float
+
+
+def trace_controller(
+    model,
+    config: train.TrainConfig,
+    integration: str,
+    draws: int = DRAWS,
+    threads: int = 1,
+    chaos: float = CHAOS_RAD,
+) -> Trace:
+    """The episodes of :func:`replay_controller` (the same arguments), step by step."""
+    xy, distance = [], []
+
+    def record(core: ModBotBatch) -> None:
+        xy.append(core.xy - core.start_xy)
+        distance.append(core.distance.copy())
+
+    core, diverged = _rollout(model, config, integration, draws, threads, chaos, record)
+    return Trace(np.array(xy), np.array(distance), diverged, core.control_period)
 
 
 @dataclass(frozen=True)
@@ -252,7 +312,7 @@ def replay_study(
     integer("draws", draws, 1)
     integer("threads", threads, 1)
     for integration in against:
-        _integration(integration)
+        check_integration(integration)
     with Database(db_path) as db:
         own = own_integration(db.settings())
         integrations = list(dict.fromkeys([own, *against]))

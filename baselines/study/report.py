@@ -76,6 +76,7 @@ from baselines.study.data import (
 )
 from baselines.study.database import Database
 from baselines.study.replay import CHAOS_RAD, own_integration
+from modbot_gym import speed_cm_s
 
 __all__ = ["StudyData", "checkpoints", "load", "write_report"]
 
@@ -621,7 +622,7 @@ def _replay_section(
         found = {i: db.replays(i) for i in integrations}
         best = {(r.framework, r.robot, r.repetition): r.fitness[: data.budget].max()
                 for r in db.done_runs()}  # fmt: skip
-    to_speed = 100.0 / float(data.settings["episode_seconds"])
+    to_speed = speed_cm_s(1.0, float(data.settings["episode_seconds"]))
     keys = sorted(set.intersection(*(set(found[i]) for i in integrations)))
     rows = []
     for key in keys:

@@ -12,12 +12,14 @@ from baselines import train
 from baselines.study import __main__ as cli
 from baselines.study.data import load_replays
 from baselines.study.database import Database, DatabaseError
+from baselines.study.gaits import trace_gaits
 from baselines.study.replay import (
     plan,
     policy_model,
     replay_controller,
     replay_study,
     run_config,
+    trace_controller,
 )
 from baselines.study.report import write_report
 from baselines.study.runner import StudySettings, run_study
@@ -185,3 +187,68 @@ def test_status_counts_the_replayed_runs(replayed, study, capsys):
     )
     assert cli.main(["status", "--db", str(study), "--workers", "2"]) == 0
     assert "replayed" not in capsys.readouterr().out
+
+
+# ---------------------------------------------------------------- gaits
+
+
+def test_a_traced_replay_is_the_replay_step_by_step(study):
+    with Database(study, readonly=True) as db:
+        key = ("ann-revde", "gecko", 0)
+        config, vector = run_config(db, key), db.controller(key)
+    model = policy_model(config)
+    model.policy.load_from_vector(vector)
+    fitness, diverged = replay_controller(model, config, AGAINST[0], draws=3)
+    trace = trace_controller(model, config, AGAINST[0], draws=3)
+    assert trace.xy.shape == (config.max_episode_steps + 1, 3, 2)
+    assert trace.control_period == pytest.approx(0.2)
+    np.testing.assert_array_equal(trace.distance[-1], fitness)
+    np.testing.assert_array_equal(trace.diverged, diverged)
+    assert not trace.xy[0].any() and not trace.distance[0].any()  # from the start point
+    np.testing.assert_allclose(np.linalg.norm(trace.xy, axis=2), trace.distance, atol=1e-12)
+
+
+def test_gaits_are_the_stored_replays_of_every_framework(replayed):
+    with Database(replayed, readonly=True) as db:
+        stored = {i: db.replays(i) for i in (OWN, *AGAINST)}
+        runs = {r.framework: r for r in db.done_runs() if r.repetition == 1}
+    for integration in (None, *AGAINST):
+        gaits, used = trace_gaits(replayed, "gecko", 1, integration, draws=3)
+        assert used == (integration or OWN)
+        assert [g.framework for g in gaits] == FRAMEWORKS
+        for gait in gaits:
+            fitness, _ = stored[used][(gait.framework, "gecko", 1)]
+            np.testing.assert_array_equal(gait.trace.distance[-1], fitness)
+            best = speed_cm_s(runs[gait.framework].fitness.max(), gait.seconds)
+            assert gait.best_cm_s == pytest.approx(best)
+            replayed_speed = speed_cm_s(fitness[1:].mean(), gait.seconds)
+            assert gait.replayed_cm_s == pytest.approx(replayed_speed)
+
+
+def test_the_gaits_command_draws_the_figure(study, tmp_path, capsys):
+    out = tmp_path / "gecko.png"
+    assert cli.main(["gaits", "--db", str(study), "--robot", "gecko", "--draws", "2",
+                     "--out", str(out)]) == 0  # fmt: skip
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert out.stat().st_size > 10_000 and out.read_bytes()[:4] == b"\x89PNG"
+    assert [line.split(":")[0] for line in lines[:3]] == [f"{f}/gecko/0" for f in FRAMEWORKS]
+    assert f"(2 draws under {OWN})" in lines[0] and lines[-1] == f"gaits: {out}"
+
+
+@pytest.mark.parametrize(
+    ("flags", "message"),
+    [
+        (["--robot", "spider"], "has no robot 'spider'; it has gecko"),
+        (["--robot", "gecko", "--repetition", "5"], "no done run of gecko at repetition 5"),
+        (["--robot", "gecko", "--repetition", "-1"], "--repetition must be >= 0, got -1"),
+        (["--robot", "gecko", "--draws", "0"], "--draws must be >= 1, got 0"),
+        (["--robot", "gecko", "--integration", "rk4"], "--integration: 'rk4': write"),
+        (["--robot", "gecko", "--out", "."], "--out . is a folder, not a file"),
+    ],
+)
+def test_bad_gaits_flags_end_in_one_line_with_status_2(study, flags, message, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        cli.main(["gaits", "--db", str(study), *flags])
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and message in err

@@ -1,0 +1,167 @@
+"""One robot's learned gaits, drawn: where each framework's learned controller takes the core.
+
+    python -m baselines.study gaits --db study.sqlite --robot spider --out gaits_spider.png
+
+For every framework of the study, the run of ``repetition`` on ``robot`` has its learned
+controller replayed as ``baselines.study replay`` does (:func:`~baselines.study.replay.
+trace_controller`): draw 0 from the start state, draw k with every hinge started k ×
+``CHAOS_RAD`` rad off, under the study's own integration (or ``integration``). The top
+row draws the core's path seen from above, the bottom row its distance from the start
+over the episode. Where the paths of draw 0 and the perturbed draws part, the gait is
+chaotic: a run's best fitness in learning (draw 0 of a RevDE run) is one of its spread.
+
+Cost: ``draws`` 30 s episodes per framework, batched; under Euler 1 ms, seconds a robot.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from matplotlib import colormaps
+from matplotlib.figure import Figure
+
+import modbot_gym
+from baselines.frameworks import FRAMEWORKS
+from baselines.study.database import Database, DatabaseError
+from baselines.study.replay import (
+    CHAOS_RAD,
+    DRAWS,
+    Trace,
+    check_integration,
+    own_integration,
+    policy_model,
+    run_config,
+    trace_controller,
+)
+from baselines.study.runner import single_threaded
+from modbot_gym.cli import integer
+
+__all__ = ["Gait", "gait_figure", "trace_gaits"]
+
+
+@dataclass(frozen=True)
+class Gait:
+    """One run's learned controller, traced.
+
+    Attributes:
+        framework: the run's framework.
+        best_cm_s: its best speed in learning, cm/s.
+        trace: its replays, step by step.
+        seconds: an episode's length, s.
+    """
+
+    framework: str
+    best_cm_s: float
+    trace: Trace
+    seconds: float
+
+    @property
+    def replayed_cm_s(self) -> float:
+        """The mean speed of the perturbed draws (draw 1 and on; with one draw, draw 0's),
+        cm/s: a run's replayed speed, as in the report."""
+        final = self.trace.distance[-1]
+        return float(modbot_gym.speed_cm_s(np.mean(final[1:] if len(final) > 1 else final),
+                                           self.seconds))  # fmt: skip
+
+
+def trace_gaits(
+    db_path: str | Path,
+    robot: str,
+    repetition: int = 0,
+    integration: str | None = None,
+    draws: int = DRAWS,
+) -> tuple[list[Gait], str]:
+    """Trace the learned controller of every framework's run ``repetition`` on ``robot``.
+
+    Returns the gaits, in the study's framework order (those whose run is done and
+    stored a controller), and the integration they ran under.
+
+    Raises:
+        FieldError: a bad ``draws``, ``repetition`` or ``integration``, named.
+        DatabaseError: the study has no such robot, or no done run of it at
+            ``repetition`` with a controller.
+    """
+    integer("draws", draws, 1)
+    integer("repetition", repetition, 0)
+    with Database(db_path, readonly=True) as db:
+        integration = integration or own_integration(db.settings())
+        check_integration(integration, "integration")
+        rows = db.run_table()
+        robots = list(dict.fromkeys(row[1] for row in rows))
+        if robot not in robots:
+            raise DatabaseError(
+                f"{db_path} has no robot {robot!r}; it has {', '.join(robots) or 'none'}"
+            )
+        frameworks = list(dict.fromkeys(row[0] for row in rows))
+        keys = [
+            (f, robot, repetition)
+            for f in frameworks
+            if (f, robot, repetition, "done") in {row[:4] for row in rows}
+            and db.controller((f, robot, repetition)) is not None
+        ]
+        if not keys:
+            raise DatabaseError(
+                f"{db_path} has no done run of {robot} at repetition {repetition} "
+                "with a stored controller"
+            )
+        gaits = []
+        for key in keys:
+            config = run_config(db, key)
+            with single_threaded():
+                model = policy_model(config)
+                model.policy.load_from_vector(db.controller(key))
+                trace = trace_controller(model, config, integration, draws)
+            seconds = config.max_episode_steps * trace.control_period
+            best = float(modbot_gym.speed_cm_s(db.best_fitness(key), seconds))
+            gaits.append(Gait(key[0], best, trace, seconds))
+    return gaits, integration
+
+
+def gait_figure(gaits: list[Gait], robot: str, integration: str) -> Figure:
+    """Two rows, a column per framework: the core's path from above, and its distance
+    from the start over the episode; draw 0 black, the perturbed draws in colour."""
+    fig = Figure(figsize=(3.6 * len(gaits), 6.4), layout="constrained")
+    axes = fig.subplots(2, len(gaits), squeeze=False)
+    reach = max(float(np.abs(g.trace.xy).max()) for g in gaits) * 1.08 or 0.1
+    farthest = max(float(g.trace.distance.max()) for g in gaits) * 1.05 or 0.1
+    for column, gait in enumerate(gaits):
+        top, bottom = axes[0, column], axes[1, column]
+        draws = gait.trace.xy.shape[1]
+        colours = colormaps["viridis"](np.linspace(0.15, 0.85, max(draws - 1, 1)))
+        time = np.arange(len(gait.trace.distance)) * gait.trace.control_period
+        perturbed = "draw 1 (perturbed)" if draws == 2 else f"draws 1–{draws - 1} (perturbed)"
+        for draw in reversed(range(draws)):  # draw 0 on top
+            style = (
+                {"color": "black", "linewidth": 1.8, "label": "draw 0 (start state)"}
+                if draw == 0
+                else {
+                    "color": colours[draw - 1],
+                    "linewidth": 1.0,
+                    "alpha": 0.9,
+                    "label": perturbed if draw == 1 else None,
+                }
+            )
+            path = gait.trace.xy[:, draw]
+            top.plot(path[:, 0], path[:, 1], **style)
+            bottom.plot(time, gait.trace.distance[:, draw], **style)
+            if gait.trace.diverged[draw]:
+                top.plot(*path[-1], "x", color=style["color"], markersize=8)
+        top.plot(0, 0, "o", color="black", markersize=4)
+        top.set(xlim=(-reach, reach), ylim=(-reach, reach), aspect="equal", xlabel="x (m)")
+        top.set_title(
+            f"{FRAMEWORKS[gait.framework].label}\nbest in learning {gait.best_cm_s:.1f} cm/s, "
+            f"replayed {gait.replayed_cm_s:.1f}",
+            fontsize=9,
+        )
+        bottom.set(xlim=(0, time[-1]), ylim=(0, farthest), xlabel="time (s)")
+    axes[0, 0].set_ylabel("y (m)")
+    axes[1, 0].set_ylabel("distance from the start (m)")
+    axes[1, 0].legend(fontsize=7, loc="upper left")
+    fig.suptitle(
+        f"{robot}: the core's path under {integration}, draw k started with every hinge "
+        f"k × {CHAOS_RAD:g} rad off (x: diverged)",
+        fontsize=9,
+    )
+    return fig
