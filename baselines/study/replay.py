@@ -39,7 +39,7 @@ beside a study's two workers on a 2-core machine (22 s a run, most of it RK4's).
 from __future__ import annotations
 
 import json
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -129,44 +129,6 @@ def policy_model(config: train.TrainConfig):
     return train.build_model(config)
 
 
-def _rollout(
-    model,
-    config: train.TrainConfig,
-    integration: str,
-    draws: int,
-    threads: int,
-    chaos: float,
-    on_step: Callable[[ModBotBatch], None] | None = None,
-) -> tuple[ModBotBatch, np.ndarray]:
-    """``draws`` deterministic episodes of ``model``'s policy in one batch; returns the
-    batch at the end and which draws diverged. ``on_step`` sees the batch at the start
-    and after every control step."""
-    integrator, timestep = check_integration(integration)
-    kwargs = {**config.env_kwargs, "integrator": integrator, "timestep": timestep}
-    env = ModBotEnv(config.body, **kwargs)
-    core = ModBotBatch(env, draws, nthread=threads)
-    offsets = chaos * np.arange(draws, dtype=np.float64)[:, None]
-    core.reset(hinge_offsets=np.repeat(offsets, env.num_hinges, axis=1))
-    alive = np.ones(draws, dtype=bool)
-    state, start = None, np.ones(draws, dtype=bool)
-    if on_step is not None:
-        on_step(core)
-    for _ in range(config.max_episode_steps):
-        ids = np.flatnonzero(alive)
-        if not ids.size:
-            break
-        action, state = model.policy.predict(
-            core.observations(), state=state, episode_start=start, deterministic=True
-        )
-        start = np.zeros(draws, dtype=bool)
-        result = core.step(np.asarray(action)[ids], ids)
-        alive[ids[result.diverged]] = False
-        if on_step is not None:
-            on_step(core)
-    env.close()
-    return core, ~alive
-
-
 def replay_controller(
     model,
     config: train.TrainConfig,
@@ -189,8 +151,8 @@ def replay_controller(
         each draw's xy displacement after the episode (m, 0 where it diverged), and
         whether it diverged.
     """
-    core, diverged = _rollout(model, config, integration, draws, threads, chaos)
-    return core.distance.copy(), diverged
+    trace = trace_controller(model, config, integration, draws, threads, chaos)
+    return trace.distance[-1], trace.diverged
 
 
 @dataclass(frozen=True)
@@ -221,14 +183,29 @@ def trace_controller(
     chaos: float = CHAOS_RAD,
 ) -> Trace:
     """The episodes of :func:`replay_controller` (the same arguments), step by step."""
-    xy, distance = [], []
-
-    def record(core: ModBotBatch) -> None:
+    integrator, timestep = check_integration(integration)
+    kwargs = {**config.env_kwargs, "integrator": integrator, "timestep": timestep}
+    env = ModBotEnv(config.body, **kwargs)
+    core = ModBotBatch(env, draws, nthread=threads)
+    offsets = chaos * np.arange(draws, dtype=np.float64)[:, None]
+    core.reset(hinge_offsets=np.repeat(offsets, env.num_hinges, axis=1))
+    alive = np.ones(draws, dtype=bool)
+    state, start = None, np.ones(draws, dtype=bool)
+    xy, distance = [core.xy - core.start_xy], [core.distance.copy()]
+    for _ in range(config.max_episode_steps):
+        ids = np.flatnonzero(alive)
+        if not ids.size:
+            break
+        action, state = model.policy.predict(
+            core.observations(), state=state, episode_start=start, deterministic=True
+        )
+        start = np.zeros(draws, dtype=bool)
+        result = core.step(np.asarray(action)[ids], ids)
+        alive[ids[result.diverged]] = False
         xy.append(core.xy - core.start_xy)
         distance.append(core.distance.copy())
-
-    core, diverged = _rollout(model, config, integration, draws, threads, chaos, record)
-    return Trace(np.array(xy), np.array(distance), diverged, core.control_period)
+    env.close()
+    return Trace(np.array(xy), np.array(distance), ~alive, core.control_period)
 
 
 @dataclass(frozen=True)
