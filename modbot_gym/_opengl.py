@@ -12,6 +12,14 @@ from __future__ import annotations
 import os
 import sys
 
-if sys.platform.startswith("linux") and "MUJOCO_GL" not in os.environ:
-    if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
-        os.environ["MUJOCO_GL"] = "egl"
+
+def has_display() -> bool:
+    """Whether a window can open: off Linux always assumed, on Linux ``DISPLAY`` or
+    ``WAYLAND_DISPLAY`` set."""
+    if not sys.platform.startswith("linux"):
+        return True
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+if "MUJOCO_GL" not in os.environ and not has_display():
+    os.environ["MUJOCO_GL"] = "egl"

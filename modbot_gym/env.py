@@ -9,6 +9,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
+from modbot_gym._opengl import has_display
 from modbot_gym.arguments import validate_env_kwargs
 from modbot_gym.body import Body
 from modbot_gym.model import (
@@ -450,6 +451,12 @@ class ModBotEnv(gym.Env):
             return renderer.render(), depth
         if self.render_mode == "human":
             if self._viewer is None:
+                if not has_display():  # else GLFW fails in C, and that ends the process
+                    raise RuntimeError(
+                        "render_mode='human' opens a window, and this machine has no display "
+                        "(DISPLAY and WAYLAND_DISPLAY are unset): render headless with "
+                        "render_mode='rgb_array'"
+                    )
                 from mujoco import viewer  # needs a display; imported only when asked
 
                 self._viewer = viewer.launch_passive(self.model, self.data)

@@ -175,6 +175,17 @@ def test_headless_rgb_render_is_not_blank():
     env.close()
 
 
+def test_human_rendering_without_a_display_is_a_clear_error(monkeypatch):
+    # GLFW's failure to open a window would end the whole process, from C
+    monkeypatch.setattr("sys.platform", "linux")
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    env = gym.make("ModBot-Gecko-v0", render_mode="human")
+    with pytest.raises(RuntimeError, match="no display .* render_mode='rgb_array'"):
+        env.reset(seed=0)  # which renders, in human mode
+    env.close()
+
+
 def test_the_floor_has_no_shadow_speckles_far_from_the_light():
     # a shadow-casting light fixed at the origin once speckled the distant floor black
     env = gym.make("ModBot-Spider-v0", render_mode="rgb_array", width=320, height=240)
