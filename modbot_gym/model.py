@@ -416,12 +416,17 @@ def build_spec(
     material = spec.add_material()
     material.name = "grid"
     material.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "grid"
-    material.texrepeat = [20, 20]
+    # The floor is drawn 100 m across, with a check of 0.5 m, so that a 30 s episode
+    # never walks off it in a video (the plane collides everywhere, whatever its size).
+    # The model's extent, which MuJoCo reckons from the plane too and by which it
+    # scales cameras, clipping and shadows, stays that of the 20 m floor it once had.
+    material.texrepeat = [100, 100]
     floor = spec.worldbody.add_geom()
     floor.name = "floor"
     floor.type = mujoco.mjtGeom.mjGEOM_PLANE
-    floor.size = [10.0, 10.0, 0.05]
+    floor.size = [50.0, 50.0, 0.05]
     floor.material = "grid"
+    spec.stat.extent = 2.0
     # Lighting: a shadowless directional fill for the whole floor, and a spot light that
     # follows the core and casts the shadows. A shadow-casting directional light fixed
     # at the origin speckled the distant floor with black shadow-map artefacts.

@@ -164,14 +164,22 @@ class Trace:
             diverged keeps its last finite position.
         distance: (steps + 1, draws) the core's xy distance from its start, m (0 from the
             step a draw diverged on: its score).
-        diverged: (draws,) whether each draw diverged.
+        alive: (steps + 1, draws) whether each draw has not diverged yet.
+        qpos: (steps + 1, draws, nq) the whole state's positions (``MjData.qpos``), from
+            which a frame can be rendered where the draw is alive.
         control_period: seconds from one row to the next.
     """
 
     xy: np.ndarray
     distance: np.ndarray
-    diverged: np.ndarray
+    alive: np.ndarray
+    qpos: np.ndarray
     control_period: float
+
+    @property
+    def diverged(self) -> np.ndarray:
+        """(draws,) whether each draw diverged."""
+        return ~self.alive[-1]
 
 
 def trace_controller(
@@ -192,6 +200,7 @@ def trace_controller(
     alive = np.ones(draws, dtype=bool)
     state, start = None, np.ones(draws, dtype=bool)
     xy, distance = [core.xy - core.start_xy], [core.distance.copy()]
+    living, qpos = [alive.copy()], [core.qpos.copy()]
     for _ in range(config.max_episode_steps):
         ids = np.flatnonzero(alive)
         if not ids.size:
@@ -204,8 +213,12 @@ def trace_controller(
         alive[ids[result.diverged]] = False
         xy.append(core.xy - core.start_xy)
         distance.append(core.distance.copy())
+        living.append(alive.copy())
+        qpos.append(core.qpos.copy())
     env.close()
-    return Trace(np.array(xy), np.array(distance), ~alive, core.control_period)
+    return Trace(
+        np.array(xy), np.array(distance), np.array(living), np.array(qpos), core.control_period
+    )
 
 
 @dataclass(frozen=True)
