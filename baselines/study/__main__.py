@@ -11,7 +11,7 @@ import numpy as np
 
 from baselines import study, train
 from baselines.study.database import Database, DatabaseError, SettingsMismatch
-from baselines.study.gaits import gait_figure, trace_gaits
+from baselines.study.gaits import gait_figure, gait_video, trace_gaits
 from baselines.study.replay import AGAINST, DRAWS, replay_study
 from baselines.study.report import write_report
 from baselines.study.runner import (
@@ -23,6 +23,7 @@ from baselines.study.runner import (
     run_study,
     train_config,
 )
+from baselines.video import write_video
 from modbot_gym.cli import ArgumentError, FieldError, ListAction, Parser, add_options, from_args
 
 
@@ -109,6 +110,10 @@ def build_parser() -> Parser:
         help=f"episodes per run: draw 0 and perturbed starts (default {DRAWS})",
     )
     gaits.add_argument("--out", help="the figure, .png or .pdf (default gaits_<robot>.png)")
+    gaits.add_argument(
+        "--video",
+        help="also render draw 0 of each framework side by side, to this .gif or .mp4",
+    )
     gaits.set_defaults(gaits_parser=gaits)
     report = sub.add_parser("report", help="write figures, tables and report.md")
     report.add_argument("--db", default="study.sqlite", help="SQLite file (study.sqlite)")
@@ -250,6 +255,8 @@ def gaits(args: argparse.Namespace) -> int:
     out = Path(args.out or f"gaits_{args.robot}.png")
     if out.is_dir():
         raise _error(f"--out {out} is a folder, not a file")
+    if args.video and Path(args.video).suffix.lower() not in (".gif", ".mp4"):
+        raise _error(f"--video must end in .gif or .mp4, got {args.video!r}")
     try:
         traced, integration = trace_gaits(
             args.db, args.robot, args.repetition, args.integration, args.draws
@@ -262,13 +269,19 @@ def gaits(args: argparse.Namespace) -> int:
         gait_figure(traced, args.robot, integration).savefig(out, dpi=120)
     except (OSError, ValueError) as exc:
         raise _error(f"--out {out}: {getattr(exc, 'strerror', None) or exc}") from None
+    if args.video:
+        frames, fps = gait_video(traced)
+        try:
+            write_video(frames, args.video, fps)
+        except OSError as exc:
+            raise _error(f"--video {args.video}: {exc.strerror or exc}") from None
     for gait in traced:
         print(
             f"{gait.framework}/{args.robot}/{args.repetition}: best in learning "
             f"{gait.best_cm_s:.2f} cm/s, replayed {gait.replayed_cm_s:.2f} "
             f"({args.draws} draws under {integration})"
         )
-    print(f"gaits: {out}")
+    print(f"gaits: {out}" + (f", {args.video}" if args.video else ""))
     return 0
 
 

@@ -1,6 +1,7 @@
 """One robot's learned gaits, drawn: where each framework's learned controller takes the core.
 
     python -m baselines.study gaits --db study.sqlite --robot spider --out gaits_spider.png
+    python -m baselines.study gaits --db study.sqlite --robot spider --video spider.mp4
 
 For every framework of the study, the run of ``repetition`` on ``robot`` has its learned
 controller replayed as ``baselines.study replay`` does (:func:`~baselines.study.replay.
@@ -9,8 +10,12 @@ trace_controller`): draw 0 from the start state, draw k with every hinge started
 row draws the core's path seen from above, the bottom row its distance from the start
 over the episode. Where the paths of draw 0 and the perturbed draws part, the gait is
 chaotic: a run's best fitness in learning (draw 0 of a RevDE run) is one of its spread.
+With ``--video``, draw 0 of each framework is also rendered side by side
+(:func:`gait_video`), from the very states the figure draws.
 
 Cost: ``draws`` 30 s episodes per framework, batched; under Euler 1 ms, seconds a robot.
+The video renders 151 frames a framework (about 40 s for three at 320 x 240 through
+software EGL on a 2-core machine).
 """
 
 from __future__ import annotations
@@ -18,11 +23,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+import mujoco
 import numpy as np
 from matplotlib import colormaps
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 import modbot_gym
+from baselines import train
 from baselines.frameworks import FRAMEWORKS
 from baselines.study.database import Database, DatabaseError
 from baselines.study.replay import (
@@ -37,8 +45,9 @@ from baselines.study.replay import (
 )
 from baselines.study.runner import single_threaded
 from modbot_gym.cli import integer
+from modbot_gym.env import ModBotEnv
 
-__all__ = ["Gait", "gait_figure", "trace_gaits"]
+__all__ = ["Gait", "gait_figure", "gait_video", "trace_gaits"]
 
 
 @dataclass(frozen=True)
@@ -47,15 +56,26 @@ class Gait:
 
     Attributes:
         framework: the run's framework.
+        robot: its robot.
         best_cm_s: its best speed in learning, cm/s.
         trace: its replays, step by step.
         seconds: an episode's length, s.
+        config: the run's config (its body and physics).
+        integration: ``integrator:timestep`` the replays ran under.
     """
 
     framework: str
+    robot: str
     best_cm_s: float
     trace: Trace
     seconds: float
+    config: train.TrainConfig
+    integration: str
+
+    @property
+    def draw0_cm_s(self) -> float:
+        """The speed of draw 0, from the start state, cm/s."""
+        return float(modbot_gym.speed_cm_s(self.trace.distance[-1, 0], self.seconds))
 
     @property
     def replayed_cm_s(self) -> float:
@@ -64,6 +84,36 @@ class Gait:
         final = self.trace.distance[-1]
         return float(modbot_gym.speed_cm_s(np.mean(final[1:] if len(final) > 1 else final),
                                            self.seconds))  # fmt: skip
+
+
+def _learned_runs(db: Database, robot: str, repetition: int) -> list[tuple[str, str, int]]:
+    """The runs of ``repetition`` on ``robot``, one a framework in the study's order, that
+    are done and stored a controller."""
+    rows = db.run_table()
+    robots = list(dict.fromkeys(row[1] for row in rows))
+    if robot not in robots:
+        known = ", ".join(robots) or "none"
+        raise DatabaseError(f"{db.path} has no robot {robot!r}; it has {known}")
+    done = {row[:3] for row in rows if row[3] == "done"}
+    keys = [
+        (f, robot, repetition)
+        for f in dict.fromkeys(row[0] for row in rows)
+        if (f, robot, repetition) in done and db.controller((f, robot, repetition)) is not None
+    ]
+    if not keys:
+        raise DatabaseError(
+            f"{db.path} has no done run of {robot} at repetition {repetition} "
+            "with a stored controller"
+        )
+    return keys
+
+
+def _learned_model(db: Database, key: tuple[str, str, int]):
+    """A run's config, and a model whose policy holds what the run learned."""
+    config = run_config(db, key)
+    model = policy_model(config)
+    model.policy.load_from_vector(db.controller(key))
+    return config, model
 
 
 def trace_gaits(
@@ -88,35 +138,67 @@ def trace_gaits(
     with Database(db_path, readonly=True) as db:
         integration = integration or own_integration(db.settings())
         check_integration(integration, "integration")
-        rows = db.run_table()
-        robots = list(dict.fromkeys(row[1] for row in rows))
-        if robot not in robots:
-            raise DatabaseError(
-                f"{db_path} has no robot {robot!r}; it has {', '.join(robots) or 'none'}"
-            )
-        frameworks = list(dict.fromkeys(row[0] for row in rows))
-        keys = [
-            (f, robot, repetition)
-            for f in frameworks
-            if (f, robot, repetition, "done") in {row[:4] for row in rows}
-            and db.controller((f, robot, repetition)) is not None
-        ]
-        if not keys:
-            raise DatabaseError(
-                f"{db_path} has no done run of {robot} at repetition {repetition} "
-                "with a stored controller"
-            )
         gaits = []
-        for key in keys:
-            config = run_config(db, key)
+        for key in _learned_runs(db, robot, repetition):
             with single_threaded():
-                model = policy_model(config)
-                model.policy.load_from_vector(db.controller(key))
+                config, model = _learned_model(db, key)
                 trace = trace_controller(model, config, integration, draws)
             seconds = config.max_episode_steps * trace.control_period
             best = float(modbot_gym.speed_cm_s(db.best_fitness(key), seconds))
-            gaits.append(Gait(key[0], best, trace, seconds))
+            gaits.append(Gait(key[0], robot, best, trace, seconds, config, integration))
     return gaits, integration
+
+
+def gait_video(
+    gaits: list[Gait], width: int = 320, height: int = 240
+) -> tuple[list[np.ndarray], float]:
+    """Draw 0 of each gait (its episode from the start state) rendered side by side by the
+    camera that follows the core, one frame per control step, under a strip naming
+    each; returns the frames and their rate (frames per second of simulated time).
+
+    The frames are rendered from the traced states, so they show the very episode that
+    the figure draws and that the study's replays stored. A draw that diverged shows its
+    last state before it did.
+    """
+    tiles = []
+    for gait in gaits:
+        integrator, timestep = check_integration(gait.integration)
+        kwargs = {**gait.config.env_kwargs, "integrator": integrator, "timestep": timestep}
+        env = ModBotEnv(
+            gait.config.body, render_mode="rgb_array", width=width, height=height, **kwargs
+        )
+        frames = []
+        for qpos, alive in zip(gait.trace.qpos[:, 0], gait.trace.alive[:, 0]):
+            if alive or not frames:
+                env.data.qpos[:] = qpos
+                mujoco.mj_forward(env.model, env.data)
+                frames.append(env.render())
+            else:
+                frames.append(frames[-1])
+        env.close()
+        tiles.append(frames)
+    labels = [f"{FRAMEWORKS[g.framework].label}: {g.draw0_cm_s:.1f} cm/s" for g in gaits]
+    header = _strip(labels, width, f"{gaits[0].robot}, draw 0, {gaits[0].integration}")
+    steps = max(len(frames) for frames in tiles)  # a diverged episode may end early
+    video = [
+        np.concatenate(
+            [header, np.concatenate([f[min(t, len(f) - 1)] for f in tiles], axis=1)], axis=0
+        )
+        for t in range(steps)
+    ]
+    return video, 1.0 / gaits[0].trace.control_period
+
+
+def _strip(labels: list[str], width: int, title: str) -> np.ndarray:
+    """A white strip, ``width`` px a label, with the labels centred and a title."""
+    dpi = 100
+    fig = Figure(figsize=(width * len(labels) / dpi, 40 / dpi), dpi=dpi)
+    canvas = FigureCanvasAgg(fig)
+    for k, label in enumerate(labels):
+        fig.text((k + 0.5) / len(labels), 0.62, label, ha="center", va="center", fontsize=10)
+    fig.text(0.5, 0.18, title, ha="center", va="center", fontsize=7, color="0.35")
+    canvas.draw()
+    return np.asarray(canvas.buffer_rgba())[..., :3].copy()
 
 
 def gait_figure(gaits: list[Gait], robot: str, integration: str) -> Figure:

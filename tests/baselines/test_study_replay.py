@@ -4,6 +4,7 @@ the final-speed claims on the replays."""
 
 import csv
 import sqlite3
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -12,7 +13,7 @@ from baselines import train
 from baselines.study import __main__ as cli
 from baselines.study.data import load_replays
 from baselines.study.database import Database, DatabaseError
-from baselines.study.gaits import trace_gaits
+from baselines.study.gaits import gait_video, trace_gaits
 from baselines.study.replay import (
     plan,
     policy_model,
@@ -24,6 +25,7 @@ from baselines.study.replay import (
 from baselines.study.report import write_report
 from baselines.study.runner import StudySettings, run_study
 from modbot_gym import speed_cm_s
+from modbot_gym.env import ModBotEnv
 
 SETTINGS = StudySettings(evaluations=10, physics="fast", max_episode_steps=5)
 FRAMEWORKS = ["cpg-revde", "ann-revde", "drl-ppo"]
@@ -252,3 +254,39 @@ def test_bad_gaits_flags_end_in_one_line_with_status_2(study, flags, message, ca
     assert exit_info.value.code == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and message in err
+
+
+def test_the_gait_video_renders_the_traced_states(replayed):
+    gaits, _ = trace_gaits(replayed, "gecko", repetition=0, draws=2)
+    frames, fps = gait_video(gaits, width=64, height=48)
+    steps = SETTINGS.max_episode_steps + 1
+    assert fps == pytest.approx(5.0) and len(frames) == steps
+    strip = frames[0].shape[0] - 48
+    assert frames[0].shape == (strip + 48, 64 * len(FRAMEWORKS), 3) and strip > 0
+    # the first frame of each tile is the environment's start state, rendered
+    env = ModBotEnv(gaits[0].config.body, render_mode="rgb_array", width=64, height=48,
+                    **gaits[0].config.env_kwargs)  # fmt: skip
+    env.reset(seed=0)
+    np.testing.assert_array_equal(frames[0][strip:, :64], env.render())
+    env.close()
+    assert not np.array_equal(frames[-1][strip:, :64], frames[0][strip:, :64])  # it moved
+    # a draw that diverges holds its last live frame from then on
+    alive = gaits[0].trace.alive.copy()
+    alive[3:, 0] = False
+    stopped = replace(gaits[0], trace=replace(gaits[0].trace, alive=alive))
+    held, _ = gait_video([stopped], width=64, height=48)
+    for frame in held[3:]:
+        np.testing.assert_array_equal(frame, held[2])
+    np.testing.assert_array_equal(held[2], gait_video([gaits[0]], 64, 48)[0][2])
+
+
+def test_the_gaits_command_writes_the_video(study, tmp_path, capsys):
+    out, video = tmp_path / "gecko.png", tmp_path / "gecko.gif"
+    assert cli.main(["gaits", "--db", str(study), "--robot", "gecko", "--out", str(out),
+                     "--video", str(video)]) == 0  # fmt: skip
+    assert video.read_bytes()[:6] == b"GIF89a"
+    assert capsys.readouterr().out.strip().endswith(f"gaits: {out}, {video}")
+    with pytest.raises(SystemExit) as exit_info:
+        cli.main(["gaits", "--db", str(study), "--robot", "gecko", "--video", "g.avi"])
+    assert exit_info.value.code == 2
+    assert "--video must end in .gif or .mp4, got 'g.avi'" in capsys.readouterr().err
