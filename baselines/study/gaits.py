@@ -14,8 +14,8 @@ With ``--video``, draw 0 of each framework is also rendered side by side
 (:func:`gait_video`), from the very states the figure draws.
 
 Cost: ``draws`` 30 s episodes per framework, batched; under Euler 1 ms, seconds a robot.
-The video renders 151 frames a framework (about 40 s for three at 320 x 240 through
-software EGL on a 2-core machine).
+The video renders a frame a control step, 151 a framework for 30 s: about 40 s for three
+at 320 x 240 through software EGL on a 2-core machine.
 """
 
 from __future__ import annotations
