@@ -702,7 +702,9 @@ def _replay_section(
         summary_table,
         "\n" + w.figure("replays", fig),
         "Each point a run; on the dotted line a run's replays walk as fast as its best "
-        "episode of learning. Every run: [replays.md](replays.md).\n",
+        "episode of learning. Every run: [replays.md](replays.md). One robot's replays, "
+        "drawn path by path (and rendered, with `--video`): `python -m baselines.study "
+        "gaits --db <database> --robot <robot>`.\n",
         f"\nClaims {_FINAL} rest on final speeds, so they are judged again on the "
         "replayed speeds ([Verdicts at a glance](#verdicts-at-a-glance) sets them beside "
         "the learning's best; the learning curves cannot be replayed):\n",
