@@ -181,7 +181,7 @@ def test_human_rendering_without_a_display_is_a_clear_error(monkeypatch):
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     env = gym.make("ModBot-Gecko-v0", render_mode="human")
-    with pytest.raises(RuntimeError, match="no display .* render_mode='rgb_array'"):
+    with pytest.raises(RuntimeError, match=r"no display .* render_mode='rgb_array'"):
         env.reset(seed=0)  # which renders, in human mode
     env.close()
 
