@@ -276,10 +276,11 @@ def gaits(args: argparse.Namespace) -> int:
         except OSError as exc:
             raise _error(f"--video {args.video}: {exc.strerror or exc}") from None
     for gait in traced:
+        diverged = int(gait.trace.diverged.sum())
         print(
             f"{gait.framework}/{args.robot}/{args.repetition}: best in learning "
-            f"{gait.best_cm_s:.2f} cm/s, replayed {gait.replayed_cm_s:.2f} "
-            f"({args.draws} draws under {integration})"
+            f"{gait.best_cm_s:.2f} cm/s, replayed {gait.replayed_cm_s:.2f} ({args.draws} "
+            f"draws under {integration}" + (f", {diverged} diverged)" if diverged else ")")
         )
     print(f"gaits: {out}" + (f", {args.video}" if args.video else ""))
     return 0

@@ -225,11 +225,14 @@ def gait_figure(gaits: list[Gait], robot: str, integration: str) -> Figure:
                     "label": perturbed if draw == 1 else None,
                 }
             )
-            path = gait.trace.xy[:, draw]
+            live = gait.trace.alive[:, draw]  # a diverged draw is drawn up to its last live step
+            path, distance = gait.trace.xy[live, draw], gait.trace.distance[live, draw]
             top.plot(path[:, 0], path[:, 1], **style)
-            bottom.plot(time, gait.trace.distance[:, draw], **style)
+            bottom.plot(time[live], distance, **style)
             if gait.trace.diverged[draw]:
-                top.plot(*path[-1], "x", color=style["color"], markersize=8)
+                cross = {"color": style["color"], "markersize": 10, "mew": 2, "zorder": 5}
+                top.plot(*path[-1], "x", **cross)
+                bottom.plot(time[live][-1], distance[-1], "x", **cross)
         top.plot(0, 0, "o", color="black", markersize=4)
         top.set(xlim=(-reach, reach), ylim=(-reach, reach), aspect="equal", xlabel="x (m)")
         top.set_title(
