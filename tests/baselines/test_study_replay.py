@@ -13,7 +13,7 @@ from baselines import train
 from baselines.study import __main__ as cli
 from baselines.study.data import load_replays
 from baselines.study.database import Database, DatabaseError
-from baselines.study.gaits import gait_video, trace_gaits
+from baselines.study.gaits import gait_figure, gait_video, trace_gaits
 from baselines.study.replay import (
     plan,
     policy_model,
@@ -290,3 +290,18 @@ def test_the_gaits_command_writes_the_video(study, tmp_path, capsys):
         cli.main(["gaits", "--db", str(study), "--robot", "gecko", "--video", "g.avi"])
     assert exit_info.value.code == 2
     assert "--video must end in .gif or .mp4, got 'g.avi'" in capsys.readouterr().err
+
+
+def test_a_diverged_draw_is_drawn_to_its_last_live_step_and_crossed(replayed):
+    gaits, integration = trace_gaits(replayed, "gecko", repetition=0, draws=2)
+    alive = gaits[0].trace.alive.copy()
+    alive[3:, 1] = False  # draw 1 of the first framework diverges after step 2
+    stopped = replace(gaits[0], trace=replace(gaits[0].trace, alive=alive))
+    fig = gait_figure([stopped, *gaits[1:]], "gecko", integration)
+    top, bottom = fig.axes[0], fig.axes[len(gaits)]
+    for ax in (top, bottom):
+        lengths = sorted(len(line.get_xdata()) for line in ax.lines)
+        # draw 1's path (3 live rows), its cross and the start dot (1 point), draw 0 (all)
+        assert 3 in lengths and lengths[-1] == SETTINGS.max_episode_steps + 1
+        assert any(line.get_marker() == "x" for line in ax.lines)
+    assert not any(line.get_marker() == "x" for line in fig.axes[1].lines)  # no others
