@@ -13,7 +13,8 @@ chaotic: a run's best fitness in learning (draw 0 of a RevDE run) is one of its 
 With ``--video``, draw 0 of each framework is also rendered side by side
 (:func:`gait_video`), from the very states the figure draws.
 
-Cost: ``draws`` 30 s episodes per framework, batched; under Euler 1 ms, seconds a robot.
+Cost: ``draws`` 30 s episodes per framework in one batch, 30,000 MuJoCo steps each under
+Euler 1 ms (60,000 under RK4 0.5 ms): seconds a robot.
 The video renders a frame a control step, 151 a framework for 30 s: about 40 s for three
 at 320 x 240 through software EGL on a 2-core machine.
 """
