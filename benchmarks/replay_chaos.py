@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from baselines.study.database import Database, DatabaseError
-from baselines.study.replay import own_integration, policy_model, replay_controller, run_config
+from baselines.study.replay import learned_model, own_integration, replay_controller
 from modbot_gym import speed_cm_s
 from modbot_gym.cli import ArgumentError, Parser
 
@@ -59,12 +59,9 @@ def main(argv: list[str] | None = None) -> dict:
         )
         print(f"{'run':<24}{'draw 0':>8}" + "".join(f"{f'{s:g} rad':>16}" for s in args.scales))
         for key in keys:
-            vector = db.controller(key)
-            if vector is None:
+            if db.controller(key) is None:
                 raise ArgumentError(f"--runs {'/'.join(map(str, key))}: no stored controller")
-            config = run_config(db, key)
-            model = policy_model(config)
-            model.policy.load_from_vector(vector)
+            config, model = learned_model(db, key)
             cells, row = [], {}
             for scale in args.scales:
                 fitness, _ = replay_controller(model, config, integration, args.draws, chaos=scale)

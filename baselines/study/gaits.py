@@ -39,9 +39,8 @@ from baselines.study.replay import (
     DRAWS,
     Trace,
     check_integration,
+    learned_model,
     own_integration,
-    policy_model,
-    run_config,
     trace_controller,
 )
 from baselines.study.runner import single_threaded
@@ -109,14 +108,6 @@ def _learned_runs(db: Database, robot: str, repetition: int) -> list[tuple[str, 
     return keys
 
 
-def _learned_model(db: Database, key: tuple[str, str, int]):
-    """A run's config, and a model whose policy holds what the run learned."""
-    config = run_config(db, key)
-    model = policy_model(config)
-    model.policy.load_from_vector(db.controller(key))
-    return config, model
-
-
 def trace_gaits(
     db_path: str | Path,
     robot: str,
@@ -142,7 +133,7 @@ def trace_gaits(
         gaits = []
         for key in _learned_runs(db, robot, repetition):
             with single_threaded():
-                config, model = _learned_model(db, key)
+                config, model = learned_model(db, key)
                 trace = trace_controller(model, config, integration, draws)
             seconds = config.max_episode_steps * trace.control_period
             best = float(modbot_gym.speed_cm_s(db.best_fitness(key), seconds))

@@ -42,6 +42,7 @@ import json
 from collections.abc import Iterator
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from tqdm.auto import tqdm
@@ -61,6 +62,7 @@ __all__ = [
     "ReplayPlan",
     "Trace",
     "check_integration",
+    "learned_model",
     "own_integration",
     "plan",
     "policy_model",
@@ -127,6 +129,22 @@ def policy_model(config: train.TrainConfig):
         params = {k: v for k, v in config.params.items() if k != "nthread"}
         config = replace(config, params={**params, "n_envs": 1, "vec_env": "dummy"})
     return train.build_model(config)
+
+
+def learned_model(db: Database, key: tuple[str, str, int]) -> tuple[train.TrainConfig, Any]:
+    """A done run's config, and a model of its algorithm whose policy holds what the run
+    learned (:func:`policy_model` loaded with the ``controllers`` table's vector).
+
+    Raises:
+        DatabaseError: the study has no such run, or it stored no controller.
+    """
+    config = run_config(db, key)
+    vector = db.controller(key)
+    if vector is None:
+        raise DatabaseError(f"{db.path}: run {'/'.join(map(str, key))} stored no controller")
+    model = policy_model(config)
+    model.policy.load_from_vector(vector)
+    return config, model
 
 
 def replay_controller(
@@ -271,10 +289,8 @@ def _steps(
     db: Database, todo: ReplayPlan, draws: int, threads: int
 ) -> Iterator[tuple[tuple[str, str, int], str]]:
     for key, integrations in todo.missing:
-        config = run_config(db, key)
         with single_threaded():
-            model = policy_model(config)
-            model.policy.load_from_vector(db.controller(key))
+            config, model = learned_model(db, key)
             for integration in integrations:
                 fitness, diverged = replay_controller(model, config, integration, draws, threads)
                 db.record_replays(key, integration, fitness, diverged)

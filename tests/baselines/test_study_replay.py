@@ -15,11 +15,10 @@ from baselines.study.data import load_replays
 from baselines.study.database import Database, DatabaseError
 from baselines.study.gaits import gait_figure, gait_video, trace_gaits
 from baselines.study.replay import (
+    learned_model,
     plan,
-    policy_model,
     replay_controller,
     replay_study,
-    run_config,
     trace_controller,
 )
 from baselines.study.report import write_report
@@ -66,9 +65,8 @@ def test_draw_0_under_the_own_integration_is_the_learned_episode_for_cpg_and_ann
 def test_a_batched_replay_is_the_single_environment_episode(study):
     with Database(study, readonly=True) as db:
         key = ("drl-ppo", "gecko", 1)
-        config, vector = run_config(db, key), db.controller(key)
-    model = policy_model(config)
-    model.policy.load_from_vector(vector)
+        config, model = learned_model(db, key)
+        vector = db.controller(key)
     fitness, _ = replay_controller(model, config, OWN, draws=2)
     alone = train.deterministic_speed(model, config, vector)
     assert speed_cm_s(fitness[0], config.max_episode_steps * 0.2) == pytest.approx(alone)
@@ -98,6 +96,8 @@ def test_a_run_without_a_controller_is_left_out_or_learned_again_exactly(study, 
     assert cli.main(["replay", "--db", str(db), "--against", "rk4:0.001", "--quiet"]) == 0
     out = capsys.readouterr().out
     assert "replayed 5 run(s)" in out and "1 done run(s) stored no controller" in out
+    with Database(db, readonly=True) as opened, pytest.raises(DatabaseError, match="no control"):
+        learned_model(opened, key)
     done = replay_study(db, AGAINST, relearn_missing=True, progress=False)
     assert [k for k, _ in done.missing] == [key] and done.without_controller == []
     with Database(db, readonly=True) as opened:
@@ -196,10 +196,7 @@ def test_status_counts_the_replayed_runs(replayed, study, capsys):
 
 def test_a_traced_replay_is_the_replay_step_by_step(study):
     with Database(study, readonly=True) as db:
-        key = ("ann-revde", "gecko", 0)
-        config, vector = run_config(db, key), db.controller(key)
-    model = policy_model(config)
-    model.policy.load_from_vector(vector)
+        config, model = learned_model(db, ("ann-revde", "gecko", 0))
     fitness, diverged = replay_controller(model, config, AGAINST[0], draws=3)
     trace = trace_controller(model, config, AGAINST[0], draws=3)
     assert trace.xy.shape == (config.max_episode_steps + 1, 3, 2)
