@@ -266,7 +266,7 @@ def gaits(args: argparse.Namespace) -> int:
     except DatabaseError as exc:
         raise _error(str(exc)) from None
     try:
-        gait_figure(traced, args.robot, integration).savefig(out, dpi=120)
+        gait_figure(traced).savefig(out, dpi=120)
     except (OSError, ValueError) as exc:
         raise _error(f"--out {out}: {getattr(exc, 'strerror', None) or exc}") from None
     if args.video:

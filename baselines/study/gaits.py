@@ -82,8 +82,8 @@ class Gait:
         """The mean speed of the perturbed draws (draw 1 and on; with one draw, draw 0's),
         cm/s: a run's replayed speed, as in the report."""
         final = self.trace.distance[-1]
-        return float(modbot_gym.speed_cm_s(np.mean(final[1:] if len(final) > 1 else final),
-                                           self.seconds))  # fmt: skip
+        perturbed = final[1:] if len(final) > 1 else final
+        return float(modbot_gym.speed_cm_s(perturbed.mean(), self.seconds))
 
 
 def _learned_runs(db: Database, robot: str, repetition: int) -> list[tuple[str, str, int]]:
@@ -193,7 +193,7 @@ def _strip(labels: list[str], width: int, title: str) -> np.ndarray:
     return np.asarray(canvas.buffer_rgba())[..., :3].copy()
 
 
-def gait_figure(gaits: list[Gait], robot: str, integration: str) -> Figure:
+def gait_figure(gaits: list[Gait]) -> Figure:
     """Two rows, a column per framework: the core's path from above, and its distance
     from the start over the episode; draw 0 black, the perturbed draws in colour."""
     fig = Figure(figsize=(3.6 * len(gaits), 6.4), layout="constrained")
@@ -236,9 +236,10 @@ def gait_figure(gaits: list[Gait], robot: str, integration: str) -> Figure:
     axes[0, 0].set_ylabel("y (m)")
     axes[1, 0].set_ylabel("distance from the start (m)")
     axes[1, 0].legend(fontsize=7, loc="upper left")
+    first = gaits[0]
     fig.suptitle(
-        f"{robot}: the core's path under {integration}, draw k started with every hinge "
-        f"k × {CHAOS_RAD:g} rad off (x: diverged)",
+        f"{first.robot}: the core's path under {first.integration}, draw k started with "
+        f"every hinge k × {CHAOS_RAD:g} rad off (x: diverged)",
         fontsize=9,
     )
     return fig

@@ -290,11 +290,11 @@ def test_the_gaits_command_writes_the_video(study, tmp_path, capsys):
 
 
 def test_a_diverged_draw_is_drawn_to_its_last_live_step_and_crossed(replayed):
-    gaits, integration = trace_gaits(replayed, "gecko", repetition=0, draws=2)
+    gaits, _ = trace_gaits(replayed, "gecko", repetition=0, draws=2)
     alive = gaits[0].trace.alive.copy()
     alive[3:, 1] = False  # draw 1 of the first framework diverges after step 2
     stopped = replace(gaits[0], trace=replace(gaits[0].trace, alive=alive))
-    fig = gait_figure([stopped, *gaits[1:]], "gecko", integration)
+    fig = gait_figure([stopped, *gaits[1:]])
     top, bottom = fig.axes[0], fig.axes[len(gaits)]
     for ax in (top, bottom):
         lengths = sorted(len(line.get_xdata()) for line in ax.lines)
