@@ -114,6 +114,7 @@ def build_parser() -> Parser:
         "--video",
         help="also render draw 0 of each framework side by side, to this .gif or .mp4",
     )
+    gaits.add_argument("--quiet", action="store_true", help="no progress bar")
     gaits.set_defaults(gaits_parser=gaits)
     report = sub.add_parser("report", help="write figures, tables and report.md")
     report.add_argument("--db", default="study.sqlite", help="SQLite file (study.sqlite)")
@@ -270,7 +271,7 @@ def gaits(args: argparse.Namespace) -> int:
     except (OSError, ValueError) as exc:
         raise _error(f"--out {out}: {getattr(exc, 'strerror', None) or exc}") from None
     if args.video:
-        frames, fps = gait_video(traced)
+        frames, fps = gait_video(traced, progress=not args.quiet)
         try:
             write_video(frames, args.video, fps)
         except OSError as exc:

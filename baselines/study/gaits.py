@@ -29,6 +29,7 @@ import numpy as np
 from matplotlib import colormaps
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from tqdm.auto import tqdm
 
 import modbot_gym
 from baselines import train
@@ -142,7 +143,7 @@ def trace_gaits(
 
 
 def gait_video(
-    gaits: list[Gait], width: int = 320, height: int = 240
+    gaits: list[Gait], width: int = 320, height: int = 240, *, progress: bool = False
 ) -> tuple[list[np.ndarray], float]:
     """Draw 0 of each gait (its episode from the start state) rendered side by side by the
     camera that follows the core, one frame per control step, under a strip naming
@@ -150,9 +151,11 @@ def gait_video(
 
     The frames are rendered from the traced states, so they show the very episode that
     the figure draws and that the study's replays stored. A draw that diverged shows its
-    last state before it did.
+    last state before it did. ``progress`` shows a bar of the frames rendered.
     """
     tiles = []
+    bar = tqdm(total=sum(len(g.trace.qpos) for g in gaits), desc="rendering", unit="frame",
+               disable=not progress)  # fmt: skip
     for gait in gaits:
         integrator, timestep = check_integration(gait.integration)
         kwargs = {**gait.config.env_kwargs, "integrator": integrator, "timestep": timestep}
@@ -167,8 +170,10 @@ def gait_video(
                 frames.append(env.render())
             else:
                 frames.append(frames[-1])
+            bar.update()
         env.close()
         tiles.append(frames)
+    bar.close()
     labels = [f"{FRAMEWORKS[g.framework].label}: {g.draw0_cm_s:.1f} cm/s" for g in gaits]
     header = _strip(labels, width, f"{gaits[0].robot}, draw 0, {gaits[0].integration}")
     steps = max(len(frames) for frames in tiles)  # a diverged episode may end early
