@@ -535,6 +535,21 @@ def _verdicts_section(
         f"**{v.number}. {v.claim}** *{v.where}.* Verdict: **{v.verdict}**. {v.measured} {v.why}\n"
         for v in found
     )
+    if second:
+        names = ", ".join(flagged)
+        w.table("verdicts_without", ["number", "without", "measured", "verdict", "why"],
+                [[v.number, names, v.measured, v.verdict, v.why] for v in second])  # fmt: skip
+        changed = [(v, u) for v, u in zip(found, second) if u.verdict != v.verdict]
+        details += (
+            f"\n*Without {names}* ({len(kept.robots)} robots): "
+            + ("every verdict is the same.\n" if not changed else "the verdicts that differ.\n\n")
+            + "\n".join(
+                f"**{u.number}, without {names}.** Verdict: **{u.verdict}** (with them: "
+                f"{v.verdict}). {u.measured} {u.why}\n"
+                for v, u in changed
+            )
+            + "\n([verdicts_without.csv](verdicts_without.csv))\n"
+        )
     note = ""
     if flagged:
         shares = ", ".join(f"{r} {100 * s:.1f}%" for r, s in flagged.items())
@@ -543,7 +558,8 @@ def _verdicts_section(
             f"framework's evaluations diverged and scored 0 ({shares}: the largest share of "
             "any framework); there the integration, not only the framework, shapes the "
             "result, so [the table above](#verdicts-at-a-glance) also gives the verdicts "
-            "without them.\n"
+            "without them, and the end of this section what they measured where they "
+            "differ.\n"
         )
     w.table("verdicts", ["number", "claim", "where", "measured", "verdict", "why"], rows)
     w.section(

@@ -539,3 +539,32 @@ def test_the_integration_overrides_are_recorded_in_the_settings_only_when_given(
                                         "timestep": 0.004}  # fmt: skip
     (spec,) = plan_runs(["cpg-revde"], ["spider"], 1, settings)
     assert spec.config.env_kwargs == {"physics": "fast", "timestep": 0.004, "integrator": "euler"}
+
+
+def test_the_report_says_what_the_verdicts_without_the_diverging_robots_measured(tmp_path):
+    db = make_database(tmp_path / "study.sqlite")
+    with sqlite3.connect(db) as conn:  # two more zeros: 3 of gecko's 120 CPG evaluations
+        conn.execute(
+            "UPDATE evaluations SET fitness = 0 WHERE evaluation IN (2, 3) AND run_id = "
+            "(SELECT id FROM runs WHERE framework = 'cpg-revde' AND robot = 'gecko' "
+            "AND repetition = 0)"
+        )
+    out = tmp_path / "report"
+    report_module.write_report(db, out, n_boot=200)
+    with open(out / "verdicts_without.csv") as f:
+        without = list(csv.DictReader(f))
+    with open(out / "verdicts.csv") as f:
+        found = {row["number"]: row for row in csv.DictReader(f)}
+    assert [row["number"] for row in without] == [str(n) for n in range(1, 9)]
+    assert all(row["without"] == "gecko" for row in without)
+    text = (out / "report.md").read_text()
+    assert "*Without gecko* (2 robots): " in text and "(verdicts_without.csv)" in text
+    differing = 0
+    for row in without:
+        differs = row["verdict"] != found[row["number"]]["verdict"]
+        line = f"**{row['number']}, without gecko.** Verdict: **{row['verdict']}** (with them: "
+        assert (line in text) == differs
+        if differs:
+            differing += 1
+            assert row["measured"] in text
+    assert ("every verdict is the same" in text) == (differing == 0)
