@@ -419,7 +419,8 @@ def build_spec(
     # The floor is drawn 100 m across, with a check of 0.5 m, so that a 30 s episode
     # never walks off it in a video (the plane collides everywhere, whatever its size).
     # The model's extent, which MuJoCo reckons from the plane too and by which it
-    # scales cameras, clipping and shadows, stays that of the 20 m floor it once had.
+    # scales cameras, clipping and shadows, stays at 2.0 m, what it reckoned for the 20 m
+    # floor the model once had (for all robots of the suite but the snake, 2.19).
     material.texrepeat = [100, 100]
     floor = spec.worldbody.add_geom()
     floor.name = "floor"
