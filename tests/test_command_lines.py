@@ -106,6 +106,7 @@ MISTAKES = [
     ("study", ["gaits", "--db", "{root}/afile", "--robot", "spider"], "not an SQLite database"),
     ("study", ["gaits", "--db", "{root}/study.sqlite.gz", "--robot", "spider"], "gunzip -k"),
     ("study", ["gaits", "--db", "{root}/nothing.sqlite", "--robot", "spider"], "no database"),
+    ("study", ["gaits", "--robot", "spider", "--out", "{root}/afile/g.png"], "on its way is a"),
     ("study", ["status", "--db", "{root}/study.sqlite.gz"], "gzip-compressed: `gunzip -k"),
     ("study", ["status", "--db", "{root}/study.sqlite", "--workers", "0"], "--workers"),
     ("study", ["run", "--db", "{root}/folder", "--robots", "spider"], "folder is not a file"),

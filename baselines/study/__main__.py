@@ -251,13 +251,16 @@ def replay(args: argparse.Namespace) -> int:
 
 
 def gaits(args: argparse.Namespace) -> int:
-    if not Path(args.db).is_file():
-        raise _error(f"no database {args.db}")
     out = Path(args.out or f"gaits_{args.robot}.png")
     if out.is_dir():
         raise _error(f"--out {out} is a folder, not a file")
     if args.video and Path(args.video).suffix.lower() not in (".gif", ".mp4"):
         raise _error(f"--video must end in .gif or .mp4, got {args.video!r}")
+    for flag, path in (("--out", out), ("--video", args.video and Path(args.video))):
+        if path and any(p.exists() and not p.is_dir() for p in path.parents):
+            raise _error(f"{flag} {path}: a folder on its way is a file")
+    if not Path(args.db).is_file():
+        raise _error(f"no database {args.db}")
     try:
         traced, integration = trace_gaits(
             args.db, args.robot, args.repetition, args.integration, args.draws
@@ -267,6 +270,7 @@ def gaits(args: argparse.Namespace) -> int:
     except DatabaseError as exc:
         raise _error(str(exc)) from None
     try:
+        out.parent.mkdir(parents=True, exist_ok=True)  # as --video and report --out do
         gait_figure(traced).savefig(out, dpi=120)
     except (OSError, ValueError) as exc:
         raise _error(f"--out {out}: {getattr(exc, 'strerror', None) or exc}") from None
