@@ -59,9 +59,12 @@ def main(argv: list[str] | None = None) -> dict:
         )
         print(f"{'run':<24}{'draw 0':>8}" + "".join(f"{f'{s:g} rad':>16}" for s in args.scales))
         for key in keys:
-            if db.controller(key) is None:
-                raise ArgumentError(f"--runs {'/'.join(map(str, key))}: no stored controller")
-            config, model = learned_model(db, key)
+            try:
+                config, model = learned_model(db, key)
+            except DatabaseError:
+                raise ArgumentError(
+                    f"--runs {'/'.join(map(str, key))}: no stored controller"
+                ) from None
             cells, row = [], {}
             for scale in args.scales:
                 fitness, _ = replay_controller(model, config, integration, args.draws, chaos=scale)

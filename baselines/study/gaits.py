@@ -58,20 +58,28 @@ class Gait:
     Attributes:
         framework: the run's framework.
         robot: its robot.
-        best_cm_s: its best speed in learning, cm/s.
+        best_fitness: its best fitness in learning, m.
         trace: its replays, step by step.
-        seconds: an episode's length, s.
         config: the run's config (its body and physics).
         integration: ``integrator:timestep`` the replays ran under.
     """
 
     framework: str
     robot: str
-    best_cm_s: float
+    best_fitness: float
     trace: Trace
-    seconds: float
     config: train.TrainConfig
     integration: str
+
+    @property
+    def seconds(self) -> float:
+        """An episode's length, s."""
+        return self.config.max_episode_steps * self.trace.control_period
+
+    @property
+    def best_cm_s(self) -> float:
+        """Its best speed in learning, cm/s."""
+        return float(modbot_gym.speed_cm_s(self.best_fitness, self.seconds))
 
     @property
     def draw0_cm_s(self) -> float:
@@ -136,9 +144,7 @@ def trace_gaits(
             with single_threaded():
                 config, model = learned_model(db, key)
                 trace = trace_controller(model, config, integration, draws)
-            seconds = config.max_episode_steps * trace.control_period
-            best = float(modbot_gym.speed_cm_s(db.best_fitness(key), seconds))
-            gaits.append(Gait(key[0], robot, best, trace, seconds, config, integration))
+            gaits.append(Gait(key[0], robot, db.best_fitness(key), trace, config, integration))
     return gaits, integration
 
 

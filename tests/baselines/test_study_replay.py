@@ -218,6 +218,7 @@ def test_gaits_are_the_stored_replays_of_every_framework(replayed):
         for gait in gaits:
             fitness, _ = stored[used][(gait.framework, "gecko", 1)]
             np.testing.assert_array_equal(gait.trace.distance[-1], fitness)
+            assert gait.seconds == pytest.approx(SETTINGS.max_episode_steps * 0.2)
             best = speed_cm_s(runs[gait.framework].fitness.max(), gait.seconds)
             assert gait.best_cm_s == pytest.approx(best)
             replayed_speed = speed_cm_s(fitness[1:].mean(), gait.seconds)
