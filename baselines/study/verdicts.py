@@ -585,11 +585,13 @@ def _repetitions(data: StudyData) -> int:
 def preliminary(data: StudyData) -> str | None:
     """Why the verdicts on this study are preliminary, or None when it is the full study."""
     reps = _repetitions(data)
+    most = max((len(data.final(f, r)) for f in data.frameworks for r in data.robots), default=0)
     short = []
     if len(data.robots) < PAPER_ROBOTS:
         short.append(f"{len(data.robots)} of {PAPER_ROBOTS} robots")
     if reps < 5:
-        short.append(f"{reps} repetition{'s' if reps != 1 else ''} a robot (under 5)")
+        count = f"{reps} to {most}" if most > reps else f"{reps}"
+        short.append(f"{count} repetition{'s' if most != 1 else ''} a robot (under 5)")
     if data.budget < PAPER_BUDGET:
         short.append(f"{data.budget} of {PAPER_BUDGET} evaluations")
     return ", ".join(short) if short else None
