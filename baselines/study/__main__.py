@@ -177,7 +177,12 @@ def progress(db_path: str | Path, workers: int) -> str:
             all(r[3] == "done" for r in rows if r[1] == robot and r[2] == current)
             for robot in robots
         )
-        text += f", repetition {current}: {robots_done} of {len(robots)} robots"
+        runs = [r for r in rows if r[2] == current]
+        runs_done = sum(r[3] == "done" for r in runs)
+        text += (
+            f", repetition {current}: {robots_done} of {len(robots)} robots complete, "
+            f"{runs_done} of {len(runs)} runs done"
+        )
     seconds = [row[4] for row in done if row[4] is not None]
     if seconds:
         by_robot: dict[str, list[float]] = {}

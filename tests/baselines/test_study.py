@@ -193,7 +193,7 @@ def test_status_counts_the_runs_and_projects_the_rest_from_their_own_times(tmp_p
     line = capsys.readouterr().out.strip()
     assert line.startswith(f"{db}: 36 of 45 runs done (")
     assert "cpg-revde 12, ann-revde 12, drl-ppo 12), 0 running, 9 failed" in line
-    assert "repetitions complete: 4 of 5, repetition 4: 0 of 3 robots" in line
+    assert "repetitions complete: 4 of 5, repetition 4: 0 of 3 robots complete, 0 of 9 runs" in line
     assert "(1 s a run); to go: about 0.0 core-hours, 3 s on 3 workers." in line
     with pytest.raises(SystemExit) as exit_info:
         cli.main(["status", "--db", str(tmp_path / "none.sqlite")])
