@@ -173,11 +173,8 @@ def progress(db_path: str | Path, workers: int) -> str:
         f"repetitions complete: {len(complete)} of {len(repetitions)}"
     )
     if current is not None:
-        robots_done = sum(
-            all(r[3] == "done" for r in rows if r[1] == robot and r[2] == current)
-            for robot in robots
-        )
         runs = [r for r in rows if r[2] == current]
+        robots_done = sum(all(r[3] == "done" for r in runs if r[1] == robot) for robot in robots)
         runs_done = sum(r[3] == "done" for r in runs)
         text += (
             f", repetition {current}: {robots_done} of {len(robots)} robots complete, "

@@ -577,15 +577,20 @@ def judge(
     return out
 
 
+def _repetition_counts(data: StudyData) -> list[int]:
+    """The repetitions of each framework on each robot with all of them."""
+    return [len(data.final(f, r)) for f in data.frameworks for r in data.robots]
+
+
 def _repetitions(data: StudyData) -> int:
     """The fewest repetitions of any framework on any robot with all of them."""
-    return min((len(data.final(f, r)) for f in data.frameworks for r in data.robots), default=0)
+    return min(_repetition_counts(data), default=0)
 
 
 def preliminary(data: StudyData) -> str | None:
     """Why the verdicts on this study are preliminary, or None when it is the full study."""
-    reps = _repetitions(data)
-    most = max((len(data.final(f, r)) for f in data.frameworks for r in data.robots), default=0)
+    counts = _repetition_counts(data)
+    reps, most = min(counts, default=0), max(counts, default=0)
     short = []
     if len(data.robots) < PAPER_ROBOTS:
         short.append(f"{len(data.robots)} of {PAPER_ROBOTS} robots")

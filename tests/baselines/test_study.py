@@ -195,6 +195,14 @@ def test_status_counts_the_runs_and_projects_the_rest_from_their_own_times(tmp_p
     assert "cpg-revde 12, ann-revde 12, drl-ppo 12), 0 running, 9 failed" in line
     assert "repetitions complete: 4 of 5, repetition 4: 0 of 3 robots complete, 0 of 9 runs" in line
     assert "(1 s a run); to go: about 0.0 core-hours, 3 s on 3 workers." in line
+    with sqlite3.connect(db) as conn:  # repetition 4 part-way: gecko's 3 runs and 1 more
+        conn.execute(
+            "UPDATE runs SET status = 'done', started_at = 0, finished_at = 1 WHERE "
+            "repetition = 4 AND (robot = 'gecko' OR (robot = 'snake' AND framework = 'drl-ppo'))"
+        )
+    assert cli.main(["status", "--db", str(db), "--workers", "3"]) == 0
+    line = capsys.readouterr().out.strip()
+    assert "repetition 4: 1 of 3 robots complete, 4 of 9 runs done;" in line
     with pytest.raises(SystemExit) as exit_info:
         cli.main(["status", "--db", str(tmp_path / "none.sqlite")])
     assert exit_info.value.code == 2 and "no database" in capsys.readouterr().err
