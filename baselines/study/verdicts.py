@@ -596,7 +596,8 @@ def preliminary(data: StudyData) -> str | None:
         short.append(f"{len(data.robots)} of {PAPER_ROBOTS} robots")
     if reps < 5:
         count = f"{reps} to {most}" if most > reps else f"{reps}"
-        short.append(f"{count} repetition{'s' if most != 1 else ''} a robot (under 5)")
+        under = "under 5 on some" if most >= 5 else "under 5"
+        short.append(f"{count} repetition{'s' if most != 1 else ''} a robot ({under})")
     if data.budget < PAPER_BUDGET:
         short.append(f"{data.budget} of {PAPER_BUDGET} evaluations")
     return ", ".join(short) if short else None

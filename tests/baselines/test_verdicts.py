@@ -138,6 +138,9 @@ def test_one_repetition_or_a_missing_framework_cannot_tell():
     uneven = study(curves, repetitions=3)
     uneven.curves[CPG, "r00"] = uneven.curves[CPG, "r00"][:2]  # a study part-way through
     assert verdicts.preliminary(uneven) == "2 to 3 repetitions a robot (under 5)"
+    nearly = study(curves, repetitions=5)
+    nearly.curves[CPG, "r00"] = nearly.curves[CPG, "r00"][:4]  # the last repetition begun
+    assert verdicts.preliminary(nearly) == "4 to 5 repetitions a robot (under 5 on some)"
     no_ppo = verdicts.judge(study({CPG: curves[CPG], ANN: curves[ANN]}), n_boot=50)
     assert no_ppo[0].verdict == HOLDS  # claim 1 needs only the two RevDE frameworks
     assert all(v.verdict == CANNOT_TELL and "DRL+PPO" in v.why for v in no_ppo[1:])
