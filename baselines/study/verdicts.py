@@ -32,6 +32,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
+from itertools import combinations
 
 import numpy as np
 from scipy import stats as scipy_stats
@@ -311,28 +312,48 @@ def _claim_5(data: StudyData, c: _Curves) -> tuple[str, str, str]:
 
 
 def _out_of_reach(data: StudyData, then: str) -> str:
-    """Why no robot can be significantly best at the study's repetitions, and ``then``
-    what follows, up to the repetitions that can; "" where they can.
+    """Why no framework can be significantly best on some robots at their repetitions,
+    and ``then`` what follows where that holds of every robot; "" where none is out of
+    reach.
 
-    The smallest two-sided p of a Mann–Whitney U test of n runs against n is 2 / C(2n, n);
-    to be best a framework must win all its tests on the robot, the first after Holm's
-    factor (the robot's pairwise tests, :func:`~baselines.study.data.robot_tests`).
+    The smallest two-sided p of a Mann–Whitney U test of n runs against m is
+    2 / C(n + m, n); to be best a framework must win all its tests on the robot, the
+    first after Holm's factor (the robot's pairwise tests,
+    :func:`~baselines.study.data.robot_tests`). A study part-way through its last
+    repetition has robots on either side.
     """
-    repetitions = _repetitions(data)
     holm = math.comb(len(data.frameworks), 2)
 
-    def smallest(n: int) -> float:
-        return 2 / math.comb(2 * n, n)
+    def smallest(n: int, m: int) -> float:
+        return 2 / math.comb(n + m, n)
 
-    if holm * smallest(repetitions) < ALPHA:
+    def counts(robot: str) -> list[int]:
+        return [len(data.final(f, robot)) for f in data.frameworks]
+
+    out = [
+        r
+        for r in data.robots
+        if all(holm * smallest(n, m) >= ALPHA for n, m in combinations(counts(r), 2))
+    ]
+    if not out:
         return ""
-    need = next(n for n in range(repetitions, 100) if holm * smallest(n) < ALPHA)
+    repetitions = min(min(counts(r)) for r in out)
+    need = next(n for n in range(repetitions, 100) if holm * smallest(n, n) < ALPHA)
+    plural = "s" if repetitions != 1 else ""
+    test = (
+        f"a U test of {repetitions} runs against {repetitions} gives p ≥ "
+        f"{smallest(repetitions, repetitions):.2g}, "
+        f"{min(1.0, holm * smallest(repetitions, repetitions)):.2g} after Holm"
+    )
+    if len(out) < len(data.robots):
+        return (
+            f" On {len(out)} of the {len(data.robots)} robots ({repetitions} repetition"
+            f"{plural} a framework) no framework can be significantly best yet: {test}; "
+            f"there none counts as significantly best before {need} repetitions."
+        )
     return (
-        f" At {repetitions} repetition{'s' if repetitions != 1 else ''} a framework no "
-        f"robot can be significantly best: a U test of {repetitions} runs against "
-        f"{repetitions} gives p ≥ {smallest(repetitions):.2g}, "
-        f"{min(1.0, holm * smallest(repetitions)):.2g} after Holm, so {then} {need} "
-        "repetitions."
+        f" At {repetitions} repetition{plural} a framework no robot can be significantly "
+        f"best: {test}, so {then} {need} repetitions."
     )
 
 

@@ -106,6 +106,23 @@ def test_below_five_repetitions_the_verdicts_say_no_robot_can_be_significantly_b
     assert claim_5.verdict == DOES_NOT_HOLD  # DRL+PPO is best in the means on none
 
 
+def test_part_way_through_the_fifth_repetition_the_verdicts_name_the_robots_out_of_reach():
+    scale = {CPG: [1.0] * 20, ANN: [3.0] * 20, PPO: [2.0] * 20}
+    data = study({f: ramp(10.0, 500) for f in scale}, scale=scale, repetitions=5)
+    for f in scale:
+        for r in data.robots[12:]:
+            data.curves[f, r] = data.curves[f, r][:4]
+    best = robot_tests(data)[1]
+    assert [best[r] for r in data.robots[:12]] == [ANN] * 12
+    assert {best[r] for r in data.robots[12:]} == {None}
+    claim_5, claim_8 = verdict(data, 5), verdict(data, 8)
+    assert "ANN+RevDE 12 (" in claim_5.measured
+    reach = "On 8 of the 20 robots (4 repetitions a framework) no framework can be"
+    for found in (claim_5, claim_8):
+        assert reach in found.why and "none counts as significantly best before 5" in found.why
+        assert "At 4 repetitions" not in found.why
+
+
 def test_the_cpg_is_steadiest_when_its_spread_is_the_smallest_on_every_robot():
     curves = {f: ramp(10.0, 500) for f in (CPG, ANN, PPO)}
     found = verdict(study(curves, noise={CPG: 0.01, ANN: 0.1, PPO: 0.1}), 6)
