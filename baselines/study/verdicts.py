@@ -276,7 +276,7 @@ def _claim_5(data: StudyData, c: _Curves) -> tuple[str, str, str]:
     significant, in_means, which = _wins(data)
     ann_needs = math.ceil((1 - ABOUT) * 16 * n / PAPER_ROBOTS)
     ppo_range = (round(2 * n / PAPER_ROBOTS), round(4 * n / PAPER_ROBOTS))
-    reps = sorted({len(data.final(f, r)) for f in data.frameworks for r in data.robots})
+    reps = sorted(set(_repetition_counts(data)))
     measured = (
         f"Of {n} robots ({'/'.join(map(str, reps))} repetition{'s' if reps != [1] else ''} "
         "each), significantly best: "
@@ -327,17 +327,15 @@ def _out_of_reach(data: StudyData, then: str) -> str:
     def smallest(n: int, m: int) -> float:
         return 2 / math.comb(n + m, n)
 
-    def counts(robot: str) -> list[int]:
-        return [len(data.final(f, robot)) for f in data.frameworks]
-
+    counts = _counts_by_robot(data)
     out = [
         r
-        for r in data.robots
-        if all(holm * smallest(n, m) >= ALPHA for n, m in combinations(counts(r), 2))
+        for r, robot_counts in counts.items()
+        if all(holm * smallest(n, m) >= ALPHA for n, m in combinations(robot_counts, 2))
     ]
     if not out:
         return ""
-    repetitions = min(min(counts(r)) for r in out)
+    repetitions = min(min(counts[r]) for r in out)
     need = next(n for n in range(repetitions, 100) if holm * smallest(n, n) < ALPHA)
     plural = "s" if repetitions != 1 else ""
     test = (
@@ -598,9 +596,14 @@ def judge(
     return out
 
 
+def _counts_by_robot(data: StudyData) -> dict[str, list[int]]:
+    """Each robot's repetitions of each framework, over the robots with all of them."""
+    return {r: [len(data.final(f, r)) for f in data.frameworks] for r in data.robots}
+
+
 def _repetition_counts(data: StudyData) -> list[int]:
     """The repetitions of each framework on each robot with all of them."""
-    return [len(data.final(f, r)) for f in data.frameworks for r in data.robots]
+    return [n for counts in _counts_by_robot(data).values() for n in counts]
 
 
 def _repetitions(data: StudyData) -> int:

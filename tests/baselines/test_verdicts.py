@@ -112,6 +112,8 @@ def test_part_way_through_the_fifth_repetition_the_verdicts_name_the_robots_out_
     for f in scale:
         for r in data.robots[12:]:
             data.curves[f, r] = data.curves[f, r][:4]
+    # 5 runs against 5 is in reach, so r11 is too, though one framework has only 4 there
+    data.curves[PPO, "r11"] = data.curves[PPO, "r11"][:4]
     best = robot_tests(data)[1]
     assert [best[r] for r in data.robots[:12]] == [ANN] * 12
     assert {best[r] for r in data.robots[12:]} == {None}
