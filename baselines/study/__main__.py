@@ -190,11 +190,14 @@ def progress(db_path: str | Path, workers: int) -> str:
         rest = sum(
             float(np.mean(by_robot.get(row[1], [overall]))) for row in rows if row[3] != "done"
         )
-        text += (
-            f"; {sum(seconds) / 3600:.1f} core-hours so far ({overall:.0f} s a run); "
-            f"to go: about {rest / 3600:.1f} core-hours, {train.duration(rest / workers)} on "
-            f"{workers} workers"
-        )
+        if len(done) == len(rows):
+            text += f"; {sum(seconds) / 3600:.1f} core-hours in all ({overall:.0f} s a run)"
+        else:
+            text += (
+                f"; {sum(seconds) / 3600:.1f} core-hours so far ({overall:.0f} s a run); "
+                f"to go: about {rest / 3600:.1f} core-hours, {train.duration(rest / workers)} "
+                f"on {workers} workers"
+            )
     if replayed:
         text += (
             "; replayed: "

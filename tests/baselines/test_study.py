@@ -203,6 +203,11 @@ def test_status_counts_the_runs_and_projects_the_rest_from_their_own_times(tmp_p
     assert cli.main(["status", "--db", str(db), "--workers", "3"]) == 0
     line = capsys.readouterr().out.strip()
     assert "repetition 4: 1 of 3 robots complete, 4 of 9 runs done;" in line
+    with sqlite3.connect(db) as conn:  # every run done: the cost in all, nothing to go
+        conn.execute("UPDATE runs SET status = 'done', started_at = 0, finished_at = 1")
+    assert cli.main(["status", "--db", str(db), "--workers", "3"]) == 0
+    line = capsys.readouterr().out.strip()
+    assert "0 failed; repetitions complete: 5 of 5; 0.0 core-hours in all (1 s a run)." in line
     with pytest.raises(SystemExit) as exit_info:
         cli.main(["status", "--db", str(tmp_path / "none.sqlite")])
     assert exit_info.value.code == 2 and "no database" in capsys.readouterr().err
