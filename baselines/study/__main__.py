@@ -182,17 +182,17 @@ def progress(db_path: str | Path, workers: int) -> str:
         )
     seconds = [row[4] for row in done if row[4] is not None]
     if seconds:
-        by_robot: dict[str, list[float]] = {}
-        for row in done:
-            if row[4] is not None:
-                by_robot.setdefault(row[1], []).append(row[4])
         overall = float(np.mean(seconds))
-        rest = sum(
-            float(np.mean(by_robot.get(row[1], [overall]))) for row in rows if row[3] != "done"
-        )
         if len(done) == len(rows):
             text += f"; {sum(seconds) / 3600:.1f} core-hours in all ({overall:.0f} s a run)"
         else:
+            by_robot: dict[str, list[float]] = {}
+            for row in done:
+                if row[4] is not None:
+                    by_robot.setdefault(row[1], []).append(row[4])
+            rest = sum(
+                float(np.mean(by_robot.get(row[1], [overall]))) for row in rows if row[3] != "done"
+            )
             text += (
                 f"; {sum(seconds) / 3600:.1f} core-hours so far ({overall:.0f} s a run); "
                 f"to go: about {rest / 3600:.1f} core-hours, {train.duration(rest / workers)} "
