@@ -18,17 +18,21 @@ framework      ``--algo``  ``--policy``  label         colour        policy alia
 =============  ==========  ============  ============  ============  ======================
 
 The first three are the paper's (:data:`DEFAULT_FRAMEWORKS`). An algorithm's first
-framework names its default policy. The policy alias is the name the algorithm's class
+framework names its default policy. Under ``--physics as-run`` each policy gets the set-up
+of its own runs in the paper's code (:func:`as_run`): the CPG its model ``as-run-cpg``
+and the CPG as that code ran it. The policy alias is the name the algorithm's class
 knows the policy by (SB3's ``policy_aliases``): ``RevDE("CpgPolicy", env)``.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 from stable_baselines3.common.base_class import BaseAlgorithm
 
 from baselines.cmaes import CMAES
+from baselines.controllers.cpg import AS_RUN as AS_RUN_CPG
 from baselines.ppo import PaperPPO
 from baselines.revde import RevDE
 
@@ -39,6 +43,7 @@ __all__ = [
     "POLICIES",
     "VALID_POLICIES",
     "Framework",
+    "as_run",
     "find",
 ]
 
@@ -105,3 +110,17 @@ def find(algo: str, policy: str) -> Framework:
         raise ValueError(f"unknown algo {algo!r}; choose one of {', '.join(ALGORITHMS)}")
     choices = ", ".join(VALID_POLICIES[algo])
     raise ValueError(f"algo {algo!r} cannot train policy {policy!r}; choose one of {choices}")
+
+
+def as_run(policy: str, physics: str, params: dict[str, Any]) -> tuple[str, dict[str, Any]]:
+    """The physics preset and hyperparameters a ``policy``'s runs get under ``physics``.
+
+    Under ``"as-run"`` (the paper's runs as its code ran them) the CPG's runs had a model
+    and a controller of their own: a damping of 1 on every joint (``"as-run-cpg"``) and
+    the CPG of :data:`baselines.controllers.cpg.AS_RUN`, whose settings ``policy_kwargs``
+    in ``params`` may still override. Every other policy and preset is left as it is.
+    """
+    if physics != "as-run" or policy != "cpg":
+        return physics, params
+    policy_kwargs = {**AS_RUN_CPG, **params.get("policy_kwargs", {})}
+    return "as-run-cpg", {**params, "policy_kwargs": policy_kwargs}

@@ -57,7 +57,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 import modbot_gym
 from baselines.black_box import BlackBoxAlgorithm
 from baselines.callbacks import FitnessLogger
-from baselines.frameworks import ALGORITHMS, POLICIES, VALID_POLICIES
+from baselines.frameworks import ALGORITHMS, POLICIES, VALID_POLICIES, as_run
 from baselines.ppo import PAPER_N_ENVS, make_paper_ppo, make_vec_env_for
 from baselines.vec_env import ModBotVecEnv
 from baselines.video import replay, tensorboard_video, write_video
@@ -472,20 +472,22 @@ class TrainArgs:
             raise FieldError(f"{{env_kwargs}} {key}: set it with {ENV_FIELDS[key]}",
                              "env_kwargs", "physics", "timestep", "integrator",
                              "max_episode_steps", "body", "robot")  # fmt: skip
+        policy = self.policy or VALID_POLICIES.get(self.algo, ("cpg",))[0]
+        physics, params = as_run(policy, self.physics, dict(self.params))
         overrides = {"timestep": self.timestep, "integrator": self.integrator}
-        env_kwargs = {"physics": self.physics}
+        env_kwargs = {"physics": physics}
         env_kwargs |= {key: value for key, value in overrides.items() if value is not None}
         return TrainConfig(
             algo=self.algo,
-            policy=self.policy or VALID_POLICIES.get(self.algo, ("cpg",))[0],
+            policy=policy,
             robot=robot,
             body=body,
             evaluations=self.evaluations,
             seed=self.seed,
-            physics=self.physics,
+            physics=physics,
             max_episode_steps=self.max_episode_steps,
             total_timesteps=_product(self.evaluations, self.max_episode_steps),
-            params=dict(self.params),
+            params=params,
             env_kwargs={**env_kwargs, **self.env_kwargs},
             name=self.name,
         )

@@ -4,10 +4,14 @@
     python -m benchmarks.convergence --model paper --robots linkin zappa
     python -m benchmarks.convergence --report                 # the table from the stored results
 
-A physics preset is a servo model (armature, torque limit) plus an integration
-(integrator, time step). For one model (``--model``, a preset whose servo model is kept)
-and every robot, ``--controllers`` random CPGs (N(0, 1) weights) and as many random ANNs
-(U(-1, 1) weights, the paper's initial populations) are evaluated for 30 s under:
+A physics preset is a model (servo, springs, damping, masses) plus an integration
+(integrator, time step). For one model (``--model``, a preset whose model is kept) and
+every robot, ``--controllers`` controllers of each family are evaluated for 30 s: random
+CPGs (N(0, 1) weights) and random ANNs (U(-1, 1) weights), the paper's initial
+populations, and aggressive open-loop periodic gaits
+(:class:`~baselines.controllers.PeriodicController`: every hinge a sine of up to its
+whole range at 0.4-1.6 Hz, random phases), which stand in for the violent gaits an
+optimiser finds. Each family is evaluated under:
 
 - the **reference**: RK4 at half the paper's step (0.25 ms) of the same model;
 - the **paper step**: RK4 at 0.5 ms, the step the paper ran, against the reference (the
@@ -19,18 +23,19 @@ and every robot, ``--controllers`` random CPGs (N(0, 1) weights) and as many ran
   the per-step cost (``implicitfast:0.004:iterations=20,cone=elliptic``).
 
 Agreement is the Spearman rank correlation of the displacements and the median relative
-difference |d - d_ref| / max(d_ref, 1 cm), for the CPGs and the ANNs separately (the ANN's
-closed loop is where a coarse step shows first). A candidate passes a robot when, for both
-kinds, no evaluation diverges, the displacements are not distinguishable from the
-reference's as a distribution (two-sided Mann-Whitney U, p >= 0.05), and the gaits agree
-one by one: rho >= 0.9 with a median difference <= 10%, or at least as close to the
-reference (rho no lower, median difference no higher) as the paper step is. Where neither
+difference |d - d_ref| / max(d_ref, 1 cm), for each family separately (the ANN's closed
+loop and the periodic gaits' jumps are where a coarse step shows first). A candidate
+passes a robot when, for every family, no evaluation diverges, the displacements are not
+distinguishable from the reference's as a distribution (two-sided Mann-Whitney U,
+p >= 0.05), and the gaits agree one by one: rho >= 0.9 with a median difference <= 10%,
+or at least as close to the reference (rho no lower, median difference no higher) as the
+paper step is. Where neither
 floor reaches rho 0.9 (the paper step against the reference, and the candidate against
 itself with one mass changed by 1e-6), the gaits are chaotic: no step, the paper's
 included, reproduces them one by one, and only the distribution test applies. Random
 ANNs are chaotic on most robots; random CPGs on none. All controllers of one kind and one
-setting are one batched call on every core; the seconds per evaluation of each setting are
-measured in the same run. Results are stored per robot as they finish (``--out``), so an
+setting are one batched call on ``--threads`` cores; the seconds per evaluation of each
+setting are measured in the same run. Results are stored per robot as they finish (``--out``), so an
 interrupted run resumes where it stopped, and new candidates reuse the stored references.
 """
 
@@ -39,13 +44,14 @@ from __future__ import annotations
 import json
 import os
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 import mujoco
 import numpy as np
 from scipy.stats import mannwhitneyu, spearmanr
 
-from baselines.controllers import AnnController, CpgController
+from baselines.controllers import AnnController, CpgController, PeriodicController
 from baselines.evaluation import BatchEvaluator
 from modbot_gym import PHYSICS_PRESETS, SUITE, SUITE_SPECS, ModBotEnv
 from modbot_gym.cli import Parser, add_robots, parse_integration
@@ -69,7 +75,7 @@ REFERENCE = f"rk4:{PAPER_STEP / 2}"
 PAPER = f"rk4:{PAPER_STEP}"
 #: The chaos floor's perturbation: a 1e-6 relative change of the core's mass.
 CHAOS = "core_mass=1.000001"
-KINDS = {"cpg": CpgController, "ann": AnnController}
+KINDS = {"cpg": CpgController, "ann": AnnController, "periodic": PeriodicController}
 
 _CONES = {"pyramidal": 0, "elliptic": 1}
 _SOLVERS = {"pgs": 0, "cg": 1, "newton": 2}
@@ -96,17 +102,20 @@ def apply_options(env: ModBotEnv, options: dict[str, str]) -> None:
             raise ValueError(f"unknown option {key!r} in a candidate")
 
 
-def evaluate(spec: str, model: str, kind: str, params: np.ndarray, setting: str):
-    """Displacements (m), divergences and seconds of one core per evaluation."""
+def evaluate(spec: str, model: str, kind: str, params: np.ndarray, setting: str, threads: int = 0):
+    """Displacements (m), divergences and seconds of one core per evaluation.
+
+    ``threads`` MuJoCo threads step the batch (0: every core).
+    """
     integrator, timestep, options = parse_integration(setting)
     env = ModBotEnv(spec, physics=model, integrator=integrator, timestep=timestep)
     apply_options(env, options)
     controller = KINDS[kind].from_body(env.body)
-    evaluator = BatchEvaluator(env)
+    evaluator = BatchEvaluator(env, nthread=threads)
     start = time.perf_counter()
     result = evaluator.evaluate(controller, params)
-    # Core-seconds: the batch keeps every core busy.
-    seconds = (time.perf_counter() - start) * os.cpu_count() / len(params)
+    # Core-seconds: the batch keeps its threads busy.
+    seconds = (time.perf_counter() - start) * (threads or os.cpu_count()) / len(params)
     return result.fitness, result.diverged, seconds
 
 
@@ -144,8 +153,8 @@ def run_robot(name: str, index: int, args, row: dict, save) -> dict:
     """Fill ``row`` (the stored results of one robot) with what is missing."""
     spec = SUITE_SPECS[name]
     body = ModBotEnv(spec, physics=args.model).body
-    for kind, controller_class in KINDS.items():
-        controller = controller_class.from_body(body)
+    for kind in args.kinds:
+        controller = KINDS[kind].from_body(body)
         params = controller.sample_initial_population(
             np.random.default_rng(index), args.controllers
         )
@@ -155,7 +164,9 @@ def run_robot(name: str, index: int, args, row: dict, save) -> dict:
         for setting in settings:
             if setting in results:
                 continue
-            fitness, diverged, seconds = evaluate(spec, args.model, kind, params, setting)
+            fitness, diverged, seconds = evaluate(
+                spec, args.model, kind, params, setting, args.threads
+            )
             results[setting] = {
                 "fitness": fitness.tolist(),
                 "diverged": diverged.tolist(),
@@ -167,11 +178,16 @@ def run_robot(name: str, index: int, args, row: dict, save) -> dict:
 
 
 def summarise(
-    results: dict, names: list[str], candidates: list[str], chaos: list[str]
+    results: dict,
+    names: list[str],
+    candidates: list[str],
+    chaos: list[str],
+    kinds: Sequence[str] = tuple(KINDS),
 ) -> list[str]:
     """The report's lines: floors per robot, then each candidate's pass count and cost.
 
-    Only robots of ``names`` whose reference and paper step are stored are summarised.
+    Only robots of ``names`` whose reference and paper step are stored for every family of
+    ``kinds`` are summarised, and a candidate passes a robot when it passes every family.
     """
     lines = []
     robots = {
@@ -179,7 +195,7 @@ def summarise(
         for name in names
         if all(
             setting in results["robots"].get(name, {}).get(kind, {})
-            for kind in KINDS
+            for kind in kinds
             for setting in (REFERENCE, PAPER)
         )
     }
@@ -191,37 +207,38 @@ def summarise(
         )
 
     def cost(setting: str) -> float:
-        return float(np.mean([robots[n][k][setting]["seconds"] for n in robots for k in KINDS]))
+        return float(np.mean([robots[n][k][setting]["seconds"] for n in robots for k in kinds]))
 
     lines.append(
-        f"model {results['model']!r}, {results['controllers']} CPGs + "
-        f"{results['controllers']} ANNs per robot, reference {REFERENCE}"
+        f"model {results['model']!r}, {results['controllers']} controllers per family "
+        f"({', '.join(kinds)}) and robot, reference {REFERENCE}"
     )
     lines.append("")
-    lines.append("floors: rho / median difference, CPG | ANN")
+    lines.append(f"floors: rho / median difference, {' | '.join(kinds)}")
     preset = PHYSICS_PRESETS[results["model"]]
     own = f"{preset.integrator}:{preset.timestep}"
     pairs = [(PAPER, REFERENCE, "paper step vs reference")]
-    if all(f"{own}:{CHAOS}" in robots[n][k] for n in robots for k in KINDS):
+    if all(f"{own}:{CHAOS}" in robots[n][k] for n in robots for k in kinds):
         pairs.append((f"{own}:{CHAOS}", own, f"chaos at {own}"))
-    lines.append(f"{'robot':<11}" + "".join(f"{label:>30}" for *_, label in pairs))
+    width = 16 * len(kinds)
+    lines.append(f"{'robot':<11}" + "".join(f"{label:>{width}}" for *_, label in pairs))
     for name in robots:
         cells = []
         for setting, against, _ in pairs:
-            parts = [score(name, k, setting, against) for k in KINDS]
+            parts = [score(name, k, setting, against) for k in kinds]
             cells.append(
                 " | ".join(
                     f"{p['spearman']:.2f}/{100 * p['median_relative_difference']:.0f}%"
                     for p in parts
                 )
             )
-        lines.append(f"{name:<11}" + "".join(f"{cell:>30}" for cell in cells))
+        lines.append(f"{name:<11}" + "".join(f"{cell:>{width}}" for cell in cells))
     reference_cost = cost(REFERENCE)
     lines.append("")
     lines.append(f"{'candidate':<40}{'s/eval':>8}{'vs paper':>10}{'passes':>8}  fails on")
     for setting in candidates:
         needs = (setting, f"{setting}:{CHAOS}")
-        if not all(s in robots[n][k] for n in robots for k in KINDS for s in needs):
+        if not all(s in robots[n][k] for n in robots for k in kinds for s in needs):
             continue
         failed = []
         for name in robots:
@@ -231,10 +248,10 @@ def summarise(
                     score(name, k, PAPER),
                     score(name, k, f"{setting}:{CHAOS}", against=setting),
                 )
-                for k in KINDS
+                for k in kinds
             )
             if not ok:
-                worst = [score(name, k, setting) for k in KINDS]
+                worst = [score(name, k, setting) for k in kinds]
                 detail = ",".join(
                     f"{w['spearman']:.2f}/{100 * w['median_relative_difference']:.0f}%"
                     f"/p{w['mann_whitney_p']:.2f}"
@@ -282,7 +299,17 @@ def main(argv: list[str] | None = None) -> dict:
         help="the preset whose servo model is tested (default %(default)s)",
     )
     add_robots(parser)
-    parser.add_argument("--controllers", type=int, default=15, help="per kind (CPG, ANN)")
+    parser.add_argument("--controllers", type=int, default=15, help="per family")
+    parser.add_argument(
+        "--kinds",
+        nargs="+",
+        default=list(KINDS),
+        choices=list(KINDS),
+        help="the controller families (default all)",
+    )
+    parser.add_argument(
+        "--threads", type=int, default=0, help="MuJoCo threads per batch (default 0: every core)"
+    )
     parser.add_argument(
         "--candidates",
         nargs="+",
@@ -313,7 +340,7 @@ def main(argv: list[str] | None = None) -> dict:
             print(f"{name}:", flush=True)
             row = results["robots"].setdefault(name, {})
             run_robot(name, SUITE.index(name), args, row, save=lambda: save(out, results))
-    lines = summarise(results, args.robots, args.candidates, args.chaos)
+    lines = summarise(results, args.robots, args.candidates, args.chaos, args.kinds)
     print("\n".join(lines))
     return results
 

@@ -55,6 +55,10 @@ def validate_env_kwargs(
     damping: Any,
     armature: Any,
     torque_limit: Any,
+    stiffness: Any,
+    root_stiffness: Any,
+    root_damping: Any,
+    core_density: Any,
     self_collision: Any,
     reset_noise_scale: Any,
     width: Any,
@@ -75,10 +79,17 @@ def validate_env_kwargs(
         raise TypeError(f"integrator must be a name such as 'rk4', got {integrator!r}")
     _number("control_frequency", control_frequency, low=0.0, low_open=True)
     _number("kp", kp, low=0.0, low_open=True)
-    for name, value in (("kv", kv), ("damping", damping)):
-        _number(name, value, low=0.0, low_open=False)
-    # None: the preset's servo model; math.inf: no torque limit
-    _number("armature", armature, low=0.0, low_open=False, optional=True)
+    _number("kv", kv, low=0.0, low_open=False)
+    # None: the preset's model; math.inf: no torque limit
+    for name, value in (
+        ("damping", damping),
+        ("armature", armature),
+        ("stiffness", stiffness),
+        ("root_stiffness", root_stiffness),
+        ("root_damping", root_damping),
+    ):
+        _number(name, value, low=0.0, low_open=False, optional=True)
+    _number("core_density", core_density, low=0.0, low_open=True, optional=True)
     _number("torque_limit", torque_limit, low=0.0, low_open=True, optional=True, infinite=True)
     if not isinstance(self_collision, bool | np.bool_):
         raise TypeError(f"self_collision must be True or False, got {self_collision!r}")

@@ -14,7 +14,6 @@ from modbot_gym.arguments import validate_env_kwargs
 from modbot_gym.body import Body
 from modbot_gym.model import (
     DEFAULT_PHYSICS,
-    HINGE_DAMPING,
     SERVO_KP,
     SERVO_KV,
     Physics,
@@ -183,9 +182,14 @@ class ModBotEnv(gym.Env):
     ``control_frequency``   5.0          control steps per simulated second, Hz
     ``kp``                  5.0          servo position gain, N·m/rad
     ``kv``                  0.05         servo velocity gain, N·m·s/rad
-    ``damping``             0.05         hinge damping, N·m·s/rad
+    ``damping``             preset       hinge damping, N·m·s/rad (0.05; 1 in ``"as-run-cpg"``)
     ``armature``            preset       hinge armature, kg·m²
     ``torque_limit``        preset       servo torque limit, N·m (``math.inf``: none)
+    ``stiffness``           preset       hinge spring towards angle 0, N·m/rad
+    ``root_stiffness``      preset       free-joint spring towards the start pose, N/m
+    ``root_damping``        preset       free-joint damping, N·s/m
+    ``core_density``        preset       None: nominal masses; else the core's rigid body
+                                         weighed at this density, kg/m³
     ``self_collision``      True         whether robot parts collide with each other
     ``reset_noise_scale``   0.0          uniform noise on the start hinge angles, rad
     ``render_mode``         None         ``"rgb_array"``, ``"depth_array"``, ``"rgbd_tuple"``
@@ -232,9 +236,13 @@ class ModBotEnv(gym.Env):
         control_frequency: float = CONTROL_FREQUENCY,
         kp: float = SERVO_KP,
         kv: float = SERVO_KV,
-        damping: float = HINGE_DAMPING,
+        damping: float | None = None,
         armature: float | None = None,
         torque_limit: float | None = None,
+        stiffness: float | None = None,
+        root_stiffness: float | None = None,
+        root_damping: float | None = None,
+        core_density: float | None = None,
         self_collision: bool = True,
         reset_noise_scale: float = 0.0,
         render_mode: str | None = None,
@@ -254,6 +262,10 @@ class ModBotEnv(gym.Env):
             damping=damping,
             armature=armature,
             torque_limit=torque_limit,
+            stiffness=stiffness,
+            root_stiffness=root_stiffness,
+            root_damping=root_damping,
+            core_density=core_density,
             self_collision=self_collision,
             reset_noise_scale=reset_noise_scale,
             width=width,
@@ -264,8 +276,13 @@ class ModBotEnv(gym.Env):
             physics,
             timestep=timestep,
             integrator=integrator,
+            damping=damping,
             armature=armature,
             torque_limit=torque_limit,
+            stiffness=stiffness,
+            root_stiffness=root_stiffness,
+            root_damping=root_damping,
+            core_density=core_density,
         )
         if not control_frequency > 0:
             raise ValueError(f"control_frequency must be > 0 Hz, got {control_frequency!r}")
@@ -289,12 +306,7 @@ class ModBotEnv(gym.Env):
         self.width, self.height = width, height
 
         self.model = build_model(
-            self.body,
-            physics=self.physics,
-            kp=kp,
-            kv=kv,
-            damping=damping,
-            self_collision=self_collision,
+            self.body, physics=self.physics, kp=kp, kv=kv, self_collision=self_collision
         )
         self.data = mujoco.MjData(self.model)
         self.default_camera_config = dict(default_camera_config or {})

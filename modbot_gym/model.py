@@ -7,18 +7,28 @@ that hang on it), and one body per hinge holding its two servo boxes and whateve
 fixed beyond it. MuJoCo body ``hinge{i}``,
 joint ``hinge{i}`` and actuator ``hinge{i}`` belong to ``body.hinges[i]``.
 
-Two artefacts of the paper's runs are deliberately *not* copied (the README says how
-they differ): its loader recomputed the core's mass at 1000 kg/m^3 (0.478 kg instead of
-0.250, a brick fixed to the core 0.2385 instead of 0.030), and its runners put a spring
-of stiffness 1 on every joint (the free joint included) and, in the CPG runs, a damping
-of 1 on every joint. Here every geom carries its nominal mass, no joint has a spring,
-and the hinges have the damping of the ANN and PPO runs, 0.05.
+By default every geom carries its nominal mass, no joint has a spring, the free joint
+has no damping and the hinges have the damping of the paper's ANN and PPO runs, 0.05.
+The artefacts of the paper's runs (the README's "The paper's set-up as its code ran
+it") are fields of :class:`Physics`, each switchable alone, and together the presets
+``"as-run"`` and ``"as-run-cpg"``:
+
+- ``core_density``: the paper's model loader dropped the stated mass of the core's rigid
+  body and let MuJoCo recompute it from its geoms at 1000 kg/m^3 (the core 0.478 kg
+  instead of 0.250, a brick fixed to the core 0.2385 instead of 0.030, the frame of a
+  hinge on the core 0.0158 instead of 0.011);
+- ``stiffness`` and ``root_stiffness``: its runners put a spring of stiffness 1 on every
+  hinge and on the core's free joint, which pulls the core back to its start position
+  and orientation;
+- ``damping`` and ``root_damping``: in its CPG runs a damping of 1 on every joint, the
+  free joint included (0.05 on the hinges alone in the ANN and PPO runs).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -26,6 +36,7 @@ import numpy as np
 from modbot_gym.body import FACE_YAW, Body, Module, check_limits
 
 __all__ = [
+    "AS_RUN_DENSITY",
     "DEFAULT_PHYSICS",
     "PHYSICS_PRESETS",
     "SERVO_ARMATURE",
@@ -83,13 +94,22 @@ HINGE_DAMPING = 0.05
 SERVO_RATED_TORQUE = 0.948013269
 #: Rotor inertia a v1 servo's gearbox reflects onto its hinge, kg·m² (Revolve2 1.2.4).
 SERVO_ARMATURE = 0.002
+#: The density at which the paper's model loader recomputed the core's rigid body, kg/m³
+#: (MuJoCo's default geom density).
+AS_RUN_DENSITY = 1000.0
+#: Stiffness of every joint in the paper's runners: N·m/rad on a hinge; on the free
+#: joint N/m for its translation and N·m/rad for its rotation.
+AS_RUN_STIFFNESS = 1.0
+#: Damping of every joint in the paper's CPG runs, the free joint included.
+AS_RUN_CPG_DAMPING = 1.0
 
 
 @dataclass(frozen=True)
 class Physics:
-    """A physics preset: the servo model and how it is integrated.
+    """A physics preset: the model of the robot and how it is integrated.
 
-    The servo model (``armature``, ``torque_limit``) is part of the robot; the
+    The model (``armature``, ``torque_limit``, ``damping``, ``stiffness``,
+    ``root_stiffness``, ``root_damping``, ``core_density``) is part of the robot; the
     integration (``integrator``, ``timestep``) is how MuJoCo advances it. Overriding the
     integration (:meth:`with_integration`, or ``timestep=``/``integrator=`` of the
     environment) never changes the model.
@@ -99,12 +119,25 @@ class Physics:
         timestep: the MuJoCo time step, s.
         armature: rotor inertia added to each hinge, kg·m².
         torque_limit: each servo's torque limit, N·m; ``math.inf`` for none.
+        damping: passive damping of each hinge, N·m·s/rad.
+        stiffness: a spring on each hinge towards its start angle 0, N·m/rad.
+        root_stiffness: a spring on the core's free joint towards its start position
+            (N/m) and orientation (N·m/rad).
+        root_damping: damping of the core's free joint, N·s/m and N·m·s/rad.
+        core_density: None for every geom's nominal mass; a density (kg/m³) to give the
+            geoms of the core's rigid body (the core, the bricks fixed to it, the frames
+            of the hinges on it) their mass from their volume instead.
     """
 
     integrator: str
     timestep: float
     armature: float = 0.0
     torque_limit: float = math.inf
+    damping: float = HINGE_DAMPING
+    stiffness: float = 0.0
+    root_stiffness: float = 0.0
+    root_damping: float = 0.0
+    core_density: float | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.integrator, str) or self.integrator.lower() not in _INTEGRATORS:
@@ -112,28 +145,68 @@ class Physics:
                 f"unknown integrator {self.integrator!r}; choose one of {', '.join(_INTEGRATORS)}"
             )
         object.__setattr__(self, "integrator", self.integrator.lower())
-        if not (
-            isinstance(self.timestep, int | float)
-            and not isinstance(self.timestep, bool)
-            and 1e-6 <= self.timestep <= 0.2
-        ):
+        if not (_is_number(self.timestep) and 1e-6 <= self.timestep <= 0.2):
             raise ValueError(f"timestep must be in [1e-6, 0.2] s, got {self.timestep!r}")
-        if not (isinstance(self.armature, int | float) and 0 <= self.armature < math.inf):
-            raise ValueError(f"armature must be a finite number >= 0 kg·m², got {self.armature!r}")
-        if not (isinstance(self.torque_limit, int | float) and self.torque_limit > 0):
+        for name, unit in _MODEL_FIELDS.items():
+            value = getattr(self, name)
+            if not (_is_number(value) and 0 <= value < math.inf):
+                raise ValueError(f"{name} must be a finite number >= 0 {unit}, got {value!r}")
+        if not (_is_number(self.torque_limit) and self.torque_limit > 0):
             raise ValueError(
                 f"torque_limit must be > 0 N·m (math.inf for none), got {self.torque_limit!r}"
+            )
+        if self.core_density is not None and not (
+            _is_number(self.core_density) and 0 < self.core_density < math.inf
+        ):
+            raise ValueError(
+                f"core_density must be a finite number > 0 kg/m³ (None: nominal masses), "
+                f"got {self.core_density!r}"
             )
 
     def with_integration(
         self, *, integrator: str | None = None, timestep: float | None = None
     ) -> Physics:
-        """The same servo model under another integrator or time step."""
+        """The same model under another integrator or time step."""
         return replace(
             self,
             integrator=self.integrator if integrator is None else integrator,
             timestep=self.timestep if timestep is None else timestep,
         )
+
+    def to_dict(self) -> dict[str, Any]:
+        """The fields as plain data, for a study's settings and a run's record.
+
+        The integration, ``armature`` and ``torque_limit`` always; the fields added for
+        the paper's artefacts only where they differ from their defaults, so that the
+        settings of a study made before they existed still match.
+        """
+        out = {name: getattr(self, name) for name in _ALWAYS_RECORDED}
+        for item in fields(self):
+            if item.name not in out and getattr(self, item.name) != item.default:
+                out[item.name] = getattr(self, item.name)
+        return out
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+#: The model's fields that are a number >= 0, and their units.
+_MODEL_FIELDS = {
+    "armature": "kg·m²",
+    "damping": "N·m·s/rad",
+    "stiffness": "N·m/rad",
+    "root_stiffness": "N/m",
+    "root_damping": "N·s/m",
+}
+#: What :meth:`Physics.to_dict` gives whatever their values.
+_ALWAYS_RECORDED = ("integrator", "timestep", "armature", "torque_limit")
+#: The paper's runs as its code ran them, less the damping of the CPG runs.
+_AS_RUN = {
+    "stiffness": AS_RUN_STIFFNESS,
+    "root_stiffness": AS_RUN_STIFFNESS,
+    "core_density": AS_RUN_DENSITY,
+}
 
 
 #: Named physics presets.
@@ -141,8 +214,14 @@ class Physics:
 #: - ``"fast"``: the real servo (the armature its gearbox reflects and its
 #:   rated torque as a limit), integrated by the cheapest integrator and step that
 #:   converge on all 20 robots (``python -m benchmarks.convergence``).
-#: - ``"paper"`` (the default): what the paper's runs simulated: no armature, no torque
-#:   limit, RK4 at 0.5 ms.
+#: - ``"paper"`` (the default): what the paper's text describes: no armature, no torque
+#:   limit, nominal masses, no springs, RK4 at 0.5 ms.
+#: - ``"as-run"``: the paper's runs as its code ran them, the model of its ANN and PPO
+#:   runs: ``"paper"`` with a spring of 1 on every joint, the free joint included, and
+#:   the core's rigid body weighed at 1000 kg/m³ (:data:`AS_RUN_DENSITY`).
+#: - ``"as-run-cpg"``: the model of its CPG runs: ``"as-run"`` with a damping of 1 on
+#:   every joint, the free joint included. RK4 blows up under that damping (the README
+#:   says why), so it is integrated by Euler, whose damping is implicit.
 #: - ``"revolve2"``: the standard model of Revolve2 1.2.4 (the framework the paper ran
 #:   in): armature, no torque limit, RK4 at 1 ms.
 PHYSICS_PRESETS: dict[str, Physics] = {
@@ -150,6 +229,14 @@ PHYSICS_PRESETS: dict[str, Physics] = {
         "implicitfast", 0.002, armature=SERVO_ARMATURE, torque_limit=SERVO_RATED_TORQUE
     ),
     "paper": Physics("rk4", 0.0005),
+    "as-run": Physics("rk4", 0.0005, **_AS_RUN),
+    "as-run-cpg": Physics(
+        "euler",
+        0.0005,
+        damping=AS_RUN_CPG_DAMPING,
+        root_damping=AS_RUN_CPG_DAMPING,
+        **_AS_RUN,
+    ),
     "revolve2": Physics("rk4", 0.001, armature=SERVO_ARMATURE),
 }
 #: The preset of ``gym.make``, ``baselines.train``, ``baselines.study`` and ``zoo.generate``.
@@ -163,14 +250,18 @@ def resolve_physics(
     *,
     timestep: float | None = None,
     integrator: str | None = None,
-    armature: float | None = None,
-    torque_limit: float | None = None,
+    **model: float | None,
 ) -> Physics:
     """A preset by name (or a :class:`Physics`), with explicit overrides applied.
 
-    ``None`` keeps the preset's value. ``armature`` and ``torque_limit`` change the
-    servo model (``torque_limit=math.inf`` removes the limit); ``timestep`` and
-    ``integrator`` only the integration.
+    ``None`` keeps the preset's value. ``timestep`` and ``integrator`` change only the
+    integration; every other keyword is a model field of :class:`Physics` (``armature``,
+    ``torque_limit``, ``damping``, ``stiffness``, ``root_stiffness``, ``root_damping``,
+    ``core_density``; ``torque_limit=math.inf`` removes the limit).
+
+    Raises:
+        ValueError: an unknown preset, or a value out of its field's range.
+        TypeError: ``physics`` neither a name nor a :class:`Physics`, or an unknown field.
     """
     if isinstance(physics, str):
         if physics not in PHYSICS_PRESETS:
@@ -180,12 +271,12 @@ def resolve_physics(
         physics = PHYSICS_PRESETS[physics]
     elif not isinstance(physics, Physics):
         raise TypeError(f"physics must be a preset name or a Physics, not {type(physics).__name__}")
-    model = {
-        key: value
-        for key, value in (("armature", armature), ("torque_limit", torque_limit))
-        if value is not None
-    }
-    return replace(physics, **model).with_integration(integrator=integrator, timestep=timestep)
+    known = {item.name for item in fields(Physics)} - {"integrator", "timestep"}
+    for name in model:
+        if name not in known:
+            raise TypeError(f"{name!r} is no field of the model; choose one of {sorted(known)}")
+    changed = {key: value for key, value in model.items() if value is not None}
+    return replace(physics, **changed).with_integration(integrator=integrator, timestep=timestep)
 
 
 # ------------------------------------------------------------------ rigid transforms
@@ -229,15 +320,20 @@ class _Frame:
 
 
 class _Builder:
-    def __init__(self, spec: mujoco.MjSpec, *, self_collision: bool):
+    def __init__(
+        self, spec: mujoco.MjSpec, physics: Physics, *, kp: float, kv: float, self_collision: bool
+    ):
         self.spec = spec
+        self.physics = physics
+        self.kp, self.kv = kp, kv
         self.self_collision = self_collision
         self.lowest = np.inf  # lowest point of any geom at q = 0, with the core at z = 0
         self.num_hinges = 0
-        self.hinge_args: dict = {}
 
     def box(self, frame: _Frame, size, mass: float, centre: float, name: str, rgba) -> None:
         half = np.asarray(size, dtype=float) / 2
+        if self.physics.core_density is not None and frame.body.name == "core":
+            mass = self.physics.core_density * float(np.prod(size))
         at = frame.moved(np.array([centre, 0.0, 0.0]))
         geom = frame.body.add_geom()
         geom.name = name
@@ -289,8 +385,9 @@ class _Builder:
         joint.axis = [0.0, 1.0, 0.0]
         joint.range = [-JOINT_RANGE, JOINT_RANGE]
         joint.limited = mujoco.mjtLimited.mjLIMITED_TRUE
-        joint.damping = [self.hinge_args["damping"], 0.0, 0.0]  # linear term only
-        joint.armature = self.hinge_args["armature"]
+        joint.damping = [self.physics.damping, 0.0, 0.0]  # linear term only
+        joint.stiffness = [self.physics.stiffness, 0.0, 0.0]  # towards the start angle 0
+        joint.armature = self.physics.armature
         local = _Frame(body, np.zeros(3), np.eye(3), frame.world_pos, frame.world_rot)
         for part, label in ((HINGE_SERVO1, "servo1"), (HINGE_SERVO2, "servo2")):
             psize, pmass, pcentre = part
@@ -299,11 +396,11 @@ class _Builder:
         actuator.name = name
         actuator.target = name
         actuator.trntype = mujoco.mjtTrn.mjTRN_JOINT
-        actuator.set_to_position(kp=self.hinge_args["kp"], kv=self.hinge_args["kv"])
+        actuator.set_to_position(kp=self.kp, kv=self.kv)
         actuator.ctrlrange = [-JOINT_RANGE, JOINT_RANGE]
         actuator.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
-        if self.hinge_args["torque_limit"] < math.inf:
-            limit = self.hinge_args["torque_limit"]
+        if self.physics.torque_limit < math.inf:
+            limit = self.physics.torque_limit
             actuator.forcerange = [-limit, limit]
             actuator.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
         child = module.child("F")
@@ -315,25 +412,21 @@ class _Builder:
 def _add_robot(
     spec: mujoco.MjSpec,
     body: Body,
+    physics: Physics,
     *,
     kp: float,
     kv: float,
-    damping: float,
-    armature: float,
-    torque_limit: float,
     self_collision: bool,
 ) -> float:
     core = spec.worldbody.add_body()
     core.name = "core"
-    core.add_freejoint().name = "root"
-    builder = _Builder(spec, self_collision=self_collision)
-    builder.hinge_args = {
-        "kp": kp,
-        "kv": kv,
-        "damping": damping,
-        "armature": armature,
-        "torque_limit": torque_limit,
-    }
+    root_joint = core.add_freejoint()
+    root_joint.name = "root"
+    # A free joint's spring pulls towards where the body starts (its qpos0): here the
+    # start position, with the core on the floor, and the start orientation.
+    root_joint.stiffness = [physics.root_stiffness, 0.0, 0.0]
+    root_joint.damping = [physics.root_damping, 0.0, 0.0]
+    builder = _Builder(spec, physics, kp=kp, kv=kv, self_collision=self_collision)
     root = _Frame(core, np.zeros(3), np.eye(3), np.zeros(3), np.eye(3))
     builder.module(body.root, root, "C")
     height = -builder.lowest
@@ -366,10 +459,8 @@ def build_spec(
     integrator: str | None = None,
     kp: float = SERVO_KP,
     kv: float = SERVO_KV,
-    damping: float = HINGE_DAMPING,
-    armature: float | None = None,
-    torque_limit: float | None = None,
     self_collision: bool = True,
+    **model: float | None,
 ) -> mujoco.MjSpec:
     """The MjSpec of a body on a flat floor.
 
@@ -380,23 +471,16 @@ def build_spec(
         integrator: overrides the preset's integrator.
         kp: position gain of each hinge servo, N·m/rad.
         kv: velocity gain of each servo, N·m·s/rad (its target velocity is always 0).
-        damping: passive damping of each hinge, N·m·s/rad.
-        armature: rotor inertia added to each hinge, kg·m²; None for the preset's.
-        torque_limit: servo torque limit, N·m; None for the preset's, ``math.inf`` for
-            none (the paper's runs). The real servo is rated 0.948013269 N·m.
         self_collision: whether parts of the robot collide with each other (MuJoCo
             never collides a body with its parent); if False, only with the floor.
+        **model: overrides of the preset's model fields (:class:`Physics`: ``damping``,
+            ``armature``, ``torque_limit``, ``stiffness``, ``root_stiffness``,
+            ``root_damping``, ``core_density``); None keeps the preset's.
     """
     if isinstance(body, str):
         body = Body.parse(body)
     check_limits(body.root)  # a Body made any other way is held to the same limits
-    setting = resolve_physics(
-        physics,
-        timestep=timestep,
-        integrator=integrator,
-        armature=armature,
-        torque_limit=torque_limit,
-    )
+    setting = resolve_physics(physics, timestep=timestep, integrator=integrator, **model)
     spec = mujoco.MjSpec()
     spec.modelname = "modbot"
     spec.compiler.degree = False  # every angle here is in rad
@@ -438,16 +522,7 @@ def build_spec(
     light.castshadow = False
     light.diffuse = [0.3, 0.3, 0.3]
 
-    _add_robot(
-        spec,
-        body,
-        kp=kp,
-        kv=kv,
-        damping=damping,
-        armature=setting.armature,
-        torque_limit=setting.torque_limit,
-        self_collision=self_collision,
-    )
+    _add_robot(spec, body, setting, kp=kp, kv=kv, self_collision=self_collision)
     spec.memory = ARENA_BYTES + ARENA_BYTES_PER_GEOM_PAIR * len(spec.geoms) ** 2
     return spec
 

@@ -58,10 +58,14 @@ from modbot_gym.task import CONTROL_PERIOD
 if TYPE_CHECKING:
     from modbot_gym.body import Body
 
-__all__ = ["CpgController"]
+__all__ = ["AS_RUN", "CpgController"]
 
 Integrator = Literal["expm", "rk4"]
 Output = Literal["tanh", "clip"]
+
+#: The CPG as the paper's published code ran it, as :class:`CpgController` arguments: one
+#: RK4 step per control period, every neuron starting at pi/4, targets clip(x, -1, 1).
+AS_RUN = {"integrator": "rk4", "initial_state": math.pi / 4, "output": "clip"}
 
 
 def check_params(params: np.ndarray, num_params: int) -> np.ndarray:

@@ -345,7 +345,7 @@ def study_settings(frameworks: Sequence[str], robot: str, settings: StudySetting
     physics = resolve_physics(
         settings.physics, timestep=settings.timestep, integrator=settings.integrator
     )
-    out["physics_settings"] = asdict(physics)
+    out["physics_settings"] = physics.to_dict()
     out["max_episode_steps"] = settings.max_episode_steps
     # each absent unless given: databases made before these flags still match
     if settings.env_kwargs:
@@ -356,6 +356,11 @@ def study_settings(frameworks: Sequence[str], robot: str, settings: StudySetting
     with single_threaded():
         for name in frameworks:
             config = train_config(name, robot, 0, settings)
+            if config.physics != settings.physics:  # as-run: the CPG's runs have their own
+                own = resolve_physics(
+                    config.physics, timestep=settings.timestep, integrator=settings.integrator
+                )
+                out[f"physics_settings/{name}"] = own.to_dict()
             model = train.build_model(config)
             hyperparameters = train.hyperparameters(model)
             hyperparameters.pop("num_params", None)

@@ -8,7 +8,7 @@ import torch
 
 import modbot_gym
 from baselines.controllers import AnnController, AnnNetwork, AnnWeights, CpgController
-from baselines.evaluation import ClosedLoopController, OpenLoopController
+from baselines.evaluation import BatchEvaluator, ClosedLoopController, OpenLoopController
 from modbot_gym.body import Body
 
 SUITE = {name: Body.parse(spec) for name, spec in modbot_gym.load_suite().items()}
@@ -266,3 +266,54 @@ def test_the_cpg_is_an_open_loop_controller_and_the_ann_a_closed_loop_one():
         assert {"open_loop", "num_hinges"} < set(declared) | set(protocol.__annotations__)
         assert all(callable(getattr(controller, name)) for name in declared)
         assert controller.open_loop == (protocol is OpenLoopController)
+
+
+# ------------------------------------------------------------------ periodic gaits
+def test_periodic_gait_is_a_sine_per_hinge_sampled_at_the_control_steps():
+    from baselines.controllers import PeriodicController
+
+    gait = PeriodicController(2, control_period=0.2)
+    params = np.array([1.25, 0.5, 1.0, 0.0, math.pi / 2])  # f, a0, a1, phi0, phi1
+    targets = gait.targets(params, 5)
+    t = np.arange(5) * 0.2
+    np.testing.assert_allclose(targets[:, 0], 0.5 * np.sin(2 * math.pi * 1.25 * t))
+    np.testing.assert_allclose(targets[:, 1], np.cos(2 * math.pi * 1.25 * t), atol=1e-12)
+    population = gait.sample_initial_population(np.random.default_rng(0), 200)
+    assert population.shape == (200, 5)
+    assert gait.targets(population, 150).shape == (200, 150, 2)
+    assert 0.4 <= population[:, 0].min() and population[:, 0].max() <= 1.6
+    assert 0.25 <= population[:, 1:3].min() and population[:, 1:3].max() <= 1.0
+    # the evaluator runs it as the open-loop controller it is: its targets, step by step
+    env = modbot_gym.ModBotEnv("C[F:H0-B0,Bk:H90-B0]", physics="fast")
+    evaluator = BatchEvaluator(env, episode_steps=5)
+    result = evaluator.evaluate(gait, population[:3], record=True)
+    np.testing.assert_allclose(result.record.ctrl, gait.targets(population[:3], 5), atol=1e-6)
+
+
+# ------------------------------------------------------- the paper's set-up as its code ran it
+def test_as_run_gives_the_cpg_its_own_model_and_oscillators_and_the_rest_theirs():
+    from baselines.controllers.cpg import AS_RUN
+    from baselines.train import TrainArgs
+
+    def config(algo, policy, **params):
+        args = TrainArgs(algo=algo, policy=policy, robot="gecko", physics="as-run", params=params)
+        return args.config()
+
+    cpg = config("revde", "cpg")
+    assert cpg.physics == cpg.env_kwargs["physics"] == "as-run-cpg"
+    assert (
+        cpg.params["policy_kwargs"]
+        == AS_RUN
+        == {
+            "integrator": "rk4",
+            "initial_state": math.pi / 4,
+            "output": "clip",
+        }
+    )
+    # one setting of the CPG given on the command line wins over the as-run one
+    tanh = config("revde", "cpg", policy_kwargs={"output": "tanh"})
+    assert tanh.params["policy_kwargs"]["output"] == "tanh"
+    assert tanh.params["policy_kwargs"]["integrator"] == "rk4"
+    for algo, policy in (("revde", "ann"), ("ppo", "drl")):
+        other = config(algo, policy)
+        assert other.physics == "as-run" and "policy_kwargs" not in other.params

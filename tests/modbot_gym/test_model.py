@@ -171,3 +171,82 @@ def test_the_builder_enforces_the_body_limits_too():
     object.__setattr__(body, "root", core(F=deep))
     with pytest.raises(BodySpecError, match="MAX_DEPTH"):
         build_spec(body)
+
+
+# ------------------------------------------------------- the paper's runs as its code ran them
+def _volume(size) -> float:
+    return float(np.prod(size))
+
+
+def test_as_run_weighs_the_cores_rigid_body_at_the_loaders_density():
+    from modbot_gym.model import BRICK_SIZE, CORE_SIZE, HINGE_FRAME
+
+    # gecko: the core carries the frames of its three hinges and nothing else
+    model = build_model(SUITE["gecko"], physics="as-run")
+    frame = 1000 * _volume(HINGE_FRAME[0])
+    assert model.body("core").mass[0] == pytest.approx(1000 * _volume(CORE_SIZE) + 3 * frame)
+    assert 1000 * _volume(CORE_SIZE) == pytest.approx(0.4776, abs=1e-4)  # not 0.250
+    assert 1000 * _volume(BRICK_SIZE) == pytest.approx(0.2385, abs=1e-4)  # not 0.030
+    nominal = build_model(SUITE["gecko"])
+    # only the core's rigid body changes: every hinge body keeps its nominal mass
+    np.testing.assert_allclose(model.body_mass[2:], nominal.body_mass[2:])
+    # blokky's core carries a brick: it weighs 0.2385 kg, not 0.030
+    blokky = build_model(SUITE["blokky"], core_density=1000.0)
+    gain = blokky.body("core").mass[0] - build_model(SUITE["blokky"]).body("core").mass[0]
+    assert gain > 0.2385 - BRICK_MASS
+
+
+def test_as_run_springs_pull_the_core_back_to_its_start_pose():
+    model = build_model(SUITE["gecko"], physics="as-run")
+    np.testing.assert_allclose(model.jnt_stiffness, 1.0)  # the free joint and every hinge
+    np.testing.assert_allclose(model.dof_damping[:6], 0.0)
+    np.testing.assert_allclose(model.dof_damping[6:], 0.05)  # the ANN and PPO runs'
+    data = mujoco.MjData(model)
+    data.qpos[0] += 2.0  # 2 m along x
+    data.qpos[model.jnt_qposadr[model.joint("hinge0").id]] = 0.5
+    mujoco.mj_forward(model, data)
+    assert data.qfrc_spring[0] == pytest.approx(-2.0)  # 1 N/m
+    assert data.qfrc_spring[6] == pytest.approx(-0.5)  # 1 N·m/rad on hinge0
+    cpg = build_model(SUITE["gecko"], physics="as-run-cpg")
+    np.testing.assert_allclose(cpg.dof_damping, 1.0)  # every joint, the free joint too
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "check"),
+    [
+        ("stiffness", 1.0, lambda m: m.jnt_stiffness[1:].all() and m.jnt_stiffness[0] == 0),
+        (
+            "root_stiffness",
+            1.0,
+            lambda m: m.jnt_stiffness[0] == 1 and not m.jnt_stiffness[1:].any(),
+        ),
+        ("root_damping", 1.0, lambda m: (m.dof_damping[:6] == 1).all()),
+        ("damping", 1.0, lambda m: (m.dof_damping[6:] == 1).all() and not m.dof_damping[:6].any()),
+        ("core_density", 1000.0, lambda m: m.body("core").mass[0] > 0.478),
+    ],
+)
+def test_each_artefact_switches_on_alone(field, value, check):
+    env = ModBotEnv(SUITE["gecko"], **{field: value})
+    assert check(env.model)
+    paper = PHYSICS_PRESETS["paper"]
+    assert env.physics == Physics(paper.integrator, paper.timestep, **{field: value})
+
+
+def test_a_study_made_before_the_artefacts_keeps_its_physics_settings():
+    # study databases store Physics.to_dict(); it must not change for the old presets
+    assert PHYSICS_PRESETS["paper"].to_dict() == {
+        "integrator": "rk4",
+        "timestep": 0.0005,
+        "armature": 0.0,
+        "torque_limit": math.inf,
+    }
+    assert PHYSICS_PRESETS["as-run"].to_dict()["core_density"] == 1000.0
+
+
+def test_an_unknown_or_bad_model_field_is_named():
+    with pytest.raises(TypeError, match="springiness"):
+        resolve_physics("paper", springiness=1.0)
+    with pytest.raises(ValueError, match="root_damping"):
+        resolve_physics("paper", root_damping=-1.0)
+    with pytest.raises(ValueError, match="core_density"):
+        ModBotEnv(SUITE["gecko"], core_density=0.0)
