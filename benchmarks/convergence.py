@@ -13,9 +13,11 @@ populations, and aggressive open-loop periodic gaits
 whole range at 0.4-1.6 Hz, random phases), which stand in for the violent gaits an
 optimiser finds. Each family is evaluated under:
 
-- the **reference**: RK4 at half the paper's step (0.25 ms) of the same model;
+- the **reference**: RK4 at half the paper's step (0.25 ms) of the same model, or where
+  RK4 blows up at that step (under the damping of the paper's CPG runs, ``as-run-cpg``)
+  the largest step at which it holds (``--reference rk4:0.0001``);
 - the **paper step**: RK4 at 0.5 ms, the step the paper ran, against the reference (the
-  discretisation error the paper's own runs carried);
+  discretisation error the paper's own runs carried; no floor where it blows up);
 - the **chaos floor** of every candidate: the same integration with the core's mass
   changed by 1e-6 (relative), against it unchanged: how far two runs of one gait drift
   apart by chaos alone;
@@ -139,13 +141,19 @@ def passes(candidate: dict, paper: dict, chaos: dict) -> bool:
         candidate["spearman"] >= MIN_SPEARMAN
         and candidate["median_relative_difference"] <= MAX_MEDIAN_RELATIVE_DIFFERENCE
     )
+    # The paper's step is a floor only where it holds the model (RK4 at 0.5 ms blows up
+    # under the damping of the paper's CPG runs); else the chaos floor decides alone.
+    paper_holds = not paper["diverged"]
     as_close_as_paper = (
-        candidate["spearman"] >= paper["spearman"]
+        paper_holds
+        and candidate["spearman"] >= paper["spearman"]
         and candidate["median_relative_difference"] <= paper["median_relative_difference"]
     )
     # Neither the paper's own step nor a 1e-6 change of one mass reproduces these gaits one
     # by one: only their distribution is defined, and the Mann-Whitney test judged it.
-    chaotic = paper["spearman"] < MIN_SPEARMAN and chaos["spearman"] < MIN_SPEARMAN
+    chaotic = chaos["spearman"] < MIN_SPEARMAN and (
+        not paper_holds or paper["spearman"] < MIN_SPEARMAN
+    )
     return good or as_close_as_paper or chaotic
 
 
@@ -160,7 +168,7 @@ def run_robot(name: str, index: int, args, row: dict, save) -> dict:
         )
         results = row.setdefault(kind, {})
         chaos = [f"{setting}:{CHAOS}" for setting in args.chaos]
-        settings = [REFERENCE, PAPER, *args.candidates, *args.chaos, *chaos]
+        settings = [args.reference, PAPER, *args.candidates, *args.chaos, *chaos]
         for setting in settings:
             if setting in results:
                 continue
@@ -189,6 +197,7 @@ def summarise(
     Only robots of ``names`` whose reference and paper step are stored for every family of
     ``kinds`` are summarised, and a candidate passes a robot when it passes every family.
     """
+    reference = results.get("reference", REFERENCE)
     lines = []
     robots = {
         name: results["robots"][name]
@@ -196,11 +205,12 @@ def summarise(
         if all(
             setting in results["robots"].get(name, {}).get(kind, {})
             for kind in kinds
-            for setting in (REFERENCE, PAPER)
+            for setting in (reference, PAPER)
         )
     }
 
-    def score(name: str, kind: str, setting: str, against: str = REFERENCE) -> dict:
+    def score(name: str, kind: str, setting: str, against: str | None = None) -> dict:
+        against = against or reference
         runs = results["robots"][name][kind]
         return agreement(
             runs[setting]["fitness"], runs[against]["fitness"], runs[setting]["diverged"]
@@ -211,13 +221,13 @@ def summarise(
 
     lines.append(
         f"model {results['model']!r}, {results['controllers']} controllers per family "
-        f"({', '.join(kinds)}) and robot, reference {REFERENCE}"
+        f"({', '.join(kinds)}) and robot, reference {reference}"
     )
     lines.append("")
     lines.append(f"floors: rho / median difference, {' | '.join(kinds)}")
     preset = PHYSICS_PRESETS[results["model"]]
     own = f"{preset.integrator}:{preset.timestep}"
-    pairs = [(PAPER, REFERENCE, "paper step vs reference")]
+    pairs = [(PAPER, reference, "paper step vs reference")]
     if all(f"{own}:{CHAOS}" in robots[n][k] for n in robots for k in kinds):
         pairs.append((f"{own}:{CHAOS}", own, f"chaos at {own}"))
     width = 16 * len(kinds)
@@ -233,7 +243,7 @@ def summarise(
                 )
             )
         lines.append(f"{name:<11}" + "".join(f"{cell:>{width}}" for cell in cells))
-    reference_cost = cost(REFERENCE)
+    reference_cost = cost(reference)
     lines.append("")
     lines.append(f"{'candidate':<40}{'s/eval':>8}{'vs paper':>10}{'passes':>8}  fails on")
     for setting in candidates:
@@ -264,7 +274,7 @@ def summarise(
             f"{setting:<40}{cost(setting):8.3f}{speedup:9.1f}x"
             f"{len(robots) - len(failed):>5}/{len(robots)}  {' '.join(failed)}"
         )
-    lines.append(f"(reference {REFERENCE}: {reference_cost:.3f} s per evaluation)")
+    lines.append(f"(reference {reference}: {reference_cost:.3f} s per evaluation)")
     return lines
 
 
@@ -276,16 +286,17 @@ def save(out: Path, results: dict) -> None:
     partial.replace(out)
 
 
-def load_results(out: Path, model: str, controllers: int, parser: Parser) -> dict:
-    """The stored results of ``out`` to resume, or new ones; another model's or count's
-    file is refused (exit 2)."""
+def load_results(out: Path, model: str, controllers: int, reference: str, parser: Parser) -> dict:
+    """The stored results of ``out`` to resume, or new ones; another model's, count's or
+    reference's file is refused (exit 2). A file without a reference has the default's."""
     if not out.exists():
-        return {"model": model, "controllers": controllers, "robots": {}}
+        return {"model": model, "controllers": controllers, "reference": reference, "robots": {}}
     results = json.loads(out.read_text())
-    if (results["model"], results["controllers"]) != (model, controllers):
+    stored = (results["model"], results["controllers"], results.get("reference", REFERENCE))
+    if stored != (model, controllers, reference):
         parser.error(
-            f"{out} holds model {results['model']!r} with {results['controllers']} "
-            "controllers per kind: pass the same, or another --out"
+            f"{out} holds model {stored[0]!r} with {stored[1]} controllers per kind against "
+            f"{stored[2]}: pass the same, or another --out"
         )
     return results
 
@@ -323,18 +334,26 @@ def main(argv: list[str] | None = None) -> dict:
         metavar="INTEGRATOR:TIMESTEP[:KEY=VALUE,...]",
         help="integrations at which to measure the chaos floor (default: every candidate)",
     )
+    parser.add_argument(
+        "--reference",
+        default=REFERENCE,
+        metavar="INTEGRATOR:TIMESTEP",
+        help=f"what every setting is judged against (default {REFERENCE}, half the paper's "
+        "step; as-run-cpg needs rk4:0.0001, RK4 blowing up under its damping at 0.25 ms)",
+    )
     parser.add_argument("--out", help="default benchmarks/results/convergence_<model>.json")
     parser.add_argument("--report", action="store_true", help="print the stored results only")
     args = parser.parse_args(argv)
     args.chaos = args.candidates if args.chaos is None else args.chaos
-    for flag, candidates in (("--candidates", args.candidates), ("--chaos", args.chaos)):
+    settings = (("--candidates", args.candidates), ("--chaos", args.chaos))
+    for flag, candidates in (*settings, ("--reference", [args.reference])):
         for candidate in candidates:
             try:
                 parse_integration(candidate)
             except ValueError as error:
                 parser.error(f"{flag}: {error}")
     out = Path(args.out or f"benchmarks/results/convergence_{args.model}.json")
-    results = load_results(out, args.model, args.controllers, parser)
+    results = load_results(out, args.model, args.controllers, args.reference, parser)
     if not args.report:
         for name in args.robots:
             print(f"{name}:", flush=True)

@@ -1,0 +1,42 @@
+"""The convergence benchmark judges candidates family by family against its reference,
+and a paper step that blows up is no floor."""
+
+import json
+
+import pytest
+
+from benchmarks import convergence
+
+GOOD = {"spearman": 0.95, "median_relative_difference": 0.05, "mann_whitney_p": 0.5}
+
+
+def _agreement(**changes):
+    return {**GOOD, "diverged": 0, **changes}
+
+
+def test_a_paper_step_that_blows_up_leaves_the_chaos_floor_to_decide():
+    rough = _agreement(spearman=0.6, median_relative_difference=0.3)
+    blown = _agreement(spearman=float("nan"), diverged=15)
+    calm, chaotic = _agreement(spearman=0.99), _agreement(spearman=0.5)
+    assert convergence.passes(_agreement(), blown, calm)  # good enough on its own
+    assert not convergence.passes(rough, blown, calm)  # reproducible gaits, not reproduced
+    assert convergence.passes(rough, blown, chaotic)  # chaotic: the distribution decides
+    # where the paper step holds, being as close as it is passes
+    assert convergence.passes(rough, _agreement(spearman=0.5, median_relative_difference=0.4), calm)
+    assert not convergence.passes(_agreement(diverged=1), calm, calm)
+
+
+def test_periodic_gaits_are_a_family_and_the_reference_is_recorded(tmp_path, capsys):
+    out = tmp_path / "convergence.json"
+    argv = ["--model", "fast", "--robots", "gecko", "--controllers", "3", "--kinds", "periodic",
+            "--candidates", "implicitfast:0.004", "--reference", "implicitfast:0.001",
+            "--threads", "1", "--out", str(out)]  # fmt: skip
+    results = convergence.main(argv)
+    assert results["reference"] == "implicitfast:0.001"
+    runs = results["robots"]["gecko"]["periodic"]
+    assert len(runs["implicitfast:0.004"]["fitness"]) == 3
+    assert "cpg" not in results["robots"]["gecko"]
+    assert "periodic" in capsys.readouterr().out
+    assert json.loads(out.read_text()) == results
+    with pytest.raises(SystemExit):  # another reference, the same file
+        convergence.main([*argv[:-2], "--reference", "euler:0.001", "--out", str(out)])
