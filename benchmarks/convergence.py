@@ -286,7 +286,9 @@ def save(out: Path, results: dict) -> None:
     partial.replace(out)
 
 
-def load_results(out: Path, model: str, controllers: int, reference: str, parser: Parser) -> dict:
+def load_results(
+    out: Path, model: str, controllers: int, parser: Parser, reference: str = REFERENCE
+) -> dict:
     """The stored results of ``out`` to resume, or new ones; another model's, count's or
     reference's file is refused (exit 2). A file without a reference has the default's."""
     if not out.exists():
@@ -353,7 +355,7 @@ def main(argv: list[str] | None = None) -> dict:
             except ValueError as error:
                 parser.error(f"{flag}: {error}")
     out = Path(args.out or f"benchmarks/results/convergence_{args.model}.json")
-    results = load_results(out, args.model, args.controllers, args.reference, parser)
+    results = load_results(out, args.model, args.controllers, parser, args.reference)
     if not args.report:
         for name in args.robots:
             print(f"{name}:", flush=True)
