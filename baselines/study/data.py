@@ -2,7 +2,9 @@
 
 :func:`load` reads a database into :class:`StudyData`: best-so-far speed curves (cm/s) per
 framework and robot. :func:`robot_tests` compares the frameworks on each robot: two-sided
-Mann–Whitney U over repetitions, Holm-corrected within the robot. The family is the robot:
+Mann–Whitney U over repetitions, Holm-corrected within the robot, through
+:func:`significantly_best`, which also runs them on resamples of a robot's runs (the
+verdicts' interval of claim 5's counts). The family is the robot:
 "framework A is significantly best on robot r" is a statement about r, tested once for
 each robot. A correction over the whole table would ask for the impossible at small
 repetition counts: with 5 repetitions a side the smallest two-sided U-test p is
@@ -31,6 +33,7 @@ __all__ = [
     "load",
     "load_replays",
     "robot_tests",
+    "significantly_best",
 ]
 
 ALPHA = 0.05
@@ -208,22 +211,47 @@ class RobotTest:
         return self.p_holm < ALPHA
 
 
+def significantly_best(
+    finals: dict[str, np.ndarray],
+) -> tuple[list[tuple[str, str]], np.ndarray, np.ndarray, np.ndarray, list[str | None]]:
+    """The tests of one robot (module docstring), row by row: ``finals`` maps each
+    framework there to (rows, repetitions) final best speeds, one row a reading of the
+    robot (its runs, or a resample of them).
+
+    Returns the pairs of frameworks, then per row and pair U and p and p Holm-corrected
+    within the row, and per row the framework with the highest mean that is significantly
+    better than every other (None where none is).
+    """
+    names = list(finals)
+    rows = len(next(iter(finals.values())))
+    pairs = list(itertools.combinations(names, 2))
+    u, p = np.zeros((rows, len(pairs))), np.ones((rows, len(pairs)))
+    for j, (a, b) in enumerate(pairs):
+        u[:, j], p[:, j] = stats.mann_whitney_rows(finals[a], finals[b])
+    adjusted = stats.holm(p) if pairs else p
+    top = np.argmax(np.stack([finals[f].mean(axis=1) for f in names], axis=1), axis=1)
+    beats = np.zeros((rows, len(names)), int)  # the frameworks each top one beats
+    for j, (a, b) in enumerate(pairs):
+        for mine in (names.index(a), names.index(b)):
+            beats[:, mine] += (top == mine) & (adjusted[:, j] < ALPHA)
+    won = beats[np.arange(rows), top] == len(names) - 1
+    best = [names[t] if w and len(names) > 1 else None for t, w in zip(top, won)]
+    return pairs, u, p, adjusted, best
+
+
 def robot_tests(data: StudyData) -> tuple[list[RobotTest], dict[str, str | None]]:
     """Every pairwise test on every robot (module docstring), and per robot the framework
     that is significantly better than every other there (None where none is)."""
     tests: list[RobotTest] = []
     best: dict[str, str | None] = {}
     for robot in data.robots + data.left_out:
-        present = [f for f in data.frameworks if (f, robot) in data.curves]
-        pairs = list(itertools.combinations(present, 2))
-        raw = [stats.mann_whitney(data.final(a, robot), data.final(b, robot)) for a, b in pairs]
-        adjusted = stats.holm([p for _, p in raw]) if raw else []
-        here = [
-            RobotTest(robot, a, b, u, p, float(q))
-            for (a, b), (u, p), q in zip(pairs, raw, adjusted)
+        present = {
+            f: data.final(f, robot)[None] for f in data.frameworks if (f, robot) in data.curves
+        }
+        pairs, u, p, adjusted, found = significantly_best(present)
+        tests += [
+            RobotTest(robot, a, b, float(u[0, j]), float(p[0, j]), float(adjusted[0, j]))
+            for j, (a, b) in enumerate(pairs)
         ]
-        tests += here
-        top = max(present, key=lambda f: data.efficacy(f, robot))
-        beaten = {t.a if t.b == top else t.b for t in here if t.significant and top in (t.a, t.b)}
-        best[robot] = top if len(present) > 1 and len(beaten) == len(present) - 1 else None
+        best[robot] = found[0]
     return tests, best

@@ -43,6 +43,7 @@ __all__ = [
     "iqm",
     "iqm_interval",
     "mann_whitney",
+    "mann_whitney_rows",
     "mean_ranks",
     "nemenyi_critical_difference",
     "normalise",
@@ -55,24 +56,43 @@ def best_so_far(fitness: np.ndarray) -> np.ndarray:
     return np.maximum.accumulate(np.asarray(fitness, dtype=float), axis=-1)
 
 
-def holm(pvalues: Sequence[float]) -> np.ndarray:
-    """Holm–Bonferroni adjusted p-values, in the order given."""
+def holm(pvalues: Sequence[float] | np.ndarray) -> np.ndarray:
+    """Holm–Bonferroni adjusted p-values, in the order given; on a 2-D array, each row is
+    its own family."""
     p = np.asarray(pvalues, dtype=float)
-    m = p.size
-    order = np.argsort(p)
-    adjusted = np.minimum(1.0, np.maximum.accumulate((m - np.arange(m)) * p[order]))
-    out = np.empty(m)
-    out[order] = adjusted
+    m = p.shape[-1]
+    order = np.argsort(p, axis=-1)
+    ranked = np.take_along_axis(p, order, axis=-1)
+    adjusted = np.minimum(1.0, np.maximum.accumulate((m - np.arange(m)) * ranked, axis=-1))
+    out = np.empty_like(p)
+    np.put_along_axis(out, order, adjusted, axis=-1)
     return out
 
 
 def mann_whitney(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
     """Mann–Whitney U of ``x`` and its two-sided p-value (U = nm/2, p = 1 if all are equal)."""
+    u, p = mann_whitney_rows(np.asarray(x, float)[None], np.asarray(y, float)[None])
+    return float(u[0]), float(p[0])
+
+
+def mann_whitney_rows(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`mann_whitney` of each row of x (k, n) against the same row of y (k, m).
+
+    ``scipy.stats.mannwhitneyu`` picks its method once for a whole batch (asymptotic if
+    any row has ties), so the rows with ties and those without go to it apart: each row
+    gets the p a call on that row alone gives (exact for small samples without ties).
+    """
     x, y = np.asarray(x, float), np.asarray(y, float)
-    if np.ptp(np.concatenate([x, y])) == 0:
-        return x.size * y.size / 2.0, 1.0
-    result = stats.mannwhitneyu(x, y, alternative="two-sided")
-    return float(result.statistic), float(result.pvalue)
+    pooled = np.sort(np.concatenate([x, y], axis=1), axis=1)
+    tied = (np.diff(pooled, axis=1) == 0).any(axis=1)
+    equal = pooled[:, 0] == pooled[:, -1]
+    u = np.full(len(x), x.shape[1] * y.shape[1] / 2.0)
+    p = np.ones(len(x))
+    for rows in (~tied, tied & ~equal):
+        if rows.any():
+            result = stats.mannwhitneyu(x[rows], y[rows], alternative="two-sided", axis=1)
+            u[rows], p[rows] = result.statistic, result.pvalue
+    return u, p
 
 
 def mean_ranks(scores: np.ndarray) -> np.ndarray:

@@ -253,6 +253,22 @@ def test_statistics_agree_with_their_textbook_definitions():
     assert stats.evaluations_to_reach(np.array([1.0, 2.0, 3.0]), 2.0) == 2
 
 
+def test_the_tests_on_rows_give_what_each_row_alone_gives():
+    rng = np.random.default_rng(0)
+    x, y = rng.integers(0, 6, (200, 5)).astype(float), rng.integers(0, 6, (200, 4)).astype(float)
+    x[:50] += rng.random((50, 5))  # rows without ties: scipy's exact p, not the asymptotic
+    y[:50] += rng.random((50, 4))
+    x[-1], y[-1] = 2.0, 2.0  # all equal
+    u, p = stats.mann_whitney_rows(x, y)
+    alone = [scipy_stats.mannwhitneyu(a, b) for a, b in zip(x[:-1], y[:-1])]
+    assert u[:-1].tolist() == [r.statistic for r in alone] and u[-1] == 10.0
+    assert p[:-1].tolist() == [r.pvalue for r in alone] and p[-1] == 1.0
+    batch = scipy_stats.mannwhitneyu(x[[0, 60]], y[[0, 60]], axis=1).pvalue  # row 60 has ties
+    assert batch[0] != p[0]  # so one batch gives row 0 the asymptotic p
+    rows = np.array([[0.01, 0.04, 0.03], [0.5, 0.01, 0.2]])
+    np.testing.assert_allclose(stats.holm(rows), [stats.holm(r) for r in rows])
+
+
 def test_ray_gives_the_same_fitness_as_local_worker_processes(tmp_path):
     pytest.importorskip("ray")
     args = (["cpg-revde", "drl-ppo"], ["spider"], 1, StudySettings(20, "fast", 5))
