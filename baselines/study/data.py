@@ -59,6 +59,8 @@ class StudyData:
         learning: whether ``curves`` are learning curves; False for a replay reading
             (:func:`load_replays`), whose one "evaluation" is a replayed speed, so the
             verdicts judge only what rests on final speeds.
+        learned_for: the evaluations the runs learned for: ``budget`` for learning curves
+            (the default), the replayed runs' budget for a replay reading.
     """
 
     frameworks: list[str]
@@ -73,10 +75,13 @@ class StudyData:
     diverged: dict[tuple[str, str], int] = field(default_factory=dict)
     measure: str = ""
     learning: bool = True
+    learned_for: int = 0
 
     def __post_init__(self) -> None:
         if not self.measure:
             object.__setattr__(self, "measure", f"best speed after {self.budget} evaluations")
+        if not self.learned_for:
+            object.__setattr__(self, "learned_for", self.budget)
 
     def final(self, framework: str, robot: str) -> np.ndarray:
         """Each repetition's best speed within the budget."""
@@ -184,6 +189,9 @@ def load_replays(db_path: str | Path, integration: str) -> StudyData | None:
         diverged={key: sum(b for _, b, _ in group) for key, group in grouped.items()},
         measure=f"replayed speed ({integration}, mean of {draws - 1} perturbed starts)",
         learning=False,
+        learned_for=min(
+            [int(settings["evaluations"]), *(len(runs[key].fitness) for key in replays)]
+        ),
     )
 
 

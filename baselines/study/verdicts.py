@@ -14,7 +14,6 @@ robots, too few to decide any verdict):
   over robots of each robot's mean best-so-far curve.
 - "About x" means x ± 25%. A claim of about x holds when the interval lies inside
   [0.75 x, 1.25 x], does not hold when it lies outside, and cannot be told otherwise.
-  Evaluation counts the paper gives for a budget of 1000 scale with a smaller budget.
 - "A is ahead of B" holds when the interval of A − B lies above 0 and does not hold when
   it lies below; "no difference" holds when the interval covers 0.
 - A claim of several parts holds when every part holds, does not hold when any part does
@@ -23,8 +22,13 @@ robots, too few to decide any verdict):
   Holm within the robot, α = 0.05); trends over robots use ``scipy.stats.linregress``
   (claim 7) and paired Wilcoxon signed-rank tests (claim 6), Holm-corrected together.
 
-A study with fewer than 20 robots, fewer than 5 repetitions or a budget under 1000 gets
-the same verdicts on what it holds, marked preliminary by :func:`preliminary`.
+A study with fewer than 20 robots or fewer than 5 repetitions is judged by the same rules
+on what it holds, its verdicts marked preliminary by :func:`preliminary`. Its budget is
+another matter: each claim is about the evaluations it names, and its final results
+about the paper's 1000, so a study whose runs learned for fewer cannot judge it
+(:data:`CANNOT_TELL_BUDGET`, "cannot tell (budget)"), and a longer study's curves are
+judged cut at 1000. (Until issue 26 the counts were scaled to a smaller budget, which
+judged a 20-evaluation study's "after 370 evaluations" at evaluation 7.)
 """
 
 from __future__ import annotations
@@ -33,6 +37,7 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from itertools import combinations
+from typing import NamedTuple
 
 import numpy as np
 from scipy import stats as scipy_stats
@@ -43,6 +48,7 @@ from baselines.study.data import ALPHA, StudyData, checkpoints, robot_tests
 
 __all__ = [
     "CANNOT_TELL",
+    "CANNOT_TELL_BUDGET",
     "DIVERGED_LIMIT",
     "DOES_NOT_HOLD",
     "FINAL_CLAIMS",
@@ -55,6 +61,8 @@ __all__ = [
 ]
 
 HOLDS, DOES_NOT_HOLD, CANNOT_TELL = "holds", "does not hold", "cannot tell"
+#: The verdict on a claim about more evaluations than the study's runs learned for.
+CANNOT_TELL_BUDGET = f"{CANNOT_TELL} (budget)"
 ABOUT = 0.25  # "about x" is x ± 25%
 PAPER_BUDGET, PAPER_ROBOTS = 1000, 20
 CPG, ANN, PPO = "cpg-revde", "ann-revde", "drl-ppo"
@@ -185,9 +193,7 @@ def _claim_1(data: StudyData, c: _Curves) -> tuple[str, str, str]:
 
 
 def _claim_2(data: StudyData, c: _Curves) -> tuple[str, str, str]:
-    scale = data.budget / PAPER_BUDGET
-    first = max(1, round(100 * scale))
-    latest = (1 + ABOUT) * 200 * scale
+    first, latest = 100, (1 + ABOUT) * 200
     low, high = _interval(c.boot[ANN] - c.boot[PPO])
     above = low > 0
     below = np.flatnonzero(~above)
@@ -206,7 +212,7 @@ def _claim_2(data: StudyData, c: _Curves) -> tuple[str, str, str]:
         later = DOES_NOT_HOLD if high[-1] < 0 else CANNOT_TELL
     why = (
         f"No difference at first (the interval at evaluation {first} covers 0): {at_first}; "
-        f"clearly higher after about {round(200 * scale)} (the interval above 0 from "
+        f"clearly higher after about 200 (the interval above 0 from "
         f"evaluation {latest:.0f} or earlier to the end): {later}."
     )
     return measured, _combine([at_first, later]), why
@@ -232,10 +238,8 @@ def _claim_3(data: StudyData, c: _Curves) -> tuple[str, str, str]:
 
 
 def _claim_4(data: StudyData, c: _Curves) -> tuple[str, str, str]:
-    scale = data.budget / PAPER_BUDGET
     parts, shown = [], []
-    for other, paper in ((CPG, 370), (PPO, 730)):
-        target = paper * scale
+    for other, target in ((CPG, 370), (PPO, 730)):
         point = _reach(c.point[ANN], np.array([c.point[other][-1]]), data.budget)[0]
         boot = _reach(c.boot[ANN], c.boot[other][:, -1], data.budget)
         low, high = np.percentile(boot, [2.5, 97.5], method="inverted_cdf")
@@ -504,57 +508,76 @@ def _claim_8(
     return measured, _combine(parts), why
 
 
-_CLAIMS: list[tuple[str, str, tuple[str, ...], Callable[..., tuple[str, str, str]]]] = [
-    (
+class _Claim(NamedTuple):
+    """A claim of the paper: what it states and where, the frameworks it needs, the
+    evaluations it is about (the final results are the paper's 1000) and its judge."""
+
+    claim: str
+    where: str
+    needed: tuple[str, ...]
+    evaluations: tuple[int, ...]
+    measure: Callable[..., tuple[str, str, str]]
+
+
+_CLAIMS = [
+    _Claim(
         "ANN+RevDE reaches about twice CPG+RevDE's fitness after 1000 evaluations.",
         "Results, Efficacy (the mean-fitness figure)",
         (ANN, CPG),
+        (1000,),
         _claim_1,
     ),
-    (
+    _Claim(
         "ANN+RevDE and DRL+PPO do not differ significantly at first; after about 200 "
         "evaluations ANN+RevDE is clearly higher.",
         "Results, Efficacy (the mean-fitness figure)",
         (ANN, PPO),
+        (100, 200, 1000),
         _claim_2,
     ),
-    (
+    _Claim(
         "At 200 evaluations DRL+PPO has the highest mean fitness; at 600 and 1000 "
         "ANN+RevDE is ahead.",
         "Results, Efficacy (boxplots at three budgets)",
         (ANN, PPO, CPG),
+        (200, 600, 1000),
         _claim_3,
     ),
-    (
+    _Claim(
         "ANN+RevDE reaches CPG+RevDE's final level after about 370 evaluations and "
         "DRL+PPO's after about 730.",
         "Results, Efficiency",
         (ANN, PPO, CPG),
+        (370, 730, 1000),
         _claim_4,
     ),
-    (
+    _Claim(
         "ANN+RevDE is significantly best on 16 of the 20 robots, DRL+PPO on 3.",
         "Results, Robustness; Conclusions",
         (ANN, PPO, CPG),
+        (1000,),
         _claim_5,
     ),
-    (
+    _Claim(
         "CPG+RevDE is the most stable: the narrowest bands and the lowest SD across runs.",
         "Results, Robustness (per-robot curves); Conclusions",
         (CPG, ANN, PPO),
+        (1000,),
         _claim_6,
     ),
-    (
+    _Claim(
         "Fitness falls with the number of controller parameters for ANN+RevDE and "
         "DRL+PPO, and rises with it for CPG+RevDE.",
         "Results, Efficacy (the parameters-against-fitness panel)",
         (ANN, PPO, CPG),
+        (1000,),
         _claim_7,
     ),
-    (
+    _Claim(
         "Overall, ANN+RevDE is the best framework in efficacy, efficiency and robustness.",
         "Conclusions",
         (ANN, PPO, CPG),
+        (1000,),
         _claim_8,
     ),
 ]
@@ -568,31 +591,60 @@ FINAL_CLAIMS = (1, 5, 6, 7, 8)
 FINAL_PARTS = {8: "its efficacy and robustness parts"}
 
 
+def _short(data: StudyData, claim: _Claim) -> str | None:
+    """Why the study's budget cannot judge the claim, or None where it reaches the
+    evaluations the claim is about."""
+    if data.learned_for >= max(claim.evaluations):
+        return None
+    counts = [str(e) for e in claim.evaluations]
+    named = counts[0] if len(counts) == 1 else ", ".join(counts[:-1]) + " and " + counts[-1]
+    runs = "learning stops at" if data.learning else "replayed runs learned for"
+    plural = "s" if len(counts) > 1 else ""
+    return f"it is about evaluation{plural} {named}; this study's {runs} {data.learned_for}"
+
+
+def _at_paper_budget(data: StudyData) -> StudyData:
+    """Learning curves longer than the paper's budget cut at it: the claims are about its
+    evaluations (a study's own budget shows in the rest of its report)."""
+    if not data.learning or data.budget <= PAPER_BUDGET:
+        return data
+    return replace(
+        data,
+        budget=PAPER_BUDGET,
+        curves={key: c[:, :PAPER_BUDGET] for key, c in data.curves.items()},
+        measure="",
+        learned_for=PAPER_BUDGET,
+    )
+
+
 def judge(
     data: StudyData, *, n_boot: int = 2000, seed: int = 0, claims: Sequence[int] | None = None
 ) -> list[Verdict]:
     """The verdicts on a study (module docstring for the rules): all eight, or ``claims``."""
+    data = _at_paper_budget(data)
     rng = np.random.default_rng(seed)
     curves = _Curves(data, n_boot, rng) if data.robots else None
     single = _repetitions(data) < 2
     out = []
-    for number, (claim, where, needed, measure) in enumerate(_CLAIMS, start=1):
+    for number, claim in enumerate(_CLAIMS, start=1):
         if claims is not None and number not in claims:
             continue
-        missing = _missing(data, needed)
-        if missing is None and single and measure is _claim_6:
+        missing, verdict = _missing(data, claim.needed), CANNOT_TELL
+        if missing is None and single and claim.measure is _claim_6:
             missing = "the SD across runs needs two or more repetitions per robot"
         if missing is None and not data.learning and number not in FINAL_CLAIMS:
             missing = "it rests on the learning curves, which a replay does not give"
+        if missing is None and _short(data, claim):
+            missing, verdict = _short(data, claim), CANNOT_TELL_BUDGET
         if missing is not None:
-            out.append(Verdict(number, claim, where, "—", CANNOT_TELL, missing + "."))
+            out.append(Verdict(number, claim.claim, claim.where, "—", verdict, missing + "."))
             continue
-        extra = (n_boot, rng) if measure is _claim_8 else ()
-        measured, verdict, why = measure(data, curves, *extra)
+        extra = (n_boot, rng) if claim.measure is _claim_8 else ()
+        measured, verdict, why = claim.measure(data, curves, *extra)
         if single:  # every interval would be a point
             verdict = CANNOT_TELL
             why += " But one repetition per robot gives no interval, so it cannot be told yet."
-        out.append(Verdict(number, claim, where, measured, verdict, why))
+        out.append(Verdict(number, claim.claim, claim.where, measured, verdict, why))
     return out
 
 

@@ -176,6 +176,7 @@ def test_the_report_writes_every_file_and_its_efficacy_is_the_sql_mean_best(tmp_
     with open(out / "verdicts.csv") as f:
         found = list(csv.DictReader(f))
     assert [int(v["number"]) for v in found] == list(range(1, 9))
+    assert {v["verdict"] for v in found} == {"cannot tell (budget)"}  # 30 of 1000 evaluations
     with open(out / "verdicts_summary.csv") as f:  # no replays: the learning's best alone
         glance = list(csv.DictReader(f))
     assert [(r["number"], r["learning's best"]) for r in glance] == [
@@ -571,10 +572,10 @@ def test_the_integration_overrides_are_recorded_in_the_settings_only_when_given(
 
 
 def test_the_report_says_what_the_verdicts_without_the_diverging_robots_measured(tmp_path):
-    db = make_database(tmp_path / "study.sqlite")
-    with sqlite3.connect(db) as conn:  # two more zeros: 3 of gecko's 120 CPG evaluations
+    db = make_database(tmp_path / "study.sqlite", budget=1000)  # the claims' budget
+    with sqlite3.connect(db) as conn:  # 49 more zeros: 50 of gecko's 4000 CPG evaluations
         conn.execute(
-            "UPDATE evaluations SET fitness = 0 WHERE evaluation IN (2, 3) AND run_id = "
+            "UPDATE evaluations SET fitness = 0 WHERE evaluation BETWEEN 2 AND 50 AND run_id = "
             "(SELECT id FROM runs WHERE framework = 'cpg-revde' AND robot = 'gecko' "
             "AND repetition = 0)"
         )
@@ -597,3 +598,4 @@ def test_the_report_says_what_the_verdicts_without_the_diverging_robots_measured
             differing += 1
             assert row["measured"] in text
     assert ("every verdict is the same" in text) == (differing == 0)
+    assert differing  # claim 7 here: the lines of the verdicts that differ are tested

@@ -8,16 +8,18 @@ import pytest
 
 from baselines.study import verdicts
 from baselines.study.data import StudyData, robot_tests
-from baselines.study.verdicts import CANNOT_TELL, DOES_NOT_HOLD, HOLDS
+from baselines.study.verdicts import CANNOT_TELL, CANNOT_TELL_BUDGET, DOES_NOT_HOLD, HOLDS
 
 CPG, ANN, PPO = "cpg-revde", "ann-revde", "drl-ppo"
-E = np.arange(1, 1001, dtype=float)
 
 
-def study(curves, robots=20, repetitions=5, noise=0.01, scale=None, params=None, seed=0):
-    """A StudyData of curves[framework](evaluations) on every robot, times scale[f][r];
-    noise: the SD of the repetitions' factor, or framework -> that."""
+def study(
+    curves, robots=20, repetitions=5, noise=0.01, scale=None, params=None, seed=0, budget=1000
+):
+    """A StudyData of curves[framework](evaluations 1 to budget) on every robot, times
+    scale[f][r]; noise: the SD of the repetitions' factor, or framework -> that."""
     rng = np.random.default_rng(seed)
+    evaluations = np.arange(1, budget + 1, dtype=float)
     names = [f"r{i:02d}" for i in range(robots)]
     data, num_params = {}, {}
     for f, curve in curves.items():
@@ -25,9 +27,9 @@ def study(curves, robots=20, repetitions=5, noise=0.01, scale=None, params=None,
             factor = 1.0 if scale is None else scale[f][i]
             sd = noise[f] if isinstance(noise, dict) else noise
             jitter = 1 + sd * rng.standard_normal((repetitions, 1))
-            data[f, r] = factor * jitter * np.maximum.accumulate(curve(E))[None, :]
+            data[f, r] = factor * jitter * np.maximum.accumulate(curve(evaluations))[None, :]
             num_params[f, r] = 10 * (i + 1) if params is None else params[f][i]
-    return StudyData(list(curves), names, [], len(E), data, num_params, {}, [])
+    return StudyData(list(curves), names, [], budget, data, num_params, {}, [])
 
 
 def verdict(data, number):
@@ -212,3 +214,32 @@ def test_robots_whose_evaluations_diverge_often_are_left_out_of_the_second_readi
     assert flagged == {"r01": pytest.approx(0.0102)}
     assert kept.robots == ["r00", "r02"] and all(k[1] != "r01" for k in kept.curves)
     assert verdicts.without_diverging(data) == (data, {})
+
+
+def test_a_budget_short_of_a_claims_evaluations_cannot_judge_it():
+    curves = {CPG: ramp(10.0, 1000), ANN: ramp(40.0, 5), PPO: ramp(5.0, 5)}
+    short = verdicts.judge(study(curves, budget=10), n_boot=50)
+    assert [v.verdict for v in short] == [CANNOT_TELL_BUDGET] * 8  # ratio 4: not "does not hold"
+    assert short[3].why == (
+        "it is about evaluations 370, 730 and 1000; this study's learning stops at 10."
+    )
+    assert short[0].why.startswith("it is about evaluation 1000;") and short[0].measured == "—"
+    nearly = verdicts.judge(study(curves, budget=999), n_boot=50)
+    assert {v.verdict for v in nearly} == {CANNOT_TELL_BUDGET}
+    whole = verdict(study(curves), 1)
+    assert whole.verdict == DOES_NOT_HOLD and "ratio 3.99" in whole.measured
+    learned = study(curves)
+    replayed = replace(
+        learned, budget=1, curves={k: v[:, -1:] for k, v in learned.curves.items()},
+        measure="replayed", learning=False, learned_for=10,
+    )  # fmt: skip
+    for v in verdicts.judge(replayed, n_boot=50, claims=verdicts.FINAL_CLAIMS):
+        assert v.verdict == CANNOT_TELL_BUDGET and "replayed runs learned for 10" in v.why
+
+
+def test_a_longer_study_is_judged_at_the_papers_1000_evaluations():
+    curves = {CPG: ramp(10.0, 1000), ANN: ramp(40.0, 2000), PPO: ramp(15.0, 1000)}
+    longer = verdicts.judge(study(curves, budget=2000), n_boot=100)
+    cut = study(curves, budget=1000)  # the same draws: the jitter is one factor a run
+    assert longer == verdicts.judge(cut, n_boot=100)
+    assert longer[0].verdict == HOLDS and "after 1000 evaluations" in longer[0].measured
