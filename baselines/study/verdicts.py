@@ -18,6 +18,11 @@ robots, too few to decide any verdict):
   it lies below; "no difference" holds when the interval covers 0.
 - A claim of several parts holds when every part holds, does not hold when any part does
   not, and cannot be told otherwise.
+- Claim 1's "twice" is read three ways, each with its interval and verdict shown: the
+  ratio of the means over robots, which decides (the paper's mean-fitness figure plots
+  the mean over robots, so its "twice" is a ratio of those means), the mean of the
+  per-robot ratios and their geometric mean (which weigh every robot alike, however
+  fast; the arithmetic one leans to the robots where CPG+RevDE is slow).
 - Per-robot significance is :func:`baselines.study.data.robot_tests` (Mann–Whitney U,
   Holm within the robot, α = 0.05); trends over robots use ``scipy.stats.linregress``
   (claim 7) and paired Wilcoxon signed-rank tests (claim 6), Holm-corrected together.
@@ -125,19 +130,24 @@ def _ci(point: float, low: float, high: float, digits: int = 2) -> str:
 
 
 class _Curves:
-    """Each framework's mean-over-robots best-so-far curve and its bootstrap resamples."""
+    """Each framework's mean-over-robots best-so-far curve and its bootstrap resamples;
+    from the same resamples, ``robots``: each robot's mean final value, (n_boot, robots)
+    in ``data.robots`` order."""
 
     def __init__(self, data: StudyData, n_boot: int, rng: np.random.Generator):
         self.point: dict[str, np.ndarray] = {}
         self.boot: dict[str, np.ndarray] = {}
+        self.robots: dict[str, np.ndarray] = {}
         for f in data.frameworks:
             per_robot = [data.curves[f, r] for r in data.robots]
             self.point[f] = np.mean([c.mean(axis=0) for c in per_robot], axis=0)
             total = np.zeros((n_boot, data.budget))
-            for c in per_robot:
+            self.robots[f] = np.zeros((n_boot, len(per_robot)))
+            for i, c in enumerate(per_robot):
                 draws = rng.integers(0, len(c), size=(n_boot, len(c)))
                 for k in range(len(c)):
                     total += c[draws[:, k]] / len(c)
+                self.robots[f][:, i] = c[draws, -1].mean(axis=1)
             self.boot[f] = total / len(per_robot)
 
     def difference(self, a: str, b: str, evaluation: int) -> tuple[float, float, float]:
@@ -167,28 +177,84 @@ def _missing(data: StudyData, needed: Sequence[str]) -> str | None:
 
 
 # ---------------------------------------------------------------------- the claims
-def _claim_1(data: StudyData, c: _Curves) -> tuple[str, str, str]:
-    a, g = c.point[ANN][-1], c.point[CPG][-1]
-    ratio = a / g
-    low, high = _interval(c.boot[ANN][:, -1] / c.boot[CPG][:, -1])
-    per_robot = [data.efficacy(ANN, r) / data.efficacy(CPG, r) for r in data.robots]
-    measured = (
-        f"Mean {data.measure} over {len(data.robots)} robots: "
-        f"{_label(ANN)} {a:.2f} cm/s, {_label(CPG)} {g:.2f} cm/s; ratio "
-        f"{_ci(ratio, low, high)}; per robot the ratio runs from {min(per_robot):.2f} to "
-        f"{max(per_robot):.2f}."
-    )
-    verdict = _about(low, high, 2.0)
-    band = f"{(1 - ABOUT) * 2:g}–{(1 + ABOUT) * 2:g}"
+def _ratios(
+    data: StudyData, c: _Curves
+) -> tuple[list[tuple[str, float, np.ndarray]], np.ndarray | None]:
+    """Claim 1's three readings of ANN+RevDE over CPG+RevDE, each a name, its point and
+    its bootstrap resamples: the ratio of the means over robots (the decider), the mean
+    of the per-robot ratios and their geometric mean; and the per-robot ratios. Those
+    rest on every robot's mean, in the runs and in every resample, being above 0; where
+    one is not, they are nan and None."""
+    first = c.point[ANN][-1] / c.point[CPG][-1], c.boot[ANN][:, -1] / c.boot[CPG][:, -1]
+    ann = np.array([data.efficacy(ANN, r) for r in data.robots])
+    cpg = np.array([data.efficacy(CPG, r) for r in data.robots])
+    ratio = None
+    mean = geometric = np.nan, np.full(len(first[1]), np.nan)
+    if min(ann.min(), cpg.min(), c.robots[ANN].min(), c.robots[CPG].min()) > 0:
+        ratio, boot = ann / cpg, c.robots[ANN] / c.robots[CPG]
+        mean = ratio.mean(), boot.mean(axis=1)
+        geometric = np.exp(np.log(ratio).mean()), np.exp(np.log(boot).mean(axis=1))
+    readings = [
+        ("ratio of the means", *first),
+        ("mean of the per-robot ratios", *mean),
+        ("geometric mean of the per-robot ratios", *geometric),
+    ]
+    return readings, ratio
+
+
+def _twice(verdict: str, low: float) -> str:
+    """Where the interval of a ratio, from ``low``, lies for its ``verdict`` on "about
+    twice"."""
+    band = f"{(1 - ABOUT) * 2:g}–{(1 + ABOUT) * 2:g} (twice ± 25%)"
     if verdict == HOLDS:
-        why = f"The ratio's interval lies inside {band} (twice ± 25%)."
-    elif verdict == DOES_NOT_HOLD:
-        side = "above" if low > 2 else "below"
-        why = f"The ratio's interval lies {side} {band} (twice ± 25%)" + (
+        return f"lies inside {band}."
+    if verdict == DOES_NOT_HOLD:
+        return f"lies {'above' if low > 2 else 'below'} {band}" + (
             f"; {_label(ANN)} is ahead of {_label(CPG)} all the same." if low > 1 else "."
         )
+    return f"reaches across an end of {band}."
+
+
+def _claim_1(data: StudyData, c: _Curves) -> tuple[str, str, str]:
+    found, per_robot = _ratios(data, c)
+    readings = []
+    for name, point, boot in found:
+        low, high = _interval(boot)
+        if np.isfinite(point):
+            readings.append((name, _ci(point, low, high), _about(low, high, 2.0), low))
+        else:
+            readings.append((name, "undefined", CANNOT_TELL, low))
+    measured = (
+        f"Mean {data.measure} over {len(data.robots)} robots: "
+        f"{_label(ANN)} {c.point[ANN][-1]:.2f} cm/s, {_label(CPG)} {c.point[CPG][-1]:.2f} "
+        "cm/s; "
+        + "; ".join(f"{name} {shown} ({v})" for name, shown, v, _ in readings)
+        + "; "
+        + (
+            f"per robot the ratio runs from {per_robot.min():.2f} to {per_robot.max():.2f}."
+            if per_robot is not None
+            else "a robot's mean is not above 0 (in the runs or a resample), so the per-robot "
+            "ratios are undefined."
+        )
+    )
+    _, _, verdict, low = readings[0]
+    why = (
+        "The ratio of the means decides, as the paper's mean-fitness figure plots the mean "
+        f"over robots: its interval {_twice(verdict, low)}"
+    )
+    others = [v for _, _, v, _ in readings[1:]]
+    if per_robot is None:
+        why += " The per-robot ratios, undefined here, cannot be told."
     else:
-        why = f"The ratio's interval reaches across an end of {band} (twice ± 25%)."
+        why += (
+            " The per-robot ratios weigh every robot alike, however fast: "
+            f"{others[0]} on their mean, {others[1]} on their geometric mean"
+            + (
+                ", as on the ratio of the means."
+                if set(others) == {verdict}
+                else "; the readings disagree, so the verdict rests on how the robots are weighed."
+            )
+        )
     return measured, verdict, why
 
 

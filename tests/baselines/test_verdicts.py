@@ -44,9 +44,33 @@ def test_twice_the_cpg_holds_at_two_and_does_not_at_four():
     cpg = ramp(10.0, 1000)
     assert verdict(study({CPG: cpg, ANN: ramp(20.0, 500), PPO: cpg}), 1).verdict == HOLDS
     four = verdict(study({CPG: cpg, ANN: ramp(40.0, 500), PPO: cpg}), 1)
-    assert four.verdict == DOES_NOT_HOLD and "above" in four.why and "ratio 3.99" in four.measured
+    assert (
+        four.verdict == DOES_NOT_HOLD
+        and "above" in four.why
+        and "ratio of the means 3.99" in four.measured
+    )
     edge = verdict(study({CPG: cpg, ANN: ramp(25.0, 500), PPO: cpg}, noise=0.03), 1)
     assert edge.verdict == CANNOT_TELL  # 2.5 is the end of "about twice"
+
+
+def test_twice_is_judged_on_three_ratios_and_the_ratio_of_the_means_decides():
+    cpg, ann = ramp(1.0, 1000), ramp(1.0, 500)
+    # ten robots 12.5 against 10 (ratio 1.25), ten 8 against 2 (ratio 4): the means
+    # 10.25 against 6 (1.71), the per-robot ratios' mean 2.62, their geometric mean √5
+    scale = {CPG: [10.0] * 10 + [2.0] * 10, ANN: [12.5] * 10 + [8.0] * 10, PPO: [1.0] * 20}
+    found = verdict(study({CPG: cpg, ANN: ann, PPO: cpg}, scale=scale), 1)
+    assert found.verdict == HOLDS
+    assert "ratio of the means 1.71 [1.70, 1.71] (holds)" in found.measured
+    assert "mean of the per-robot ratios 2.62 [2.61, 2.63] (does not hold)" in found.measured
+    assert "geometric mean of the per-robot ratios 2.23 [2.23, 2.24] (holds)" in found.measured
+    assert "does not hold on their mean, holds on their geometric mean; the readings" in found.why
+    scale[CPG][0] = 0.0  # a robot on which CPG+RevDE never moved: no per-robot ratio
+    undefined = verdict(study({CPG: cpg, ANN: ann, PPO: cpg}, scale=scale), 1)
+    assert undefined.verdict == HOLDS and "ratio of the means 1.86" in undefined.measured
+    assert "mean of the per-robot ratios undefined (cannot tell)" in undefined.measured
+    assert "undefined here, cannot be told" in undefined.why
+    same = verdict(study({CPG: cpg, ANN: ramp(2.0, 500), PPO: cpg}), 1)
+    assert "holds on their mean, holds on their geometric mean, as on the ratio" in same.why
 
 
 def test_the_efficiency_counts_hold_at_370_and_730():
@@ -152,7 +176,7 @@ def test_one_repetition_or_a_missing_framework_cannot_tell():
     curves = {CPG: ramp(10.0, 1000), ANN: ramp(20.0, 500), PPO: ramp(15.0, 500)}
     single = verdicts.judge(study(curves, repetitions=1), n_boot=50)
     assert {v.verdict for v in single} == {CANNOT_TELL}
-    assert "one repetition" in single[0].why and "ratio 2.00" in single[0].measured
+    assert "one repetition" in single[0].why and "ratio of the means 2.00" in single[0].measured
     assert verdicts.preliminary(study(curves, robots=3, repetitions=1)) == (
         "3 of 20 robots, 1 repetition a robot (under 5)"
     )
@@ -227,7 +251,7 @@ def test_a_budget_short_of_a_claims_evaluations_cannot_judge_it():
     nearly = verdicts.judge(study(curves, budget=999), n_boot=50)
     assert {v.verdict for v in nearly} == {CANNOT_TELL_BUDGET}
     whole = verdict(study(curves), 1)
-    assert whole.verdict == DOES_NOT_HOLD and "ratio 3.99" in whole.measured
+    assert whole.verdict == DOES_NOT_HOLD and "ratio of the means 3.99" in whole.measured
     learned = study(curves)
     replayed = replace(
         learned, budget=1, curves={k: v[:, -1:] for k, v in learned.curves.items()},
