@@ -26,6 +26,11 @@ robots, too few to decide any verdict):
 - Per-robot significance is :func:`baselines.study.data.robot_tests` (Mann–Whitney U,
   Holm within the robot, α = 0.05); trends over robots use ``scipy.stats.linregress``
   (claim 7) and paired Wilcoxon signed-rank tests (claim 6), Holm-corrected together.
+- Claim 5's counts of robots where a framework is significantly best get intervals too:
+  the same resampling of the runs, every robot tested again and the robots recounted
+  (:func:`_win_intervals`, its own random stream). A count holds when its interval lies
+  in the paper's range, does not hold when it lies above, or below where the means rule
+  out more repetitions lifting it, and cannot be told otherwise.
 
 A study with fewer than 20 robots or fewer than 5 repetitions is judged by the same rules
 on what it holds, its verdicts marked preliminary by :func:`preliminary`. Its budget is
@@ -49,7 +54,13 @@ from scipy import stats as scipy_stats
 
 from baselines.frameworks import FRAMEWORKS
 from baselines.study import stats
-from baselines.study.data import ALPHA, StudyData, checkpoints, robot_tests
+from baselines.study.data import (
+    ALPHA,
+    StudyData,
+    checkpoints,
+    robot_tests,
+    significantly_best,
+)
 
 __all__ = [
     "CANNOT_TELL",
@@ -341,9 +352,53 @@ def _wins(data: StudyData) -> tuple[dict[str, int], dict[str, int], dict[str, li
     return significant, in_means, which
 
 
-def _claim_5(data: StudyData, c: _Curves) -> tuple[str, str, str]:
+def _win_intervals(
+    data: StudyData, n_boot: int, rng: np.random.Generator
+) -> dict[str, tuple[int, int]]:
+    """Per framework, the 95% interval of its count of robots where it is significantly
+    best: each robot's runs of each framework resampled (as for the other intervals), the
+    robot tested again (:func:`~baselines.study.data.significantly_best`) and the robots
+    counted, ``n_boot`` times.
+
+    A resample repeats some runs and drops others, so two frameworks whose runs overlap by
+    one can come apart in it, and a count near the edge of significance moves: the
+    interval says how much the count rests on which runs happened, not what 20
+    repetitions would give.
+    """
+    counts = np.zeros((n_boot, len(data.frameworks)), int)
+    for robot in data.robots:
+        finals = {}
+        for f in data.frameworks:
+            runs = data.final(f, robot)
+            finals[f] = runs[rng.integers(0, len(runs), size=(n_boot, len(runs)))]
+        best = np.array(significantly_best(finals)[-1], dtype=object)
+        for j, f in enumerate(data.frameworks):
+            counts[:, j] += best == f
+    low, high = np.percentile(counts, [2.5, 97.5], axis=0, method="inverted_cdf")
+    return {f: (int(low[j]), int(high[j])) for j, f in enumerate(data.frameworks)}
+
+
+def _count_part(
+    interval: tuple[int, int], at_least: int, at_most: int, in_means: int, behind: bool
+) -> str:
+    """The verdict on "significantly best on at_least to at_most robots" from the count's
+    interval: holds inside, does not hold above; below, does not hold only where more
+    repetitions could not lift it (best in the means on fewer robots than at_least, or
+    ``behind`` another framework), else cannot tell."""
+    low, high = interval
+    if at_least <= low and high <= at_most:
+        return HOLDS
+    if low > at_most or (high < at_least and (in_means < at_least or behind)):
+        return DOES_NOT_HOLD
+    return CANNOT_TELL
+
+
+def _claim_5(
+    data: StudyData, c: _Curves, n_boot: int, rng: np.random.Generator
+) -> tuple[str, str, str]:
     n = len(data.robots)
     significant, in_means, which = _wins(data)
+    interval = _win_intervals(data, n_boot, rng)
     ann_needs = math.ceil((1 - ABOUT) * 16 * n / PAPER_ROBOTS)
     ppo_range = (round(2 * n / PAPER_ROBOTS), round(4 * n / PAPER_ROBOTS))
     reps = sorted(set(_repetition_counts(data)))
@@ -351,32 +406,26 @@ def _claim_5(data: StudyData, c: _Curves) -> tuple[str, str, str]:
         f"Of {n} robots ({'/'.join(map(str, reps))} repetition{'s' if reps != [1] else ''} "
         "each), significantly best: "
         + ", ".join(
-            f"{_label(f)} {significant[f]}" + (f" ({', '.join(which[f])})" if which[f] else "")
+            f"{_label(f)} {significant[f]} [{interval[f][0]}, {interval[f][1]}]"
+            + (f" ({', '.join(which[f])})" if which[f] else "")
             for f in data.frameworks
         )
         + "; best in the means: "
         + ", ".join(f"{_label(f)} {in_means[f]}" for f in data.frameworks)
-        + "."
+        + f". Intervals: {n_boot} resamples of the runs within each robot and framework, "
+        "each recounted."
     )
-    if significant[ANN] >= ann_needs:
-        ann = HOLDS
-    elif in_means[ANN] < ann_needs or any(
-        significant[f] > significant[ANN] for f in data.frameworks if f != ANN
-    ):
-        ann = DOES_NOT_HOLD
-    else:
-        ann = CANNOT_TELL
-    if ppo_range[0] <= significant[PPO] <= ppo_range[1]:
-        ppo = HOLDS
-    elif significant[PPO] > ppo_range[1] or in_means[PPO] < ppo_range[0]:
-        ppo = DOES_NOT_HOLD
-    else:
-        ppo = CANNOT_TELL
+    behind = any(interval[f][0] > interval[ANN][1] for f in data.frameworks if f != ANN)
+    ann = _count_part(interval[ANN], ann_needs, n, in_means[ANN], behind)
+    ppo = _count_part(interval[PPO], *ppo_range, in_means[PPO], False)
     why = (
-        f"{_label(ANN)} significantly best on at least {ann_needs} (16 of 20, less 25%): {ann}; "
-        f"{_label(PPO)} on {ppo_range[0]} to {ppo_range[1]} (3 of 20 ± 1): {ppo}. Where "
-        "a framework is best in the means but not significantly, more repetitions could "
-        "decide it (cannot tell); the paper had 20 repetitions per robot."
+        f"Each count's interval must lie in the paper's range: {_label(ANN)} significantly "
+        f"best on at least {ann_needs} (16 of 20, less 25%): {ann}; {_label(PPO)} on "
+        f"{ppo_range[0]} to {ppo_range[1]} (3 of 20 ± 1): {ppo}. Above the range it does "
+        "not hold; below it, only where the framework is best in the means on too few "
+        f"robots (or, for {_label(ANN)}, behind another framework's interval), since "
+        "elsewhere more repetitions could lift it (cannot tell); the paper had 20 "
+        "repetitions per robot."
     ) + _out_of_reach(data, "this verdict rests on the best in the means until")
     return measured, _combine([ann, ppo]), why
 
@@ -705,7 +754,10 @@ def judge(
         if missing is not None:
             out.append(Verdict(number, claim.claim, claim.where, "—", verdict, missing + "."))
             continue
-        extra = (n_boot, rng) if claim.measure is _claim_8 else ()
+        extra = {
+            _claim_5: (n_boot, np.random.default_rng((seed, 5))),  # the others' stay as they were
+            _claim_8: (n_boot, rng),
+        }.get(claim.measure, ())
         measured, verdict, why = claim.measure(data, curves, *extra)
         if single:  # every interval would be a point
             verdict = CANNOT_TELL

@@ -33,7 +33,14 @@ def study(
 
 
 def verdict(data, number):
-    return verdicts.judge(data, n_boot=300)[number - 1]
+    return verdicts.judge(data, n_boot=300, claims=(number,))[0]
+
+
+def fixed(finals):
+    """A StudyData of (framework, robot) -> its runs' final best speeds, flat curves."""
+    robots = list(dict.fromkeys(r for _, r in finals))
+    curves = {k: np.repeat(np.asarray(v, float)[:, None], 1000, axis=1) for k, v in finals.items()}
+    return StudyData([CPG, ANN, PPO], robots, [], 1000, curves, dict.fromkeys(finals, 10), {}, [])
 
 
 def ramp(final, reach):
@@ -118,6 +125,27 @@ def test_sixteen_and_three_significant_wins_hold_and_all_twenty_do_not():
     assert "no robot can be" not in found.why + verdict(data, 8).why
 
 
+def test_the_win_counts_have_intervals_and_one_that_moves_with_the_runs_cannot_tell():
+    steps = np.arange(5) / 10
+    first = {ANN: 3 + steps, PPO: 2 + steps, CPG: 1 + steps}  # ANN+RevDE fully apart
+    second = {ANN: 2 + steps, PPO: 3 + steps, CPG: 1 + steps}  # DRL+PPO fully apart
+    # DRL+PPO ahead, its lowest run below ANN+RevDE's highest: p 0.095 against it, but
+    # significant in a resample without that ANN+RevDE run, a third of them
+    near = {ANN: [2.0, 2.1, 2.2, 2.3, 3.35], PPO: 3 + steps, CPG: 1 + steps}
+    robots = [first] * 15 + [second] * 3 + [near] * 2
+    data = fixed({(f, f"r{i:02d}"): v[f] for i, v in enumerate(robots) for f in v})
+    best = robot_tests(data)[1]
+    assert list(best.values()) == [ANN] * 15 + [PPO] * 3 + [None] * 2
+    found = verdict(data, 5)  # on the counts alone 15 and 3: it would hold
+    assert "ANN+RevDE 15 [15, 15]" in found.measured and "DRL+PPO 3 [3, 5]" in found.measured
+    assert found.verdict == CANNOT_TELL and "(3 of 20 ± 1): cannot tell" in found.why
+    robots = [first] * 14 + [second] * 6
+    data = fixed({(f, f"r{i:02d}"): v[f] for i, v in enumerate(robots) for f in v})
+    above = verdict(data, 5)
+    assert "DRL+PPO 6 [6, 6]" in above.measured and above.verdict == DOES_NOT_HOLD
+    assert "(16 of 20, less 25%): holds" in above.why
+
+
 @pytest.mark.parametrize("repetitions", [2, 4])
 def test_below_five_repetitions_the_verdicts_say_no_robot_can_be_significantly_best(
     repetitions,
@@ -144,7 +172,7 @@ def test_part_way_through_the_fifth_repetition_the_verdicts_name_the_robots_out_
     assert [best[r] for r in data.robots[:12]] == [ANN] * 12
     assert {best[r] for r in data.robots[12:]} == {None}
     claim_5, claim_8 = verdict(data, 5), verdict(data, 8)
-    assert "ANN+RevDE 12 (" in claim_5.measured
+    assert "ANN+RevDE 12 [12, 12] (" in claim_5.measured
     reach = "On 8 of the 20 robots (4 repetitions a framework) no framework can be"
     for found in (claim_5, claim_8):
         assert reach in found.why and "none counts as significantly best before 5" in found.why
