@@ -25,7 +25,12 @@ robots, too few to decide any verdict):
   fast; the arithmetic one leans to the robots where CPG+RevDE is slow).
 - Per-robot significance is :func:`baselines.study.data.robot_tests` (Mann–Whitney U,
   Holm within the robot, α = 0.05); trends over robots use ``scipy.stats.linregress``
-  (claim 7) and paired Wilcoxon signed-rank tests (claim 6), Holm-corrected together.
+  (claim 7) and paired Wilcoxon signed-rank tests (claim 6), Holm-corrected together
+  (claim 6: the two tests of each measure).
+- Claim 6 is judged on two spreads of each robot's runs: the SD, which decides (the
+  paper's claim and its bands are absolute), and the CV, the SD over the robot's mean. A
+  slower framework's runs spread less in cm/s for its speed alone, so where the two
+  disagree the verdict says that "holds" is a scale effect.
 - Claim 5's counts of robots where a framework is significantly best get intervals too:
   the same resampling of the runs, every robot tested again and the robots recounted
   (:func:`_win_intervals`, its own random stream). A count holds when its interval lies
@@ -481,50 +486,88 @@ def _signed_rank(x: np.ndarray, y: np.ndarray) -> float:
     return float(scipy_stats.wilcoxon(x, y).pvalue)
 
 
-def _claim_6(data: StudyData, c: _Curves) -> tuple[str, str, str]:
-    def spread(f: str, relative: bool) -> np.ndarray:
-        sd = np.array([np.std(data.final(f, r), ddof=1) for r in data.robots])
-        return sd / np.array([data.efficacy(f, r) for r in data.robots]) if relative else sd
+def _spreads(data: StudyData) -> dict[str, dict[str, np.ndarray]]:
+    """Claim 6's two spreads of each robot's final speeds across repetitions, per measure
+    and framework (robots in ``data.robots`` order): "SD" (cm/s) and "CV" (the SD over the
+    robot's mean), the CV left out (empty) where some robot's mean is not above 0."""
+    sd = {
+        f: np.array([np.std(data.final(f, r), ddof=1) for r in data.robots])
+        for f in data.frameworks
+    }
+    means = {f: np.array([data.efficacy(f, r) for r in data.robots]) for f in data.frameworks}
+    if min(m.min() for m in means.values()) <= 0:
+        return {"SD": sd, "CV": {}}
+    return {"SD": sd, "CV": {f: sd[f] / means[f] for f in data.frameworks}}
 
-    others = [f for f in data.frameworks if f != CPG]
-    found = {}
-    for relative in (False, True):
-        mine = spread(CPG, relative)
-        theirs = {f: spread(f, relative) for f in others}
-        pvalues = stats.holm([_signed_rank(mine, theirs[f]) for f in others])
-        narrowest = sum(
-            all(mine[i] < theirs[f][i] for f in others) for i in range(len(data.robots))
-        )
-        found[relative] = (mine, theirs, pvalues, narrowest)
-    mine, theirs, pvalues, narrowest = found[False]
+
+def _lowest(spread: dict[str, np.ndarray]) -> tuple[list[float], list[str], int]:
+    """Whether CPG+RevDE's spread is lower than each other framework's over robots: the
+    signed-rank p of each (Holm over the two), each's verdict, and on how many robots
+    CPG+RevDE's is the lowest."""
+    mine = spread[CPG]
+    others = [f for f in spread if f != CPG]
+    pvalues = stats.holm([_signed_rank(mine, spread[f]) for f in others])
     parts = []
     for f, p in zip(others, pvalues):
-        lower = np.median(mine - theirs[f]) < 0
+        lower = np.median(mine - spread[f]) < 0
         parts.append(HOLDS if p < ALPHA and lower else DOES_NOT_HOLD if p < ALPHA else CANNOT_TELL)
-    rel_mine, rel_theirs, rel_p, rel_narrowest = found[True]
+    narrowest = sum(all(mine[i] < spread[f][i] for f in others) for i in range(len(mine)))
+    return list(pvalues), parts, narrowest
 
-    def medians(values: np.ndarray, other: dict[str, np.ndarray], digits: int) -> str:
-        return ", ".join(
-            f"{_label(f)} {np.median(v):.{digits}f}" for f, v in [(CPG, values), *other.items()]
+
+def _scale_effect(sd: str, cv: str) -> str:
+    """Whether the SD's verdict on claim 6 is a scale effect, from it and the CV's."""
+    if sd == HOLDS and cv == HOLDS:
+        return (
+            f"It holds on the CV too, so 'holds' is no scale effect: {_label(CPG)} is "
+            "steadier for its speed as well."
         )
+    if sd == HOLDS and cv == DOES_NOT_HOLD:
+        return (
+            "It holds on the SD and the reverse holds on the CV, so 'holds' is a scale "
+            f"effect: {_label(CPG)}'s runs spread less in cm/s because they are slower, and "
+            "for its speed they spread more."
+        )
+    if sd == HOLDS:
+        return (
+            "It holds on the SD, and the CV cannot tell, so 'holds' may be a scale effect of "
+            f"{_label(CPG)}'s slower speeds."
+        )
+    if cv == HOLDS:
+        return f"It holds on the CV only: {_label(CPG)} is steadier for its speed, not in cm/s."
+    word = "cannot be told" if cv == CANNOT_TELL else cv
+    return f"On the CV it {word}{' either' if cv == sd else ''}."
 
+
+def _claim_6(data: StudyData, c: _Curves) -> tuple[str, str, str]:
+    others = [f for f in data.frameworks if f != CPG]
+    shown, found = [], {}
+    for measure, spread in _spreads(data).items():
+        if not spread:
+            shown.append(f"{measure}: undefined (a robot's mean is not above 0)")
+            found[measure] = CANNOT_TELL
+            continue
+        pvalues, parts, narrowest = _lowest(spread)
+        digits = 2 if measure == "SD" else 3
+        medians = ", ".join(f"{_label(f)} {np.median(spread[f]):.{digits}f}" for f in spread)
+        shown.append(
+            f"{measure}: {medians}; {_label(CPG)} the lowest on {narrowest} of "
+            f"{len(data.robots)} robots; signed-rank p (Holm) against "
+            + ", ".join(f"{_label(f)} {p:.2g}" for f, p in zip(others, pvalues))
+            + f" ({', '.join(parts)})"
+        )
+        found[measure] = _combine(parts)
     measured = (
-        f"SD of the {data.measure} across repetitions, per robot, median over robots (cm/s): "
-        f"{medians(mine, theirs, 2)}; {_label(CPG)} the lowest on {narrowest} of "
-        f"{len(data.robots)} robots; signed-rank p (Holm) against "
-        + ", ".join(f"{_label(f)} {p:.2g}" for f, p in zip(others, pvalues))
-        + ". Relative to the robot's mean (CV): "
-        f"{medians(rel_mine, rel_theirs, 3)}; the lowest on {rel_narrowest}; p "
-        + ", ".join(f"{_label(f)} {p:.2g}" for f, p in zip(others, rel_p))
-        + "."
+        f"Spread of the {data.measure} across repetitions, per robot, median over robots: "
+        "the SD (cm/s) and the CV (the SD over the robot's mean). " + ". ".join(shown) + "."
     )
     why = (
-        f"The paper's bands are absolute (± 1.96 SE, equal repetitions, so proportional to "
-        f"the SD): {_label(CPG)}'s SD must be significantly lower than each other's over "
-        f"robots: {', '.join(parts)}. A framework that is slower moves less, so the CV says "
-        "whether it is steadier for its speed."
+        f"{_label(CPG)}'s spread must be significantly lower than each other framework's "
+        f"over robots: on the SD {found['SD']}, on the CV {found['CV']}. The SD "
+        "decides, as the paper's claim and its bands are absolute (± 1.96 SE, equal "
+        "repetitions, so proportional to the SD). " + _scale_effect(found["SD"], found["CV"])
     )
-    return measured, _combine(parts), why
+    return measured, found["SD"], why
 
 
 def _claim_7(data: StudyData, c: _Curves) -> tuple[str, str, str]:

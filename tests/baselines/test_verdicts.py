@@ -187,6 +187,25 @@ def test_the_cpg_is_steadiest_when_its_spread_is_the_smallest_on_every_robot():
     assert wider.verdict == DOES_NOT_HOLD
 
 
+def spreads(cpg, other):
+    """20 robots whose runs are mean + sd * z: (mean, sd) for CPG+RevDE and for the others."""
+    z = np.array([-2.0, -1.0, 0.0, 1.0, 2.0])
+    runs = {CPG: cpg, ANN: other, PPO: other}
+    return fixed({(f, f"r{i:02d}"): m + sd * z for i in range(20) for f, (m, sd) in runs.items()})
+
+
+def test_the_steadiest_is_judged_on_the_sd_and_the_cv_tells_a_scale_effect():
+    slow = verdict(spreads(cpg=(10.0, 0.5), other=(100.0, 1.5)), 6)  # SD 1/3, CV 10/3
+    assert slow.verdict == HOLDS and "on the SD holds, on the CV does not hold" in slow.why
+    assert "so 'holds' is a scale effect" in slow.why
+    assert "SD: CPG+RevDE 0.79, ANN+RevDE 2.37, DRL+PPO 2.37" in slow.measured
+    assert "CV: CPG+RevDE 0.079, ANN+RevDE 0.024, DRL+PPO 0.024" in slow.measured
+    steady = verdict(spreads(cpg=(10.0, 0.1), other=(20.0, 1.0)), 6)  # both 1/10, 1/5
+    assert steady.verdict == HOLDS and "'holds' is no scale effect" in steady.why
+    relative = verdict(spreads(cpg=(100.0, 2.0), other=(10.0, 1.0)), 6)  # SD 2, CV 1/5
+    assert relative.verdict == DOES_NOT_HOLD and "It holds on the CV only" in relative.why
+
+
 def test_the_parameter_slopes_are_judged_by_sign_and_significance():
     n = 20
     params = {f: [10 * (i + 1) for i in range(n)] for f in (CPG, ANN, PPO)}
