@@ -567,8 +567,8 @@ def _verdicts_section(
         (f"*Preliminary: {partial}.*\n" if partial else "")
         + "Holds / does not hold: the measurement says so beyond its 95% interval or test; "
         "cannot tell: its uncertainty covers both. 'About x' is x ± 25%. Intervals: "
-        f"{n_boot} stratified bootstrap resamples of the mean over robots "
-        "(`baselines.study.verdicts` gives every rule).\n"
+        f"{n_boot} stratified bootstrap resamples of the runs within each robot and "
+        "framework (`baselines.study.verdicts` gives every rule).\n"
         + note
         + (
             f"Claims {_FINAL} are judged again on the learned controllers' replayed "

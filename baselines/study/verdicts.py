@@ -4,7 +4,9 @@ Every claim gets a measurement with a 95% interval or a test, and one of three v
 
 - **holds**: the measurement says what the paper says, beyond its uncertainty;
 - **does not hold**: it says otherwise, beyond its uncertainty;
-- **cannot tell**: its uncertainty covers both.
+- **cannot tell**: its uncertainty covers both; **cannot tell (budget)**
+  (:data:`CANNOT_TELL_BUDGET`) where the study's runs stop before the evaluations the
+  claim is about.
 
 The rules, fixed when 10 of the study's 300 runs were done (one repetition of four
 robots, too few to decide any verdict):
@@ -18,32 +20,36 @@ robots, too few to decide any verdict):
   it lies below; "no difference" holds when the interval covers 0.
 - A claim of several parts holds when every part holds, does not hold when any part does
   not, and cannot be told otherwise.
+- Per-robot significance is :func:`baselines.study.data.robot_tests` (Mann–Whitney U,
+  Holm within the robot, α = 0.05); trends over robots use ``scipy.stats.linregress``
+  (claim 7) and paired Wilcoxon signed-rank tests (claim 6), Holm-corrected together
+  (for claim 6, the two tests of each measure).
+
+Added when the study was done (issue 26, point 5), for the readings a reviewer would
+dispute; the deciders of claims 1 and 6 are those fixed before:
+
 - Claim 1's "twice" is read three ways, each with its interval and verdict shown: the
   ratio of the means over robots, which decides (the paper's mean-fitness figure plots
   the mean over robots, so its "twice" is a ratio of those means), the mean of the
   per-robot ratios and their geometric mean (which weigh every robot alike, however
   fast; the arithmetic one leans to the robots where CPG+RevDE is slow).
-- Per-robot significance is :func:`baselines.study.data.robot_tests` (Mann–Whitney U,
-  Holm within the robot, α = 0.05); trends over robots use ``scipy.stats.linregress``
-  (claim 7) and paired Wilcoxon signed-rank tests (claim 6), Holm-corrected together
-  (claim 6: the two tests of each measure).
+- Claim 5's counts of robots where a framework is significantly best get intervals: the
+  same resampling of the runs, every robot tested again and the robots recounted
+  (:func:`_win_intervals`, its own random stream). A count holds when its interval lies
+  in the paper's range, does not hold when it lies above, or below where the means rule
+  out more repetitions lifting it, and cannot be told otherwise. (Before, the point
+  counts decided.)
 - Claim 6 is judged on two spreads of each robot's runs: the SD, which decides (the
   paper's claim and its bands are absolute), and the CV, the SD over the robot's mean. A
   slower framework's runs spread less in cm/s for its speed alone, so where the two
   disagree the verdict says that "holds" is a scale effect.
-- Claim 5's counts of robots where a framework is significantly best get intervals too:
-  the same resampling of the runs, every robot tested again and the robots recounted
-  (:func:`_win_intervals`, its own random stream). A count holds when its interval lies
-  in the paper's range, does not hold when it lies above, or below where the means rule
-  out more repetitions lifting it, and cannot be told otherwise.
+- Each claim is about the evaluations it names, and its final results about the paper's
+  1000: a study whose runs learned for fewer cannot judge it (cannot tell (budget)), and
+  a longer study's curves are judged cut at 1000. (Before, the counts were scaled to a
+  smaller budget, which judged a 20-evaluation study's "after 370" at evaluation 7.)
 
-A study with fewer than 20 robots or fewer than 5 repetitions is judged by the same rules
-on what it holds, its verdicts marked preliminary by :func:`preliminary`. Its budget is
-another matter: each claim is about the evaluations it names, and its final results
-about the paper's 1000, so a study whose runs learned for fewer cannot judge it
-(:data:`CANNOT_TELL_BUDGET`, "cannot tell (budget)"), and a longer study's curves are
-judged cut at 1000. (Until issue 26 the counts were scaled to a smaller budget, which
-judged a 20-evaluation study's "after 370 evaluations" at evaluation 7.)
+A study with fewer than 20 robots or fewer than 5 repetitions is judged by the same rules,
+its verdicts marked preliminary by :func:`preliminary`.
 """
 
 from __future__ import annotations
