@@ -4,7 +4,9 @@ Every claim gets a measurement with a 95% interval or a test, and one of three v
 
 - **holds**: the measurement says what the paper says, beyond its uncertainty;
 - **does not hold**: it says otherwise, beyond its uncertainty;
-- **cannot tell**: its uncertainty covers both.
+- **cannot tell**: its uncertainty covers both; **cannot tell (budget)**
+  (:data:`CANNOT_TELL_BUDGET`) where the study's runs stop before the evaluations the
+  claim is about.
 
 The rules, fixed when 10 of the study's 300 runs were done (one repetition of four
 robots, too few to decide any verdict):
@@ -14,17 +16,40 @@ robots, too few to decide any verdict):
   over robots of each robot's mean best-so-far curve.
 - "About x" means x ± 25%. A claim of about x holds when the interval lies inside
   [0.75 x, 1.25 x], does not hold when it lies outside, and cannot be told otherwise.
-  Evaluation counts the paper gives for a budget of 1000 scale with a smaller budget.
 - "A is ahead of B" holds when the interval of A − B lies above 0 and does not hold when
   it lies below; "no difference" holds when the interval covers 0.
 - A claim of several parts holds when every part holds, does not hold when any part does
   not, and cannot be told otherwise.
 - Per-robot significance is :func:`baselines.study.data.robot_tests` (Mann–Whitney U,
   Holm within the robot, α = 0.05); trends over robots use ``scipy.stats.linregress``
-  (claim 7) and paired Wilcoxon signed-rank tests (claim 6), Holm-corrected together.
+  (claim 7) and paired Wilcoxon signed-rank tests (claim 6), Holm-corrected together
+  (for claim 6, the two tests of each measure).
 
-A study with fewer than 20 robots, fewer than 5 repetitions or a budget under 1000 gets
-the same verdicts on what it holds, marked preliminary by :func:`preliminary`.
+Added when the study was done (issue 26, point 5), for the readings a reviewer would
+dispute; the deciders of claims 1 and 6 are those fixed before:
+
+- Claim 1's "twice" is read three ways, each with its interval and verdict shown: the
+  ratio of the means over robots, which decides (the paper's mean-fitness figure plots
+  the mean over robots, so its "twice" is a ratio of those means), the mean of the
+  per-robot ratios and their geometric mean (which weigh every robot alike, however
+  fast; the arithmetic one leans to the robots where CPG+RevDE is slow).
+- Claim 5's counts of robots where a framework is significantly best get intervals: the
+  same resampling of the runs, every robot tested again and the robots recounted
+  (:func:`_win_intervals`, its own random stream). A count holds when its interval lies
+  in the paper's range, does not hold when it lies above, or below where the means rule
+  out more repetitions lifting it, and cannot be told otherwise. (Before, the point
+  counts decided.)
+- Claim 6 is judged on two spreads of each robot's runs: the SD, which decides (the
+  paper's claim and its bands are absolute), and the CV, the SD over the robot's mean. A
+  slower framework's runs spread less in cm/s for its speed alone, so where the two
+  disagree the verdict says that "holds" is a scale effect.
+- Each claim is about the evaluations it names, and its final results about the paper's
+  1000: a study whose runs learned for fewer cannot judge it (cannot tell (budget)), and
+  a longer study's curves are judged cut at 1000. (Before, the counts were scaled to a
+  smaller budget, which judged a 20-evaluation study's "after 370" at evaluation 7.)
+
+A study with fewer than 20 robots or fewer than 5 repetitions is judged by the same rules,
+its verdicts marked preliminary by :func:`preliminary`.
 """
 
 from __future__ import annotations
@@ -33,16 +58,24 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from itertools import combinations
+from typing import NamedTuple
 
 import numpy as np
 from scipy import stats as scipy_stats
 
 from baselines.frameworks import FRAMEWORKS
 from baselines.study import stats
-from baselines.study.data import ALPHA, StudyData, checkpoints, robot_tests
+from baselines.study.data import (
+    ALPHA,
+    StudyData,
+    checkpoints,
+    robot_tests,
+    significantly_best,
+)
 
 __all__ = [
     "CANNOT_TELL",
+    "CANNOT_TELL_BUDGET",
     "DIVERGED_LIMIT",
     "DOES_NOT_HOLD",
     "FINAL_CLAIMS",
@@ -55,6 +88,8 @@ __all__ = [
 ]
 
 HOLDS, DOES_NOT_HOLD, CANNOT_TELL = "holds", "does not hold", "cannot tell"
+#: The verdict on a claim about more evaluations than the study's runs learned for.
+CANNOT_TELL_BUDGET = f"{CANNOT_TELL} (budget)"
 ABOUT = 0.25  # "about x" is x ± 25%
 PAPER_BUDGET, PAPER_ROBOTS = 1000, 20
 CPG, ANN, PPO = "cpg-revde", "ann-revde", "drl-ppo"
@@ -117,19 +152,24 @@ def _ci(point: float, low: float, high: float, digits: int = 2) -> str:
 
 
 class _Curves:
-    """Each framework's mean-over-robots best-so-far curve and its bootstrap resamples."""
+    """Each framework's mean-over-robots best-so-far curve and its bootstrap resamples;
+    from the same resamples, ``robots``: each robot's mean final value, (n_boot, robots)
+    in ``data.robots`` order."""
 
     def __init__(self, data: StudyData, n_boot: int, rng: np.random.Generator):
         self.point: dict[str, np.ndarray] = {}
         self.boot: dict[str, np.ndarray] = {}
+        self.robots: dict[str, np.ndarray] = {}
         for f in data.frameworks:
             per_robot = [data.curves[f, r] for r in data.robots]
             self.point[f] = np.mean([c.mean(axis=0) for c in per_robot], axis=0)
             total = np.zeros((n_boot, data.budget))
-            for c in per_robot:
+            self.robots[f] = np.zeros((n_boot, len(per_robot)))
+            for i, c in enumerate(per_robot):
                 draws = rng.integers(0, len(c), size=(n_boot, len(c)))
                 for k in range(len(c)):
                     total += c[draws[:, k]] / len(c)
+                self.robots[f][:, i] = c[draws, -1].mean(axis=1)
             self.boot[f] = total / len(per_robot)
 
     def difference(self, a: str, b: str, evaluation: int) -> tuple[float, float, float]:
@@ -159,35 +199,89 @@ def _missing(data: StudyData, needed: Sequence[str]) -> str | None:
 
 
 # ---------------------------------------------------------------------- the claims
-def _claim_1(data: StudyData, c: _Curves) -> tuple[str, str, str]:
-    a, g = c.point[ANN][-1], c.point[CPG][-1]
-    ratio = a / g
-    low, high = _interval(c.boot[ANN][:, -1] / c.boot[CPG][:, -1])
-    per_robot = [data.efficacy(ANN, r) / data.efficacy(CPG, r) for r in data.robots]
-    measured = (
-        f"Mean {data.measure} over {len(data.robots)} robots: "
-        f"{_label(ANN)} {a:.2f} cm/s, {_label(CPG)} {g:.2f} cm/s; ratio "
-        f"{_ci(ratio, low, high)}; per robot the ratio runs from {min(per_robot):.2f} to "
-        f"{max(per_robot):.2f}."
-    )
-    verdict = _about(low, high, 2.0)
-    band = f"{(1 - ABOUT) * 2:g}–{(1 + ABOUT) * 2:g}"
+def _ratios(
+    data: StudyData, c: _Curves
+) -> tuple[list[tuple[str, float, np.ndarray]], np.ndarray | None]:
+    """Claim 1's three readings of ANN+RevDE over CPG+RevDE, each a name, its point and
+    its bootstrap resamples: the ratio of the means over robots (the decider), the mean
+    of the per-robot ratios and their geometric mean; and the per-robot ratios. Those
+    rest on every robot's mean, in the runs and in every resample, being above 0; where
+    one is not, they are nan and None."""
+    first = c.point[ANN][-1] / c.point[CPG][-1], c.boot[ANN][:, -1] / c.boot[CPG][:, -1]
+    ann = np.array([data.efficacy(ANN, r) for r in data.robots])
+    cpg = np.array([data.efficacy(CPG, r) for r in data.robots])
+    ratio = None
+    mean = geometric = np.nan, np.full(len(first[1]), np.nan)
+    if min(ann.min(), cpg.min(), c.robots[ANN].min(), c.robots[CPG].min()) > 0:
+        ratio, boot = ann / cpg, c.robots[ANN] / c.robots[CPG]
+        mean = ratio.mean(), boot.mean(axis=1)
+        geometric = np.exp(np.log(ratio).mean()), np.exp(np.log(boot).mean(axis=1))
+    readings = [
+        ("ratio of the means", *first),
+        ("mean of the per-robot ratios", *mean),
+        ("geometric mean of the per-robot ratios", *geometric),
+    ]
+    return readings, ratio
+
+
+def _twice(verdict: str, low: float) -> str:
+    """Where the interval of a ratio, from ``low``, lies for its ``verdict`` on "about
+    twice"."""
+    band = f"{(1 - ABOUT) * 2:g}–{(1 + ABOUT) * 2:g} (twice ± 25%)"
     if verdict == HOLDS:
-        why = f"The ratio's interval lies inside {band} (twice ± 25%)."
-    elif verdict == DOES_NOT_HOLD:
-        side = "above" if low > 2 else "below"
-        why = f"The ratio's interval lies {side} {band} (twice ± 25%)" + (
+        return f"lies inside {band}."
+    if verdict == DOES_NOT_HOLD:
+        return f"lies {'above' if low > 2 else 'below'} {band}" + (
             f"; {_label(ANN)} is ahead of {_label(CPG)} all the same." if low > 1 else "."
         )
+    return f"reaches across an end of {band}."
+
+
+def _claim_1(data: StudyData, c: _Curves) -> tuple[str, str, str]:
+    found, per_robot = _ratios(data, c)
+    readings = []
+    for name, point, boot in found:
+        low, high = _interval(boot)
+        if np.isfinite(point):
+            readings.append((name, _ci(point, low, high), _about(low, high, 2.0), low))
+        else:
+            readings.append((name, "undefined", CANNOT_TELL, low))
+    measured = (
+        f"Mean {data.measure} over {len(data.robots)} robots: "
+        f"{_label(ANN)} {c.point[ANN][-1]:.2f} cm/s, {_label(CPG)} {c.point[CPG][-1]:.2f} "
+        "cm/s; "
+        + "; ".join(f"{name} {shown} ({v})" for name, shown, v, _ in readings)
+        + "; "
+        + (
+            f"per robot the ratio runs from {per_robot.min():.2f} to {per_robot.max():.2f}."
+            if per_robot is not None
+            else "a robot's mean is not above 0 (in the runs or a resample), so the per-robot "
+            "ratios are undefined."
+        )
+    )
+    _, _, verdict, low = readings[0]
+    why = (
+        "The ratio of the means decides, as the paper's mean-fitness figure plots the mean "
+        f"over robots: its interval {_twice(verdict, low)}"
+    )
+    others = [v for _, _, v, _ in readings[1:]]
+    if per_robot is None:
+        why += " The per-robot ratios, undefined here, cannot be told."
     else:
-        why = f"The ratio's interval reaches across an end of {band} (twice ± 25%)."
+        why += (
+            " The per-robot ratios weigh every robot alike, however fast: "
+            f"{others[0]} on their mean, {others[1]} on their geometric mean"
+            + (
+                ", as on the ratio of the means."
+                if set(others) == {verdict}
+                else "; the readings disagree, so the verdict rests on how the robots are weighed."
+            )
+        )
     return measured, verdict, why
 
 
 def _claim_2(data: StudyData, c: _Curves) -> tuple[str, str, str]:
-    scale = data.budget / PAPER_BUDGET
-    first = max(1, round(100 * scale))
-    latest = (1 + ABOUT) * 200 * scale
+    first, latest = 100, (1 + ABOUT) * 200
     low, high = _interval(c.boot[ANN] - c.boot[PPO])
     above = low > 0
     below = np.flatnonzero(~above)
@@ -206,7 +300,7 @@ def _claim_2(data: StudyData, c: _Curves) -> tuple[str, str, str]:
         later = DOES_NOT_HOLD if high[-1] < 0 else CANNOT_TELL
     why = (
         f"No difference at first (the interval at evaluation {first} covers 0): {at_first}; "
-        f"clearly higher after about {round(200 * scale)} (the interval above 0 from "
+        f"clearly higher after about 200 (the interval above 0 from "
         f"evaluation {latest:.0f} or earlier to the end): {later}."
     )
     return measured, _combine([at_first, later]), why
@@ -232,10 +326,8 @@ def _claim_3(data: StudyData, c: _Curves) -> tuple[str, str, str]:
 
 
 def _claim_4(data: StudyData, c: _Curves) -> tuple[str, str, str]:
-    scale = data.budget / PAPER_BUDGET
     parts, shown = [], []
-    for other, paper in ((CPG, 370), (PPO, 730)):
-        target = paper * scale
+    for other, target in ((CPG, 370), (PPO, 730)):
         point = _reach(c.point[ANN], np.array([c.point[other][-1]]), data.budget)[0]
         boot = _reach(c.boot[ANN], c.boot[other][:, -1], data.budget)
         low, high = np.percentile(boot, [2.5, 97.5], method="inverted_cdf")
@@ -271,9 +363,53 @@ def _wins(data: StudyData) -> tuple[dict[str, int], dict[str, int], dict[str, li
     return significant, in_means, which
 
 
-def _claim_5(data: StudyData, c: _Curves) -> tuple[str, str, str]:
+def _win_intervals(
+    data: StudyData, n_boot: int, rng: np.random.Generator
+) -> dict[str, tuple[int, int]]:
+    """Per framework, the 95% interval of its count of robots where it is significantly
+    best: each robot's runs of each framework resampled (as for the other intervals), the
+    robot tested again (:func:`~baselines.study.data.significantly_best`) and the robots
+    counted, ``n_boot`` times.
+
+    A resample repeats some runs and drops others, so two frameworks whose runs overlap by
+    one can come apart in it, and a count near the edge of significance moves: the
+    interval says how much the count rests on which runs happened, not what 20
+    repetitions would give.
+    """
+    counts = np.zeros((n_boot, len(data.frameworks)), int)
+    for robot in data.robots:
+        finals = {}
+        for f in data.frameworks:
+            runs = data.final(f, robot)
+            finals[f] = runs[rng.integers(0, len(runs), size=(n_boot, len(runs)))]
+        best = np.array(significantly_best(finals)[-1], dtype=object)
+        for j, f in enumerate(data.frameworks):
+            counts[:, j] += best == f
+    low, high = np.percentile(counts, [2.5, 97.5], axis=0, method="inverted_cdf")
+    return {f: (int(low[j]), int(high[j])) for j, f in enumerate(data.frameworks)}
+
+
+def _count_part(
+    interval: tuple[int, int], at_least: int, at_most: int, in_means: int, behind: bool
+) -> str:
+    """The verdict on "significantly best on at_least to at_most robots" from the count's
+    interval: holds inside, does not hold above; below, does not hold only where more
+    repetitions could not lift it (best in the means on fewer robots than at_least, or
+    ``behind`` another framework), else cannot tell."""
+    low, high = interval
+    if at_least <= low and high <= at_most:
+        return HOLDS
+    if low > at_most or (high < at_least and (in_means < at_least or behind)):
+        return DOES_NOT_HOLD
+    return CANNOT_TELL
+
+
+def _claim_5(
+    data: StudyData, c: _Curves, n_boot: int, rng: np.random.Generator
+) -> tuple[str, str, str]:
     n = len(data.robots)
     significant, in_means, which = _wins(data)
+    interval = _win_intervals(data, n_boot, rng)
     ann_needs = math.ceil((1 - ABOUT) * 16 * n / PAPER_ROBOTS)
     ppo_range = (round(2 * n / PAPER_ROBOTS), round(4 * n / PAPER_ROBOTS))
     reps = sorted(set(_repetition_counts(data)))
@@ -281,32 +417,26 @@ def _claim_5(data: StudyData, c: _Curves) -> tuple[str, str, str]:
         f"Of {n} robots ({'/'.join(map(str, reps))} repetition{'s' if reps != [1] else ''} "
         "each), significantly best: "
         + ", ".join(
-            f"{_label(f)} {significant[f]}" + (f" ({', '.join(which[f])})" if which[f] else "")
+            f"{_label(f)} {significant[f]} [{interval[f][0]}, {interval[f][1]}]"
+            + (f" ({', '.join(which[f])})" if which[f] else "")
             for f in data.frameworks
         )
         + "; best in the means: "
         + ", ".join(f"{_label(f)} {in_means[f]}" for f in data.frameworks)
-        + "."
+        + f". Intervals: {n_boot} resamples of the runs within each robot and framework, "
+        "each recounted."
     )
-    if significant[ANN] >= ann_needs:
-        ann = HOLDS
-    elif in_means[ANN] < ann_needs or any(
-        significant[f] > significant[ANN] for f in data.frameworks if f != ANN
-    ):
-        ann = DOES_NOT_HOLD
-    else:
-        ann = CANNOT_TELL
-    if ppo_range[0] <= significant[PPO] <= ppo_range[1]:
-        ppo = HOLDS
-    elif significant[PPO] > ppo_range[1] or in_means[PPO] < ppo_range[0]:
-        ppo = DOES_NOT_HOLD
-    else:
-        ppo = CANNOT_TELL
+    behind = any(interval[f][0] > interval[ANN][1] for f in data.frameworks if f != ANN)
+    ann = _count_part(interval[ANN], ann_needs, n, in_means[ANN], behind)
+    ppo = _count_part(interval[PPO], *ppo_range, in_means[PPO], False)
     why = (
-        f"{_label(ANN)} significantly best on at least {ann_needs} (16 of 20, less 25%): {ann}; "
-        f"{_label(PPO)} on {ppo_range[0]} to {ppo_range[1]} (3 of 20 ± 1): {ppo}. Where "
-        "a framework is best in the means but not significantly, more repetitions could "
-        "decide it (cannot tell); the paper had 20 repetitions per robot."
+        f"Each count's interval must lie in the paper's range: {_label(ANN)} significantly "
+        f"best on at least {ann_needs} (16 of 20, less 25%): {ann}; {_label(PPO)} on "
+        f"{ppo_range[0]} to {ppo_range[1]} (3 of 20 ± 1): {ppo}. Above the range it does "
+        "not hold; below it, only where the framework is best in the means on too few "
+        f"robots (or, for {_label(ANN)}, behind another framework's interval), since "
+        "elsewhere more repetitions could lift it (cannot tell); the paper had 20 "
+        "repetitions per robot."
     ) + _out_of_reach(data, "this verdict rests on the best in the means until")
     return measured, _combine([ann, ppo]), why
 
@@ -362,50 +492,88 @@ def _signed_rank(x: np.ndarray, y: np.ndarray) -> float:
     return float(scipy_stats.wilcoxon(x, y).pvalue)
 
 
-def _claim_6(data: StudyData, c: _Curves) -> tuple[str, str, str]:
-    def spread(f: str, relative: bool) -> np.ndarray:
-        sd = np.array([np.std(data.final(f, r), ddof=1) for r in data.robots])
-        return sd / np.array([data.efficacy(f, r) for r in data.robots]) if relative else sd
+def _spreads(data: StudyData) -> dict[str, dict[str, np.ndarray]]:
+    """Claim 6's two spreads of each robot's final speeds across repetitions, per measure
+    and framework (robots in ``data.robots`` order): "SD" (cm/s) and "CV" (the SD over the
+    robot's mean), the CV left out (empty) where some robot's mean is not above 0."""
+    sd = {
+        f: np.array([np.std(data.final(f, r), ddof=1) for r in data.robots])
+        for f in data.frameworks
+    }
+    means = {f: np.array([data.efficacy(f, r) for r in data.robots]) for f in data.frameworks}
+    if min(m.min() for m in means.values()) <= 0:
+        return {"SD": sd, "CV": {}}
+    return {"SD": sd, "CV": {f: sd[f] / means[f] for f in data.frameworks}}
 
-    others = [f for f in data.frameworks if f != CPG]
-    found = {}
-    for relative in (False, True):
-        mine = spread(CPG, relative)
-        theirs = {f: spread(f, relative) for f in others}
-        pvalues = stats.holm([_signed_rank(mine, theirs[f]) for f in others])
-        narrowest = sum(
-            all(mine[i] < theirs[f][i] for f in others) for i in range(len(data.robots))
-        )
-        found[relative] = (mine, theirs, pvalues, narrowest)
-    mine, theirs, pvalues, narrowest = found[False]
+
+def _lowest(spread: dict[str, np.ndarray]) -> tuple[list[float], list[str], int]:
+    """Whether CPG+RevDE's spread is lower than each other framework's over robots: the
+    signed-rank p of each (Holm over the two), each's verdict, and on how many robots
+    CPG+RevDE's is the lowest."""
+    mine = spread[CPG]
+    others = [f for f in spread if f != CPG]
+    pvalues = stats.holm([_signed_rank(mine, spread[f]) for f in others])
     parts = []
     for f, p in zip(others, pvalues):
-        lower = np.median(mine - theirs[f]) < 0
+        lower = np.median(mine - spread[f]) < 0
         parts.append(HOLDS if p < ALPHA and lower else DOES_NOT_HOLD if p < ALPHA else CANNOT_TELL)
-    rel_mine, rel_theirs, rel_p, rel_narrowest = found[True]
+    narrowest = sum(all(mine[i] < spread[f][i] for f in others) for i in range(len(mine)))
+    return list(pvalues), parts, narrowest
 
-    def medians(values: np.ndarray, other: dict[str, np.ndarray], digits: int) -> str:
-        return ", ".join(
-            f"{_label(f)} {np.median(v):.{digits}f}" for f, v in [(CPG, values), *other.items()]
+
+def _scale_effect(sd: str, cv: str) -> str:
+    """Whether the SD's verdict on claim 6 is a scale effect, from it and the CV's."""
+    if sd == HOLDS and cv == HOLDS:
+        return (
+            f"It holds on the CV too, so 'holds' is no scale effect: {_label(CPG)} is "
+            "steadier for its speed as well."
         )
+    if sd == HOLDS and cv == DOES_NOT_HOLD:
+        return (
+            "It holds on the SD and the reverse holds on the CV, so 'holds' is a scale "
+            f"effect: {_label(CPG)}'s runs spread less in cm/s because they are slower, and "
+            "for its speed they spread more."
+        )
+    if sd == HOLDS:
+        return (
+            "It holds on the SD, and the CV cannot tell, so 'holds' may be a scale effect of "
+            f"{_label(CPG)}'s slower speeds."
+        )
+    if cv == HOLDS:
+        return f"It holds on the CV only: {_label(CPG)} is steadier for its speed, not in cm/s."
+    word = "cannot be told" if cv == CANNOT_TELL else cv
+    return f"On the CV it {word}{' either' if cv == sd else ''}."
 
+
+def _claim_6(data: StudyData, c: _Curves) -> tuple[str, str, str]:
+    others = [f for f in data.frameworks if f != CPG]
+    shown, found = [], {}
+    for measure, spread in _spreads(data).items():
+        if not spread:
+            shown.append(f"{measure}: undefined (a robot's mean is not above 0)")
+            found[measure] = CANNOT_TELL
+            continue
+        pvalues, parts, narrowest = _lowest(spread)
+        digits = 2 if measure == "SD" else 3
+        medians = ", ".join(f"{_label(f)} {np.median(spread[f]):.{digits}f}" for f in spread)
+        shown.append(
+            f"{measure}: {medians}; {_label(CPG)} the lowest on {narrowest} of "
+            f"{len(data.robots)} robots; signed-rank p (Holm) against "
+            + ", ".join(f"{_label(f)} {p:.2g}" for f, p in zip(others, pvalues))
+            + f" ({', '.join(parts)})"
+        )
+        found[measure] = _combine(parts)
     measured = (
-        f"SD of the {data.measure} across repetitions, per robot, median over robots (cm/s): "
-        f"{medians(mine, theirs, 2)}; {_label(CPG)} the lowest on {narrowest} of "
-        f"{len(data.robots)} robots; signed-rank p (Holm) against "
-        + ", ".join(f"{_label(f)} {p:.2g}" for f, p in zip(others, pvalues))
-        + ". Relative to the robot's mean (CV): "
-        f"{medians(rel_mine, rel_theirs, 3)}; the lowest on {rel_narrowest}; p "
-        + ", ".join(f"{_label(f)} {p:.2g}" for f, p in zip(others, rel_p))
-        + "."
+        f"Spread of the {data.measure} across repetitions, per robot, median over robots: "
+        "the SD (cm/s) and the CV (the SD over the robot's mean). " + ". ".join(shown) + "."
     )
     why = (
-        f"The paper's bands are absolute (± 1.96 SE, equal repetitions, so proportional to "
-        f"the SD): {_label(CPG)}'s SD must be significantly lower than each other's over "
-        f"robots: {', '.join(parts)}. A framework that is slower moves less, so the CV says "
-        "whether it is steadier for its speed."
+        f"{_label(CPG)}'s spread must be significantly lower than each other framework's "
+        f"over robots: on the SD {found['SD']}, on the CV {found['CV']}. The SD "
+        "decides, as the paper's claim and its bands are absolute (± 1.96 SE, equal "
+        "repetitions, so proportional to the SD). " + _scale_effect(found["SD"], found["CV"])
     )
-    return measured, _combine(parts), why
+    return measured, found["SD"], why
 
 
 def _claim_7(data: StudyData, c: _Curves) -> tuple[str, str, str]:
@@ -504,57 +672,76 @@ def _claim_8(
     return measured, _combine(parts), why
 
 
-_CLAIMS: list[tuple[str, str, tuple[str, ...], Callable[..., tuple[str, str, str]]]] = [
-    (
+class _Claim(NamedTuple):
+    """A claim of the paper: what it states and where, the frameworks it needs, the
+    evaluations it is about (the final results are the paper's 1000) and its judge."""
+
+    claim: str
+    where: str
+    needed: tuple[str, ...]
+    evaluations: tuple[int, ...]
+    measure: Callable[..., tuple[str, str, str]]
+
+
+_CLAIMS = [
+    _Claim(
         "ANN+RevDE reaches about twice CPG+RevDE's fitness after 1000 evaluations.",
         "Results, Efficacy (the mean-fitness figure)",
         (ANN, CPG),
+        (1000,),
         _claim_1,
     ),
-    (
+    _Claim(
         "ANN+RevDE and DRL+PPO do not differ significantly at first; after about 200 "
         "evaluations ANN+RevDE is clearly higher.",
         "Results, Efficacy (the mean-fitness figure)",
         (ANN, PPO),
+        (100, 200, 1000),
         _claim_2,
     ),
-    (
+    _Claim(
         "At 200 evaluations DRL+PPO has the highest mean fitness; at 600 and 1000 "
         "ANN+RevDE is ahead.",
         "Results, Efficacy (boxplots at three budgets)",
         (ANN, PPO, CPG),
+        (200, 600, 1000),
         _claim_3,
     ),
-    (
+    _Claim(
         "ANN+RevDE reaches CPG+RevDE's final level after about 370 evaluations and "
         "DRL+PPO's after about 730.",
         "Results, Efficiency",
         (ANN, PPO, CPG),
+        (370, 730, 1000),
         _claim_4,
     ),
-    (
+    _Claim(
         "ANN+RevDE is significantly best on 16 of the 20 robots, DRL+PPO on 3.",
         "Results, Robustness; Conclusions",
         (ANN, PPO, CPG),
+        (1000,),
         _claim_5,
     ),
-    (
+    _Claim(
         "CPG+RevDE is the most stable: the narrowest bands and the lowest SD across runs.",
         "Results, Robustness (per-robot curves); Conclusions",
         (CPG, ANN, PPO),
+        (1000,),
         _claim_6,
     ),
-    (
+    _Claim(
         "Fitness falls with the number of controller parameters for ANN+RevDE and "
         "DRL+PPO, and rises with it for CPG+RevDE.",
         "Results, Efficacy (the parameters-against-fitness panel)",
         (ANN, PPO, CPG),
+        (1000,),
         _claim_7,
     ),
-    (
+    _Claim(
         "Overall, ANN+RevDE is the best framework in efficacy, efficiency and robustness.",
         "Conclusions",
         (ANN, PPO, CPG),
+        (1000,),
         _claim_8,
     ),
 ]
@@ -568,31 +755,63 @@ FINAL_CLAIMS = (1, 5, 6, 7, 8)
 FINAL_PARTS = {8: "its efficacy and robustness parts"}
 
 
+def _short(data: StudyData, claim: _Claim) -> str | None:
+    """Why the study's budget cannot judge the claim, or None where it reaches the
+    evaluations the claim is about."""
+    if data.learned_for >= max(claim.evaluations):
+        return None
+    counts = [str(e) for e in claim.evaluations]
+    named = counts[0] if len(counts) == 1 else ", ".join(counts[:-1]) + " and " + counts[-1]
+    runs = "learning stops at" if data.learning else "replayed runs learned for"
+    plural = "s" if len(counts) > 1 else ""
+    return f"it is about evaluation{plural} {named}; this study's {runs} {data.learned_for}"
+
+
+def _at_paper_budget(data: StudyData) -> StudyData:
+    """Learning curves longer than the paper's budget cut at it: the claims are about its
+    evaluations (a study's own budget shows in the rest of its report)."""
+    if not data.learning or data.budget <= PAPER_BUDGET:
+        return data
+    return replace(
+        data,
+        budget=PAPER_BUDGET,
+        curves={key: c[:, :PAPER_BUDGET] for key, c in data.curves.items()},
+        measure="",
+        learned_for=PAPER_BUDGET,
+    )
+
+
 def judge(
     data: StudyData, *, n_boot: int = 2000, seed: int = 0, claims: Sequence[int] | None = None
 ) -> list[Verdict]:
     """The verdicts on a study (module docstring for the rules): all eight, or ``claims``."""
+    data = _at_paper_budget(data)
     rng = np.random.default_rng(seed)
     curves = _Curves(data, n_boot, rng) if data.robots else None
     single = _repetitions(data) < 2
     out = []
-    for number, (claim, where, needed, measure) in enumerate(_CLAIMS, start=1):
+    for number, claim in enumerate(_CLAIMS, start=1):
         if claims is not None and number not in claims:
             continue
-        missing = _missing(data, needed)
-        if missing is None and single and measure is _claim_6:
+        missing, verdict = _missing(data, claim.needed), CANNOT_TELL
+        if missing is None and single and claim.measure is _claim_6:
             missing = "the SD across runs needs two or more repetitions per robot"
         if missing is None and not data.learning and number not in FINAL_CLAIMS:
             missing = "it rests on the learning curves, which a replay does not give"
+        if missing is None and _short(data, claim):
+            missing, verdict = _short(data, claim), CANNOT_TELL_BUDGET
         if missing is not None:
-            out.append(Verdict(number, claim, where, "—", CANNOT_TELL, missing + "."))
+            out.append(Verdict(number, claim.claim, claim.where, "—", verdict, missing + "."))
             continue
-        extra = (n_boot, rng) if measure is _claim_8 else ()
-        measured, verdict, why = measure(data, curves, *extra)
+        extra = {
+            _claim_5: (n_boot, np.random.default_rng((seed, 5))),  # the others' stay as they were
+            _claim_8: (n_boot, rng),
+        }.get(claim.measure, ())
+        measured, verdict, why = claim.measure(data, curves, *extra)
         if single:  # every interval would be a point
             verdict = CANNOT_TELL
             why += " But one repetition per robot gives no interval, so it cannot be told yet."
-        out.append(Verdict(number, claim, where, measured, verdict, why))
+        out.append(Verdict(number, claim.claim, claim.where, measured, verdict, why))
     return out
 
 

@@ -176,6 +176,7 @@ def test_the_report_writes_every_file_and_its_efficacy_is_the_sql_mean_best(tmp_
     with open(out / "verdicts.csv") as f:
         found = list(csv.DictReader(f))
     assert [int(v["number"]) for v in found] == list(range(1, 9))
+    assert {v["verdict"] for v in found} == {"cannot tell (budget)"}  # 30 of 1000 evaluations
     with open(out / "verdicts_summary.csv") as f:  # no replays: the learning's best alone
         glance = list(csv.DictReader(f))
     assert [(r["number"], r["learning's best"]) for r in glance] == [
@@ -251,6 +252,22 @@ def test_statistics_agree_with_their_textbook_definitions():
         2.343 * np.sqrt(12 / 120), 1e-3
     )
     assert stats.evaluations_to_reach(np.array([1.0, 2.0, 3.0]), 2.0) == 2
+
+
+def test_the_tests_on_rows_give_what_each_row_alone_gives():
+    rng = np.random.default_rng(0)
+    x, y = rng.integers(0, 6, (200, 5)).astype(float), rng.integers(0, 6, (200, 4)).astype(float)
+    x[:50] += rng.random((50, 5))  # rows without ties: scipy's exact p, not the asymptotic
+    y[:50] += rng.random((50, 4))
+    x[-1], y[-1] = 2.0, 2.0  # all equal
+    u, p = stats.mann_whitney_rows(x, y)
+    alone = [scipy_stats.mannwhitneyu(a, b) for a, b in zip(x[:-1], y[:-1])]
+    assert u[:-1].tolist() == [r.statistic for r in alone] and u[-1] == 10.0
+    assert p[:-1].tolist() == [r.pvalue for r in alone] and p[-1] == 1.0
+    batch = scipy_stats.mannwhitneyu(x[[0, 60]], y[[0, 60]], axis=1).pvalue  # row 60 has ties
+    assert batch[0] != p[0]  # so one batch gives row 0 the asymptotic p
+    rows = np.array([[0.01, 0.04, 0.03], [0.5, 0.01, 0.2]])
+    np.testing.assert_allclose(stats.holm(rows), [stats.holm(r) for r in rows])
 
 
 def test_ray_gives_the_same_fitness_as_local_worker_processes(tmp_path):
@@ -555,10 +572,10 @@ def test_the_integration_overrides_are_recorded_in_the_settings_only_when_given(
 
 
 def test_the_report_says_what_the_verdicts_without_the_diverging_robots_measured(tmp_path):
-    db = make_database(tmp_path / "study.sqlite")
-    with sqlite3.connect(db) as conn:  # two more zeros: 3 of gecko's 120 CPG evaluations
+    db = make_database(tmp_path / "study.sqlite", budget=1000)  # the claims' budget
+    with sqlite3.connect(db) as conn:  # 49 more zeros: 50 of gecko's 4000 CPG evaluations
         conn.execute(
-            "UPDATE evaluations SET fitness = 0 WHERE evaluation IN (2, 3) AND run_id = "
+            "UPDATE evaluations SET fitness = 0 WHERE evaluation BETWEEN 2 AND 50 AND run_id = "
             "(SELECT id FROM runs WHERE framework = 'cpg-revde' AND robot = 'gecko' "
             "AND repetition = 0)"
         )
@@ -581,3 +598,4 @@ def test_the_report_says_what_the_verdicts_without_the_diverging_robots_measured
             differing += 1
             assert row["measured"] in text
     assert ("every verdict is the same" in text) == (differing == 0)
+    assert differing  # claim 7 here: the lines of the verdicts that differ are tested

@@ -8,16 +8,18 @@ import pytest
 
 from baselines.study import verdicts
 from baselines.study.data import StudyData, robot_tests
-from baselines.study.verdicts import CANNOT_TELL, DOES_NOT_HOLD, HOLDS
+from baselines.study.verdicts import CANNOT_TELL, CANNOT_TELL_BUDGET, DOES_NOT_HOLD, HOLDS
 
 CPG, ANN, PPO = "cpg-revde", "ann-revde", "drl-ppo"
-E = np.arange(1, 1001, dtype=float)
 
 
-def study(curves, robots=20, repetitions=5, noise=0.01, scale=None, params=None, seed=0):
-    """A StudyData of curves[framework](evaluations) on every robot, times scale[f][r];
-    noise: the SD of the repetitions' factor, or framework -> that."""
+def study(
+    curves, robots=20, repetitions=5, noise=0.01, scale=None, params=None, seed=0, budget=1000
+):
+    """A StudyData of curves[framework](evaluations 1 to budget) on every robot, times
+    scale[f][r]; noise: the SD of the repetitions' factor, or framework -> that."""
     rng = np.random.default_rng(seed)
+    evaluations = np.arange(1, budget + 1, dtype=float)
     names = [f"r{i:02d}" for i in range(robots)]
     data, num_params = {}, {}
     for f, curve in curves.items():
@@ -25,13 +27,20 @@ def study(curves, robots=20, repetitions=5, noise=0.01, scale=None, params=None,
             factor = 1.0 if scale is None else scale[f][i]
             sd = noise[f] if isinstance(noise, dict) else noise
             jitter = 1 + sd * rng.standard_normal((repetitions, 1))
-            data[f, r] = factor * jitter * np.maximum.accumulate(curve(E))[None, :]
+            data[f, r] = factor * jitter * np.maximum.accumulate(curve(evaluations))[None, :]
             num_params[f, r] = 10 * (i + 1) if params is None else params[f][i]
-    return StudyData(list(curves), names, [], len(E), data, num_params, {}, [])
+    return StudyData(list(curves), names, [], budget, data, num_params, {}, [])
 
 
 def verdict(data, number):
-    return verdicts.judge(data, n_boot=300)[number - 1]
+    return verdicts.judge(data, n_boot=300, claims=(number,))[0]
+
+
+def fixed(finals):
+    """A StudyData of (framework, robot) -> its runs' final best speeds, flat curves."""
+    robots = list(dict.fromkeys(r for _, r in finals))
+    curves = {k: np.repeat(np.asarray(v, float)[:, None], 1000, axis=1) for k, v in finals.items()}
+    return StudyData([CPG, ANN, PPO], robots, [], 1000, curves, dict.fromkeys(finals, 10), {}, [])
 
 
 def ramp(final, reach):
@@ -42,9 +51,33 @@ def test_twice_the_cpg_holds_at_two_and_does_not_at_four():
     cpg = ramp(10.0, 1000)
     assert verdict(study({CPG: cpg, ANN: ramp(20.0, 500), PPO: cpg}), 1).verdict == HOLDS
     four = verdict(study({CPG: cpg, ANN: ramp(40.0, 500), PPO: cpg}), 1)
-    assert four.verdict == DOES_NOT_HOLD and "above" in four.why and "ratio 3.99" in four.measured
+    assert (
+        four.verdict == DOES_NOT_HOLD
+        and "above" in four.why
+        and "ratio of the means 3.99" in four.measured
+    )
     edge = verdict(study({CPG: cpg, ANN: ramp(25.0, 500), PPO: cpg}, noise=0.03), 1)
     assert edge.verdict == CANNOT_TELL  # 2.5 is the end of "about twice"
+
+
+def test_twice_is_judged_on_three_ratios_and_the_ratio_of_the_means_decides():
+    cpg, ann = ramp(1.0, 1000), ramp(1.0, 500)
+    # ten robots 12.5 against 10 (ratio 1.25), ten 8 against 2 (ratio 4): the means
+    # 10.25 against 6 (1.71), the per-robot ratios' mean 2.62, their geometric mean √5
+    scale = {CPG: [10.0] * 10 + [2.0] * 10, ANN: [12.5] * 10 + [8.0] * 10, PPO: [1.0] * 20}
+    found = verdict(study({CPG: cpg, ANN: ann, PPO: cpg}, scale=scale), 1)
+    assert found.verdict == HOLDS
+    assert "ratio of the means 1.71 [1.70, 1.71] (holds)" in found.measured
+    assert "mean of the per-robot ratios 2.62 [2.61, 2.63] (does not hold)" in found.measured
+    assert "geometric mean of the per-robot ratios 2.23 [2.23, 2.24] (holds)" in found.measured
+    assert "does not hold on their mean, holds on their geometric mean; the readings" in found.why
+    scale[CPG][0] = 0.0  # a robot on which CPG+RevDE never moved: no per-robot ratio
+    undefined = verdict(study({CPG: cpg, ANN: ann, PPO: cpg}, scale=scale), 1)
+    assert undefined.verdict == HOLDS and "ratio of the means 1.86" in undefined.measured
+    assert "mean of the per-robot ratios undefined (cannot tell)" in undefined.measured
+    assert "undefined here, cannot be told" in undefined.why
+    same = verdict(study({CPG: cpg, ANN: ramp(2.0, 500), PPO: cpg}), 1)
+    assert "holds on their mean, holds on their geometric mean, as on the ratio" in same.why
 
 
 def test_the_efficiency_counts_hold_at_370_and_730():
@@ -92,6 +125,27 @@ def test_sixteen_and_three_significant_wins_hold_and_all_twenty_do_not():
     assert "no robot can be" not in found.why + verdict(data, 8).why
 
 
+def test_the_win_counts_have_intervals_and_one_that_moves_with_the_runs_cannot_tell():
+    steps = np.arange(5) / 10
+    first = {ANN: 3 + steps, PPO: 2 + steps, CPG: 1 + steps}  # ANN+RevDE fully apart
+    second = {ANN: 2 + steps, PPO: 3 + steps, CPG: 1 + steps}  # DRL+PPO fully apart
+    # DRL+PPO ahead, its lowest run below ANN+RevDE's highest: p 0.095 against it, but
+    # significant in a resample without that ANN+RevDE run, a third of them
+    near = {ANN: [2.0, 2.1, 2.2, 2.3, 3.35], PPO: 3 + steps, CPG: 1 + steps}
+    robots = [first] * 15 + [second] * 3 + [near] * 2
+    data = fixed({(f, f"r{i:02d}"): v[f] for i, v in enumerate(robots) for f in v})
+    best = robot_tests(data)[1]
+    assert list(best.values()) == [ANN] * 15 + [PPO] * 3 + [None] * 2
+    found = verdict(data, 5)  # on the counts alone 15 and 3: it would hold
+    assert "ANN+RevDE 15 [15, 15]" in found.measured and "DRL+PPO 3 [3, 5]" in found.measured
+    assert found.verdict == CANNOT_TELL and "(3 of 20 ± 1): cannot tell" in found.why
+    robots = [first] * 14 + [second] * 6
+    data = fixed({(f, f"r{i:02d}"): v[f] for i, v in enumerate(robots) for f in v})
+    above = verdict(data, 5)
+    assert "DRL+PPO 6 [6, 6]" in above.measured and above.verdict == DOES_NOT_HOLD
+    assert "(16 of 20, less 25%): holds" in above.why
+
+
 @pytest.mark.parametrize("repetitions", [2, 4])
 def test_below_five_repetitions_the_verdicts_say_no_robot_can_be_significantly_best(
     repetitions,
@@ -118,7 +172,7 @@ def test_part_way_through_the_fifth_repetition_the_verdicts_name_the_robots_out_
     assert [best[r] for r in data.robots[:12]] == [ANN] * 12
     assert {best[r] for r in data.robots[12:]} == {None}
     claim_5, claim_8 = verdict(data, 5), verdict(data, 8)
-    assert "ANN+RevDE 12 (" in claim_5.measured
+    assert "ANN+RevDE 12 [12, 12] (" in claim_5.measured
     reach = "On 8 of the 20 robots (4 repetitions a framework) no framework can be"
     for found in (claim_5, claim_8):
         assert reach in found.why and "none counts as significantly best before 5" in found.why
@@ -131,6 +185,25 @@ def test_the_cpg_is_steadiest_when_its_spread_is_the_smallest_on_every_robot():
     assert found.verdict == HOLDS and "of 20 robots" in found.measured
     wider = verdict(study(curves, noise={CPG: 0.1, ANN: 0.01, PPO: 0.1}), 6)
     assert wider.verdict == DOES_NOT_HOLD
+
+
+def spreads(cpg, other):
+    """20 robots whose runs are mean + sd * z: (mean, sd) for CPG+RevDE and for the others."""
+    z = np.array([-2.0, -1.0, 0.0, 1.0, 2.0])
+    runs = {CPG: cpg, ANN: other, PPO: other}
+    return fixed({(f, f"r{i:02d}"): m + sd * z for i in range(20) for f, (m, sd) in runs.items()})
+
+
+def test_the_steadiest_is_judged_on_the_sd_and_the_cv_tells_a_scale_effect():
+    slow = verdict(spreads(cpg=(10.0, 0.5), other=(100.0, 1.5)), 6)  # SD 1/3, CV 10/3
+    assert slow.verdict == HOLDS and "on the SD holds, on the CV does not hold" in slow.why
+    assert "so 'holds' is a scale effect" in slow.why
+    assert "SD: CPG+RevDE 0.79, ANN+RevDE 2.37, DRL+PPO 2.37" in slow.measured
+    assert "CV: CPG+RevDE 0.079, ANN+RevDE 0.024, DRL+PPO 0.024" in slow.measured
+    steady = verdict(spreads(cpg=(10.0, 0.1), other=(20.0, 1.0)), 6)  # both 1/10, 1/5
+    assert steady.verdict == HOLDS and "'holds' is no scale effect" in steady.why
+    relative = verdict(spreads(cpg=(100.0, 2.0), other=(10.0, 1.0)), 6)  # SD 2, CV 1/5
+    assert relative.verdict == DOES_NOT_HOLD and "It holds on the CV only" in relative.why
 
 
 def test_the_parameter_slopes_are_judged_by_sign_and_significance():
@@ -150,7 +223,7 @@ def test_one_repetition_or_a_missing_framework_cannot_tell():
     curves = {CPG: ramp(10.0, 1000), ANN: ramp(20.0, 500), PPO: ramp(15.0, 500)}
     single = verdicts.judge(study(curves, repetitions=1), n_boot=50)
     assert {v.verdict for v in single} == {CANNOT_TELL}
-    assert "one repetition" in single[0].why and "ratio 2.00" in single[0].measured
+    assert "one repetition" in single[0].why and "ratio of the means 2.00" in single[0].measured
     assert verdicts.preliminary(study(curves, robots=3, repetitions=1)) == (
         "3 of 20 robots, 1 repetition a robot (under 5)"
     )
@@ -212,3 +285,32 @@ def test_robots_whose_evaluations_diverge_often_are_left_out_of_the_second_readi
     assert flagged == {"r01": pytest.approx(0.0102)}
     assert kept.robots == ["r00", "r02"] and all(k[1] != "r01" for k in kept.curves)
     assert verdicts.without_diverging(data) == (data, {})
+
+
+def test_a_budget_short_of_a_claims_evaluations_cannot_judge_it():
+    curves = {CPG: ramp(10.0, 1000), ANN: ramp(40.0, 5), PPO: ramp(5.0, 5)}
+    short = verdicts.judge(study(curves, budget=10), n_boot=50)
+    assert [v.verdict for v in short] == [CANNOT_TELL_BUDGET] * 8  # ratio 4: not "does not hold"
+    assert short[3].why == (
+        "it is about evaluations 370, 730 and 1000; this study's learning stops at 10."
+    )
+    assert short[0].why.startswith("it is about evaluation 1000;") and short[0].measured == "—"
+    nearly = verdicts.judge(study(curves, budget=999), n_boot=50)
+    assert {v.verdict for v in nearly} == {CANNOT_TELL_BUDGET}
+    whole = verdict(study(curves), 1)
+    assert whole.verdict == DOES_NOT_HOLD and "ratio of the means 3.99" in whole.measured
+    learned = study(curves)
+    replayed = replace(
+        learned, budget=1, curves={k: v[:, -1:] for k, v in learned.curves.items()},
+        measure="replayed", learning=False, learned_for=10,
+    )  # fmt: skip
+    for v in verdicts.judge(replayed, n_boot=50, claims=verdicts.FINAL_CLAIMS):
+        assert v.verdict == CANNOT_TELL_BUDGET and "replayed runs learned for 10" in v.why
+
+
+def test_a_longer_study_is_judged_at_the_papers_1000_evaluations():
+    curves = {CPG: ramp(10.0, 1000), ANN: ramp(40.0, 2000), PPO: ramp(15.0, 1000)}
+    longer = verdicts.judge(study(curves, budget=2000), n_boot=100)
+    cut = study(curves, budget=1000)  # the same draws: the jitter is one factor a run
+    assert longer == verdicts.judge(cut, n_boot=100)
+    assert longer[0].verdict == HOLDS and "after 1000 evaluations" in longer[0].measured
