@@ -599,3 +599,22 @@ def test_the_report_says_what_the_verdicts_without_the_diverging_robots_measured
             assert row["measured"] in text
     assert ("every verdict is the same" in text) == (differing == 0)
     assert differing  # claim 7 here: the lines of the verdicts that differ are tested
+
+
+def test_as_run_gives_each_framework_the_model_and_cpg_of_its_own_runs(tmp_path):
+    db = tmp_path / "study.sqlite"
+    settings = StudySettings(evaluations=20, physics="as-run", max_episode_steps=5)
+    run_study(db, ["cpg-revde", "ann-revde", "drl-ppo"], ["gecko"], 1, settings, workers=1,
+              progress=False)  # fmt: skip
+    with Database(db, readonly=True) as opened:
+        rows = opened.conn.execute("SELECT framework, config, status FROM runs").fetchall()
+        stored = opened.settings()
+    assert {status for *_, status in rows} == {"done"}
+    configs = {framework: json.loads(config) for framework, config, _ in rows}
+    assert configs["cpg-revde"]["physics"] == "as-run-cpg"
+    assert configs["cpg-revde"]["params"]["policy_kwargs"]["output"] == "clip"
+    assert configs["ann-revde"]["physics"] == configs["drl-ppo"]["physics"] == "as-run"
+    # the study's settings hold the CPG's own model beside the study's preset
+    assert stored["physics_settings"]["root_stiffness"] == 1.0
+    assert stored["physics_settings/cpg-revde"]["root_damping"] == 1.0
+    assert "physics_settings/ann-revde" not in stored
