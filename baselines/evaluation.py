@@ -41,6 +41,7 @@ __all__ = [
     "Evaluation",
     "OpenLoopController",
     "StepRecord",
+    "batch_policy",
 ]
 
 
@@ -203,7 +204,7 @@ class BatchEvaluator:
         core = self._core_for(size)
         core.reset()
         log = StepRecord.start(core, steps) if record else None
-        act = _policy(controller, params, steps, core)
+        act = batch_policy(controller, params, steps, core)
         alive = np.ones(size, dtype=bool)
         ran = np.zeros(size, dtype=np.int64)
         for t in range(steps):
@@ -218,10 +219,16 @@ class BatchEvaluator:
         return Evaluation(core.distance.copy(), ran, ~alive, log)
 
 
-def _policy(
+def batch_policy(
     controller: BatchController, params: np.ndarray, steps: int, core: ModBotBatch
 ) -> Callable[[int, np.ndarray], np.ndarray]:
-    """``act(t, ids)``: the targets of simulations ``ids`` at control step ``t``."""
+    """``act(t, ids)``: the targets of simulations ``ids`` at control step ``t``, rad.
+
+    Simulation ``b`` of ``core`` runs the controller of row ``b`` of ``params`` (B, P): an
+    open loop's ``steps`` targets computed at once, a closed loop fed the observations
+    of every simulation at each step. Also the path of
+    :func:`baselines.scoring.evaluate` for the CPG and the ANN.
+    """
     if controller.open_loop:
         targets = controller.targets(params, steps)
         return lambda t, ids: targets[ids, t]
