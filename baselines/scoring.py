@@ -138,7 +138,8 @@ def _modbot_env(env: Any) -> tuple[ModBotEnv, int | None, bool]:
 
 
 def _check_model(model: Any, env: ModBotEnv) -> None:
-    """A ``predict`` and, where the model says, the body's observation and action shapes."""
+    """A ``predict`` and, where the model says, the body's observation and action shapes
+    and the body itself (a CPG's couplings are its body's)."""
     if not callable(getattr(model, "predict", None)):
         raise TypeError(
             f"model must be an SB3 model or policy (it has no predict()), not "
@@ -152,6 +153,9 @@ def _check_model(model: Any, env: ModBotEnv) -> None:
                 f"model's {name} has shape {tuple(theirs)}, the body's {ours}: the model "
                 "was made for another body"
             )
+    body = getattr(getattr(model, "policy", model), "body", None)
+    if isinstance(body, str) and body != str(env.body):
+        raise ValueError(f"model's controller is of the body {body}, the env's is {env.body}")
 
 
 @contextmanager
