@@ -2,7 +2,7 @@
 
     python -m baselines.enjoy --run logs/revde_cpg/Spider_1
     python -m baselines.enjoy --run logs/ppo_drl/Snake_2 --video gait.mp4
-    python -m baselines.enjoy --run logs/revde_ann/Spider_1 --draws 5
+    python -m baselines.enjoy --run logs/revde_ann/Spider_1 --draws 20
 
 Loads the run's model and its best parameters, runs one deterministic episode on the
 run's body and physics, and prints the speed in cm/s. For the deterministic controllers
@@ -10,10 +10,11 @@ run's body and physics, and prints the speed in cm/s. For the deterministic cont
 action of the policy that produced the best episode, which sampled its actions.
 
 A learned gait is often chaotic, and the best of many episodes a lucky one. ``--draws N``
-also plays N episodes at once in one batch (MuJoCo's batched stepping): draw 0 from the
-start state, draw k with every hinge started k × 1e-6 rad off, and prints each draw's
-speed and the mean of the perturbed ones: what the controller walks at when it is not
-started exactly where it learned (``baselines.study replay`` does this for a study).
+also scores the controller as :func:`baselines.evaluate` does: N episodes at once in one
+batch (MuJoCo's batched stepping), each with every hinge started uniformly within
+±0.01 rad (:data:`~baselines.scoring.NOISE_RAD`, seeded), and prints each draw's speed,
+their mean and its 95% interval: what the controller walks at when it is not started
+exactly where it learned (``baselines.study replay`` scores a study's runs so).
 
 Nothing in the run folder is unpickled, so a run folder from anyone is safe to replay:
 a file that is not what it should be ends the command with one line naming it (exit
@@ -34,10 +35,9 @@ import torch
 
 from baselines.archive import read_member
 from baselines.frameworks import ALGORITHMS
-from baselines.study.replay import CHAOS_RAD, replay_controller
+from baselines.scoring import NOISE_RAD, Score, evaluate
 from baselines.train import TrainConfig, build_model, make_env
 from baselines.video import replay, write_video
-from modbot_gym import speed_cm_s
 from modbot_gym.cli import ArgumentError, FieldError, Parser
 
 
@@ -103,25 +103,22 @@ def read_best(config: TrainConfig, model, run: Path) -> np.ndarray:
     return best
 
 
-def draws(model, config: TrainConfig, env, n: int) -> np.ndarray:
-    """Prints ``n`` batched replays of ``model`` under ``env``'s integration (see the
-    module docstring); returns their speeds (cm/s, 0 where one diverged)."""
+def draws(model, config: TrainConfig, env, n: int, speed: float | None = None) -> Score:
+    """Prints the score of ``model`` over ``n`` perturbed starts under ``env``'s physics
+    (:func:`baselines.evaluate`, one batch), beside the one episode's ``speed`` (cm/s)
+    where given; returns the score."""
     physics = env.physics
-    integration = f"{physics.integrator}:{physics.timestep!r}"
-    distance, diverged = replay_controller(model, config, integration, n)
-    speeds = speed_cm_s(distance, config.max_episode_steps * env.control_period)
+    score = evaluate(model, env, n, episode_steps=config.max_episode_steps)
     shown = ", ".join(
-        f"{v:.2f}" + (" (diverged)" if blew else "") for v, blew in zip(speeds, diverged)
+        f"{v:.2f}" + (" (diverged)" if blew else "")
+        for v, blew in zip(score.speeds, score.diverged)
     )
-    print(f"{n} draws under {integration}, cm/s: {shown}")
-    perturbed = speeds[1:]
-    line = f"perturbed starts (draws 1-{n - 1}): mean {perturbed.mean():.2f}"
-    if len(perturbed) > 1:
-        line += f" ± {perturbed.std(ddof=1):.2f} (SD)"
-    if speeds[0] > 0:
-        line += f", {perturbed.mean() / speeds[0]:.0%} of draw 0"
+    print(f"{n} draws under {physics.integrator}:{physics.timestep!r}, cm/s: {shown}")
+    line = f"perturbed starts: {score}"
+    if speed:
+        line += f"; {score.mean / speed:.0%} of the episode from the start state"
     print(line)
-    return speeds
+    return score
 
 
 def main(argv: list[str] | None = None) -> float:
@@ -131,13 +128,12 @@ def main(argv: list[str] | None = None) -> float:
     parser.add_argument(
         "--draws",
         type=int,
-        default=1,
-        help="also replay from this many starts at once: draw 0 the start state, draw k "
-        f"every hinge k x {CHAOS_RAD:g} rad off (default 1: the one episode only)",
+        help="also score the controller over this many starts at once, every hinge "
+        f"started uniformly within ±{NOISE_RAD:g} rad (20 for a score; default: none)",
     )
     args = parser.parse_args(argv)
-    if args.draws < 1:
-        raise ArgumentError(f"--draws must be >= 1, got {args.draws}")
+    if args.draws is not None and args.draws < 2:
+        raise ArgumentError(f"--draws must be >= 2 (an interval needs two), got {args.draws}")
 
     run = Path(args.run)
     if not (run / "config.json").is_file():
@@ -165,8 +161,8 @@ def main(argv: list[str] | None = None) -> float:
     speed = info["speed_cm_s"]
     seconds = env.unwrapped.data.time
     print(f"{run}: {speed:.3f} cm/s ({info['distance_from_origin']:.4f} m in {seconds:.0f} s)")
-    if args.draws > 1:
-        draws(model, config, env.unwrapped, args.draws)
+    if args.draws is not None:
+        draws(model, config, env.unwrapped, args.draws, speed)
     if args.video:
         try:
             print(f"wrote {write_video(frames, args.video, fps=env.metadata['render_fps'])}")

@@ -8,7 +8,7 @@ import zipfile
 import numpy as np
 import pytest
 
-from baselines import enjoy, train
+from baselines import enjoy, evaluate, train
 from baselines.ppo import PaperPPO
 
 TINY = ["--physics", "fast", "--max-episode-steps", "8"]
@@ -132,19 +132,27 @@ def test_a_damaged_run_folder_gets_one_line_naming_the_file(
 
 
 @pytest.mark.parametrize("algo", ["revde", "ppo"])
-def test_draws_replay_the_controller_from_perturbed_starts_batched(runs, algo, capsys):
+def test_draws_score_the_controller_as_evaluate_does(runs, algo, capsys):
     speed = enjoy.main(["--run", str(runs[algo]), "--draws", "3"])
     out = capsys.readouterr().out.splitlines()
     assert out[1].startswith("3 draws under implicitfast:0.002, cm/s: ")
     shown = [float(v.split()[0]) for v in out[1].split("cm/s: ")[1].split(", ")]
-    assert len(shown) == 3 and shown[0] == pytest.approx(speed, abs=0.005)  # draw 0: the episode
-    assert out[2].startswith("perturbed starts (draws 1-2): mean ")
-    mean = float(out[2].split("mean ")[1].split()[0].rstrip(","))
-    assert mean == pytest.approx(np.mean(shown[1:]), abs=0.01)
+    config = enjoy.read_config(runs[algo])
+    env = train.make_env(config)
+    model = enjoy.load_model(config, runs[algo], env)
+    model.policy.load_from_vector(enjoy.read_best(config, model, runs[algo]))
+    score = evaluate(model, env, 3, nthread=1)
+    np.testing.assert_allclose(shown, score.speeds, atol=0.005)
+    assert not np.allclose(shown, speed, atol=0.005)  # perturbed: not the one episode
+    assert out[2] == f"perturbed starts: {score}; {score.mean / speed:.0%} of the episode " + (
+        "from the start state"
+    )
 
 
-def test_draws_below_one_are_refused_in_one_line(runs, capsys):
+@pytest.mark.parametrize("draws", ["0", "1"])
+def test_draws_below_two_are_refused_in_one_line(runs, capsys, draws):
     with pytest.raises(SystemExit) as caught:
-        enjoy.main(["--run", str(runs["revde"]), "--draws", "0"])
+        enjoy.main(["--run", str(runs["revde"]), "--draws", draws])
     assert caught.value.code == 2
-    assert capsys.readouterr().err.strip().endswith("--draws must be >= 1, got 0")
+    message = f"--draws must be >= 2 (an interval needs two), got {draws}"
+    assert capsys.readouterr().err.strip().endswith(message)
