@@ -191,6 +191,12 @@ class BlackBoxAlgorithm(BaseAlgorithm):
         if self.best_params is not None:
             self.policy.load_from_vector(self.best_params)
 
+    def population(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The search's population as it stands, ``(members (k, P), fitness (k,))`` with
+        fitness in m (NaN for a member never evaluated), or None before any; what a run
+        stores at its end. The optimiser's whole state is in :meth:`save`'s file."""
+        return None
+
     # ------------------------------------------------------------- save / load
     #: Constructor arguments of the subclass saved with the model (RevDE's f, cr, ...).
     _constructor_arguments: ClassVar[tuple[str, ...]] = ()

@@ -12,11 +12,20 @@ is their maximum. Its parameters are the policy's when that evaluation was recor
 for PPO the policy that sampled the episode, and for RevDE and CMA-ES the candidate
 itself, which the algorithm, where the best candidate so far is kept, has just loaded
 into its policy.
+
+Checkpoints: at the evaluation counts of :func:`checkpoint_evaluations` the logger keeps
+the controller learned so far (:attr:`FitnessLogger.checkpoints`), so that the learning
+curve can be scored again later without learning again (:func:`baselines.evaluate`). For
+RevDE and CMA-ES that is the best candidate of the evaluations so far; for PPO the policy
+after the update that the rollout completing the count ends in (where learning stops
+before that update, as at the end of the budget, the policy as it stopped: the final
+one).
 """
 
 from __future__ import annotations
 
 import csv
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -25,9 +34,18 @@ from stable_baselines3.common.logger import TensorBoardOutputFormat
 
 from modbot_gym.task import speed_cm_s
 
-__all__ = ["FitnessLogger"]
+__all__ = ["CHECKPOINTS", "FitnessLogger", "checkpoint_evaluations"]
 
 CSV_COLUMNS = ("evaluation", "timestep", "fitness_m", "speed_cm_s")
+#: The evaluation counts at which a run keeps its controller: the paper's 1000 and the
+#: report's boxplots' 200 and 600, and 100, early in learning.
+CHECKPOINTS = (100, 200, 600, 1000)
+
+
+def checkpoint_evaluations(budget: int) -> tuple[int, ...]:
+    """The checkpoints of a run of ``budget`` evaluations: those of :data:`CHECKPOINTS`
+    below it, and the budget itself (the final controller)."""
+    return (*(n for n in CHECKPOINTS if n < budget), budget)
 
 
 class FitnessLogger(BaseCallback):
@@ -49,6 +67,14 @@ class FitnessLogger(BaseCallback):
             of evaluations exact. Without divergence PPO's budget ends at the last step
             of its last rollout, and that rollout's update, whose policy no evaluation
             would see, is skipped.
+        checkpoints: the evaluation counts at which to keep the controller (module
+            docstring), e.g. :func:`checkpoint_evaluations` of the budget.
+        on_checkpoint: called as ``on_checkpoint(evaluation, vector)`` with each
+            checkpoint as it is taken (``train`` writes it to the run folder).
+
+    Attributes:
+        checkpoints: evaluation count -> the controller's parameters then (float64, the
+            policy's ``parameters_to_vector()``), for the counts reached so far.
     """
 
     def __init__(
@@ -57,9 +83,15 @@ class FitnessLogger(BaseCallback):
         episode_seconds: float,
         verbose: int = 0,
         max_evaluations: int | None = None,
+        checkpoints: Sequence[int] = (),
+        on_checkpoint: Callable[[int, np.ndarray], None] | None = None,
     ):
         super().__init__(verbose)
         self.max_evaluations = max_evaluations
+        self.checkpoints: dict[int, np.ndarray] = {}
+        self._checkpoint_at = frozenset(int(n) for n in checkpoints)
+        self._on_checkpoint = on_checkpoint
+        self._due: list[int] = []  # PPO's counts reached, taken after the update
         self.csv_path = None if csv_path is None else Path(csv_path)
         self.fitness: list[float] = []
         self.timesteps: list[int] = []
@@ -111,6 +143,20 @@ class FitnessLogger(BaseCallback):
                     f"fitness_by_evaluation/{key}_cm_s", self.speed(value), self.count
                 )
 
+    def _checkpoint(self, vector: np.ndarray) -> None:
+        self.checkpoints[self.count] = vector = np.array(vector, dtype=np.float64)
+        if self._on_checkpoint is not None:
+            self._on_checkpoint(self.count, vector)
+
+    def _take_due(self) -> None:
+        """PPO's checkpoints reached before this update: the policy as it is now."""
+        vector = self.model.policy.parameters_to_vector()
+        for count in self._due:
+            self.checkpoints[count] = vector = np.array(vector, dtype=np.float64)
+            if self._on_checkpoint is not None:
+                self._on_checkpoint(count, vector)
+        self._due = []
+
     def _on_step(self) -> bool:
         if "candidate_fitness" in self.locals:
             # RevDE, CMA-ES: the step that ends a candidate's evaluation carries its fitness
@@ -118,6 +164,8 @@ class FitnessLogger(BaseCallback):
             if fitness is None:
                 return True
             self._write(float(fitness), self.num_timesteps)
+            if self.count in self._checkpoint_at:
+                self._checkpoint(self.best_parameters)
             return not self.budget_spent
         for done, info in zip(self.locals["dones"], self.locals["infos"]):
             if done and not self.budget_spent:  # PPO: every finished episode is one
@@ -126,6 +174,8 @@ class FitnessLogger(BaseCallback):
                 )
                 self._write(fitness, self.num_timesteps)
                 self._pending.append(fitness)
+                if self.count in self._checkpoint_at:
+                    self._due.append(self.count)
         if self._file is not None:
             self._file.flush()
         return not self.budget_spent
@@ -134,6 +184,10 @@ class FitnessLogger(BaseCallback):
     def budget_spent(self) -> bool:
         """Whether ``max_evaluations`` evaluations have been recorded."""
         return self.max_evaluations is not None and self.count >= self.max_evaluations
+
+    def _on_rollout_start(self) -> None:
+        if self._due:  # PPO: the update after the rollout that reached them is done
+            self._take_due()
 
     def _on_rollout_end(self) -> None:
         # PPO: the same fitness/* names as the black-box algorithms, per update
@@ -150,6 +204,8 @@ class FitnessLogger(BaseCallback):
             self._pending = []
 
     def _on_training_end(self) -> None:
+        if self._due:  # the last update ran, or learning stopped before it
+            self._take_due()
         if self._pending:  # PPO stopped inside a rollout: log its episodes too
             self._on_rollout_end()
             self.logger.dump(step=self.num_timesteps)

@@ -53,6 +53,13 @@ class CMAES(BlackBoxAlgorithm):
         search = {"popsize": int(self.optimiser.popsize), "sigma0": self.sigma0}
         return {**search, **super().hyperparameters()}
 
+    def population(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The distribution's mean, one member never evaluated (fitness NaN); None before
+        the first generation."""
+        if self.optimiser.generation == 0:
+            return None
+        return self.optimiser.mean[None], np.array([np.nan])
+
     def _make_optimiser(self, rng: np.random.Generator) -> CMAESOptimiser:
         x0 = self.policy.sample_initial_population(rng, 1)[0]
         return CMAESOptimiser(

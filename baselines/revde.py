@@ -54,6 +54,12 @@ class RevDE(BlackBoxAlgorithm):
         search = {"population_size": self.population_size, "f": self.f, "cr": self.cr}
         return {**search, **super().hyperparameters()}
 
+    def population(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The mu parents kept, best first, and their fitness (m; -inf for a member of
+        generation 0 that a budget left unevaluated); None before the first generation."""
+        fitness = self.optimiser.population_fitness
+        return None if fitness is None else (self.optimiser.population, fitness)
+
     def _make_optimiser(self, rng: np.random.Generator) -> RevDEOptimiser:
         initial = self.policy.sample_initial_population(rng, self.population_size)
         return RevDEOptimiser(

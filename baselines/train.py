@@ -22,6 +22,12 @@ file                   what it holds
                        environment argument, and what ran (``ran``)
 ``model.zip``          the final model, loadable by the algorithm's ``load``
 ``best_params.npy``    the best parameter vector found
+``checkpoints/``       ``evaluation_<n>.npy``: the controller learned by evaluation n,
+                       for n of 100, 200, 600, 1000 within the budget and the budget
+                       (RevDE, CMA-ES: the best so far; PPO: its policy after that
+                       update), each written as it is reached
+``population.npz``     RevDE, CMA-ES: the search's final population, ``params``
+                       (k, P) and ``fitness`` (m; CMA-ES: its mean, fitness NaN)
 ``evaluations.csv``    every evaluation: index, timestep, fitness (m, cm/s)
 ``progress.csv``       the SB3 logger's table, one row per generation/update
 ``events.out.*``       TensorBoard: ``fitness/*``, ``fitness_by_evaluation/*``,
@@ -29,7 +35,8 @@ file                   what it holds
 ``best_gait.gif``      with ``--video``: the best controller's episode
 =====================  =====================================================
 
-``python -m baselines.enjoy --run <folder>`` replays the best controller.
+``python -m baselines.enjoy --run <folder>`` replays the best controller. The ``.npy``
+and ``.npz`` files are written whole or not at all (a file beside, renamed over it).
 """
 
 from __future__ import annotations
@@ -41,10 +48,10 @@ import math
 import os
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 import gymnasium as gym
 import numpy as np
@@ -56,7 +63,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
 import modbot_gym
 from baselines.black_box import BlackBoxAlgorithm
-from baselines.callbacks import FitnessLogger
+from baselines.callbacks import FitnessLogger, checkpoint_evaluations
 from baselines.frameworks import ALGORITHMS, POLICIES, VALID_POLICIES
 from baselines.ppo import PAPER_N_ENVS, make_paper_ppo, make_vec_env_for
 from baselines.vec_env import ModBotVecEnv
@@ -83,6 +90,13 @@ from modbot_gym.env import ModBotEnv
 #: ``nthread:K`` MuJoCo threads, 0 = every core), one after another in this process, or
 #: one process each.
 VEC_ENVS = {"batched": ModBotVecEnv, "dummy": DummyVecEnv, "subproc": SubprocVecEnv}
+
+
+#: The run folder's folder of controllers at the checkpoints, one ``evaluation_<n>.npy``
+#: each (:func:`checkpoint_path`).
+CHECKPOINT_DIR = "checkpoints"
+#: The run folder's file of the black-box search's final population.
+POPULATION_FILE = "population.npz"
 
 
 #: Environment arguments that have a field of their own, and how to set them instead.
@@ -648,6 +662,37 @@ def deterministic_speed(model: Any, config: TrainConfig, best: np.ndarray) -> fl
     return float(info["speed_cm_s"])
 
 
+def write_atomically(path: Path, write: Callable[[BinaryIO], None]) -> None:
+    """``write(file)`` into a file beside ``path``, then renamed over it: a reader, or a
+    run killed meanwhile, finds the whole file or none."""
+    partial = path.with_name(f".{path.name}.partial")
+    with open(partial, "wb") as file:
+        write(file)
+    os.replace(partial, path)
+
+
+def checkpoint_path(run: Path, evaluation: int) -> Path:
+    """The controller of a run folder at checkpoint ``evaluation``."""
+    return run / CHECKPOINT_DIR / f"evaluation_{evaluation}.npy"
+
+
+def write_checkpoint(run: Path, evaluation: int, vector: np.ndarray) -> None:
+    """``checkpoints/evaluation_<n>.npy``, atomically."""
+    write_atomically(checkpoint_path(run, evaluation), lambda file: np.save(file, vector))
+
+
+def write_population(run: Path, model: Any) -> None:
+    """``population.npz`` of a black-box search (:meth:`BlackBoxAlgorithm.population
+    <baselines.black_box.BlackBoxAlgorithm.population>`), atomically; nothing for PPO or
+    before the first generation."""
+    found = model.population() if isinstance(model, BlackBoxAlgorithm) else None
+    if found is not None:
+        params, fitness = found
+        write_atomically(
+            run / POPULATION_FILE, lambda file: np.savez(file, params=params, fitness=fitness)
+        )
+
+
 def write_config(run: Path, config: TrainConfig, hparams: dict[str, Any], ran: dict) -> None:
     """``config.json``: the command line, the config, the hyperparameters and what ran."""
     (run / "config.json").write_text(
@@ -683,8 +728,13 @@ def train(
     # "running" until the end: a killed run's folder says so
     write_config(run, config, hparams, {"complete": False, "status": "running"})
     episode_seconds = config.max_episode_steps * model.get_env().get_attr("control_period")[0]
+    (run / CHECKPOINT_DIR).mkdir()
     fitness_log = FitnessLogger(
-        run / "evaluations.csv", episode_seconds, max_evaluations=config.evaluations
+        run / "evaluations.csv",
+        episode_seconds,
+        max_evaluations=config.evaluations,
+        checkpoints=checkpoint_evaluations(config.evaluations),
+        on_checkpoint=lambda evaluation, vector: write_checkpoint(run, evaluation, vector),
     )
     model.logger.record(
         "hparams",
@@ -703,6 +753,7 @@ def train(
         interrupted = True
         callbacks.on_training_end()  # closes evaluations.csv and the progress bar
     model.save(run / "model.zip")
+    write_population(run, model)
     best, best_fitness = fitness_log.best_parameters, fitness_log.best_so_far
     ran: dict[str, Any] = {
         "complete": not interrupted,
@@ -739,7 +790,7 @@ def train(
             f"deterministic policy (what enjoy replays) {speed:.3f} cm/s, "
             f"best sampled episode {sampled:.3f} cm/s"
         )
-    files = ", ".join(sorted(p.name for p in run.iterdir()))
+    files = ", ".join(sorted(p.name + "/" * p.is_dir() for p in run.iterdir()))
     print(
         f"{config.algo}+{config.policy} on {run_name(config)}: {result} after "
         f"{fitness_log.count} evaluations, {elapsed:.0f} s; wrote {run}/: {files}"

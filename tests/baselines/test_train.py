@@ -12,8 +12,10 @@ from tensorboard.backend.event_processing.event_accumulator import EventAccumula
 from tensorboard.backend.event_processing.event_file_loader import EventFileLoader
 from tensorboard.plugins.hparams.plugin_data_pb2 import HParamsPluginData
 
+import baselines
 from baselines import ModBotVecEnv, enjoy, train
 from baselines.frameworks import FRAMEWORKS
+from modbot_gym import speed_cm_s
 
 TINY = ["--physics", "fast", "--max-episode-steps", "8"]
 FILES = ["config.json", "model.zip", "best_params.npy", "evaluations.csv", "progress.csv"]
@@ -352,3 +354,79 @@ def test_a_genuine_error_while_building_the_model_is_not_called_a_bad_hyperparam
     monkeypatch.setattr(train, "make_env", broken)
     with pytest.raises(TypeError, match="a bug, not a flag"):
         train.build_model(config)
+
+
+def checkpoint_files(run):
+    return sorted(p.name for p in (run / "checkpoints").iterdir())
+
+
+def test_a_revde_run_keeps_its_best_so_far_at_the_checkpoints_and_its_population(tmp_path):
+    argv = ["--algo", "revde", "--log-dir", str(tmp_path), *TINY]
+    run = train.main([*argv, "--evaluations", "200"])
+    assert checkpoint_files(run) == ["evaluation_100.npy", "evaluation_200.npy"]
+    fitness = np.array([float(r["fitness_m"]) for r in read_rows(run / "evaluations.csv")])
+    assert fitness[:100].max() < fitness.max()  # the best moved after 100: the test can tell
+    final = np.load(run / "checkpoints" / "evaluation_200.npy")
+    np.testing.assert_array_equal(final, np.load(run / "best_params.npy"))
+    # the checkpoint at 100 is the best of the first 100: the best a 100-evaluation run finds
+    short = train.main([*argv, "--evaluations", "100"])
+    early = np.load(run / "checkpoints" / "evaluation_100.npy")
+    np.testing.assert_array_equal(early, np.load(short / "best_params.npy"))
+    config = enjoy.read_config(run)
+    model = train.build_model(config)
+    seconds = 8 * 0.2
+    assert train.deterministic_speed(model, config, early) == pytest.approx(
+        speed_cm_s(fitness[:100].max(), seconds)
+    )
+    with np.load(run / "population.npz", allow_pickle=False) as population:
+        params, kept = population["params"], population["fitness"]
+    assert params.shape == (10, 18) and kept.shape == (10,)
+    assert kept[0] == baselines.RevDE.load(run / "model.zip").best_fitness
+    assert (np.diff(kept) <= 0).all()  # best first
+    np.testing.assert_array_equal(params[0], final)
+    # survivors are evaluated candidates (evaluations.csv has 9 digits)
+    assert np.abs(kept[:, None] - fitness[None]).min(axis=1).max() < 1e-8
+
+
+def test_a_ppo_checkpoint_is_its_policy_after_the_update_that_reaches_it(tmp_path):
+    # a constant learning rate: runs of other budgets learn alike up to where they part
+    argv = ["--algo", "ppo", "--log-dir", str(tmp_path), *TINY]
+    argv += ["-params", "n_envs:2", "learning_rate:0.01"]
+    runs = {
+        n: train.main([*argv, "--evaluations", str(n), "--name", f"ppo{n}"])
+        for n in (110, 102, 100)
+    }
+    assert checkpoint_files(runs[110]) == ["evaluation_100.npy", "evaluation_110.npy"]
+    checkpoint = {n: np.load(train.checkpoint_path(run, n)) for n, run in runs.items()}
+    at_100 = np.load(train.checkpoint_path(runs[110], 100))
+    # episode 100 ends the 50th rollout; its update runs in the 110 run, not in the 100 run,
+    # whose last update is skipped (nothing would see it): the 102 run's final policy
+    np.testing.assert_array_equal(at_100, checkpoint[102])
+    assert not np.array_equal(at_100, checkpoint[100])
+    config = enjoy.read_config(runs[102])
+    final = enjoy.load_model(config, runs[102], train.make_env(config))
+    np.testing.assert_array_equal(checkpoint[102], final.policy.parameters_to_vector())
+    assert not (runs[110] / "population.npz").exists()  # PPO has none
+
+
+def test_a_cma_es_run_keeps_its_mean_as_its_population(tmp_path):
+    argv = ["--algo", "cmaes", "--evaluations", "20", "--log-dir", str(tmp_path), *TINY]
+    run = train.main(argv)
+    assert checkpoint_files(run) == ["evaluation_20.npy"]
+    model = baselines.CMAES.load(run / "model.zip")
+    with np.load(run / "population.npz", allow_pickle=False) as population:
+        np.testing.assert_array_equal(population["params"], model.optimiser.mean[None])
+        assert np.isnan(population["fitness"]).all() and population["fitness"].shape == (1,)
+
+
+def test_checkpoints_are_written_whole_or_not_at_all(tmp_path, monkeypatch):
+    path = tmp_path / "evaluation_1.npy"
+    train.write_atomically(path, lambda file: np.save(file, np.arange(3.0)))
+
+    def dies_halfway(file):
+        file.write(b"\x93NUMPY")
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        train.write_atomically(path, dies_halfway)
+    np.testing.assert_array_equal(np.load(path), np.arange(3.0))  # the whole old file
