@@ -3,22 +3,25 @@
     python -m benchmarks.replay_chaos --db docs/study/study.sqlite \
         --runs ann-revde/spider/0 ann-revde/ww/0 cpg-revde/spider/0 --scales 1e-12 1e-6 1e-3
 
-``python -m baselines.study replay`` scores what a run learned by the mean speed of a few
-replays whose hinges start k × 1e-6 rad off (:mod:`baselines.study.replay`). If the
+``python -m baselines.study replay`` scores what a run learned by the mean speed of
+replays from perturbed starts (:mod:`baselines.study.replay`; it first started draw k
+k × 1e-6 rad off, now uniformly within ±0.01 rad, :mod:`baselines.scoring`). If the
 gaits are chaotic, any perturbation, however small, ends on the same spread of speeds
 after enough of 30 s, and that mean does not depend on the scale; if they are not, a
 smaller scale leaves the replays at the learned speed. For every run named and every
 scale this replays the run's controller ``--draws`` times (draw 0 unperturbed, the
-others k × scale rad off, batched) under the study's own integration, and prints the
-mean ± SD of the perturbed draws' speeds beside draw 0's. Reads the database only.
+others k × scale rad off, batched by :func:`baselines.scoring.rollout`) under the
+study's own integration, and prints the mean ± SD of the perturbed draws' speeds beside
+draw 0's. Reads the database only.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from baselines.scoring import rollout
 from baselines.study.database import Database, DatabaseError
-from baselines.study.replay import learned_model, own_integration, replay_controller
+from baselines.study.replay import learned_model, own_integration, replay_env
 from modbot_gym import speed_cm_s
 from modbot_gym.cli import ArgumentError, Parser
 
@@ -66,11 +69,16 @@ def main(argv: list[str] | None = None) -> dict:
                     f"--runs {'/'.join(map(str, key))}: no stored controller"
                 ) from None
             cells, row = [], {}
+            env = replay_env(config, integration)
+            ladder = np.repeat(np.arange(args.draws, dtype=float)[:, None], env.num_hinges, 1)
             for scale in args.scales:
-                fitness, _ = replay_controller(model, config, integration, args.draws, chaos=scale)
+                fitness, _ = rollout(
+                    model, env, scale * ladder, episode_steps=config.max_episode_steps, nthread=1
+                )
                 speeds = speed_cm_s(fitness, seconds)
                 row[scale] = speeds.tolist()
                 cells.append(f"{speeds[1:].mean():.1f} ± {speeds[1:].std(ddof=1):.1f}")
+            env.close()
             name = "/".join(map(str, key))
             found[name] = row
             print(f"{name:<24}{speeds[0]:>8.1f}" + "".join(f"{c:>16}" for c in cells), flush=True)

@@ -11,8 +11,8 @@ import numpy as np
 
 from baselines import study, train
 from baselines.study.database import Database, DatabaseError, SettingsMismatch
-from baselines.study.gaits import gait_figure, gait_video, trace_gaits
-from baselines.study.replay import AGAINST, DRAWS, replay_study
+from baselines.study.gaits import GAIT_DRAWS, gait_figure, gait_video, trace_gaits
+from baselines.study.replay import AGAINST, DRAWS, NOISE_RAD, replay_study
 from baselines.study.report import write_report
 from baselines.study.runner import (
     DEFAULT_FRAMEWORKS,
@@ -80,7 +80,8 @@ def build_parser() -> Parser:
         "--draws",
         type=int,
         default=DRAWS,
-        help=f"episodes per run and integration: draw 0 and perturbed starts (default {DRAWS})",
+        help=f"starts perturbed ±{NOISE_RAD:g} rad per run, checkpoint and integration, "
+        f"besides draw 0 from the start state (default {DRAWS})",
     )
     replay.add_argument(
         "--threads", type=int, default=1, help="MuJoCo threads of each batch of draws (default 1)"
@@ -106,8 +107,8 @@ def build_parser() -> Parser:
     gaits.add_argument(
         "--draws",
         type=int,
-        default=DRAWS,
-        help=f"episodes per run: draw 0 and perturbed starts (default {DRAWS})",
+        default=GAIT_DRAWS,
+        help=f"perturbed starts per run, besides draw 0 (default {GAIT_DRAWS})",
     )
     gaits.add_argument("--out", help="the figure, .png or .pdf (default gaits_<robot>.png)")
     gaits.add_argument(
@@ -153,6 +154,7 @@ def progress(db_path: str | Path, workers: int) -> str:
     with Database(db_path, readonly=True) as db:
         rows = db.run_table()
         replayed, without = db.replay_counts()
+        checkpoints, checkpoints_replayed = db.checkpoint_counts()
         abandoned = db.abandoned()
     if not rows:
         return f"{db_path}: no runs planned"
@@ -204,6 +206,8 @@ def progress(db_path: str | Path, workers: int) -> str:
             + ", ".join(f"{n} under {i}" for i, n in replayed.items())
             + f" ({without} done run{'s' if without != 1 else ''} stored no controller)"
         )
+    if checkpoints:
+        text += f"; checkpoints: {checkpoints} stored, {checkpoints_replayed} replayed"
     return text + "."
 
 
@@ -244,8 +248,15 @@ def replay(args: argparse.Namespace) -> int:
         raise _error(str(exc)) from None
     runs = len(done.missing)
     left = len(done.without_controller)
+    checkpoints = sum(len(evaluations) for _, evaluations in done.checkpoints)
     print(
         f"{args.db}: replayed {runs} run(s) under {', '.join(done.integrations)}"
+        + (
+            f", {checkpoints} checkpoint(s) of {len(done.checkpoints)} run(s) under "
+            f"{done.integrations[0]}"
+            if checkpoints
+            else ""
+        )
         + (
             f"; {left} done run(s) stored no controller (--relearn learns them again)"
             if left and not args.relearn
@@ -290,7 +301,8 @@ def gaits(args: argparse.Namespace) -> int:
         print(
             f"{gait.framework}/{args.robot}/{args.repetition}: best in learning "
             f"{gait.best_cm_s:.2f} cm/s, replayed {gait.replayed_cm_s:.2f} ({args.draws} "
-            f"draws under {integration}" + (f", {diverged} diverged)" if diverged else ")")
+            f"perturbed draws under {integration}"
+            + (f", {diverged} diverged)" if diverged else ")")
         )
     print(f"gaits: {out}" + (f", {args.video}" if args.video else ""))
     return 0

@@ -1,12 +1,15 @@
 """A study's done runs as arrays, and the per-robot tests the report and the verdicts share.
 
 :func:`load` reads a database into :class:`StudyData`: best-so-far speed curves (cm/s) per
-framework and robot. :func:`robot_tests` compares the frameworks on each robot: two-sided
-Mann–Whitney U over repetitions, Holm-corrected within the robot. The family is the robot:
-"framework A is significantly best on robot r" is a statement about r, tested once for
-each robot. A correction over the whole table would ask for the impossible at small
-repetition counts: with 5 repetitions a side the smallest two-sided U-test p is
-2 / C(10, 5) = 0.0079, which no Holm step over 60 tests brings under 0.05.
+framework and robot. :func:`load_checkpoint_scores` reads the honest scores of the runs'
+checkpoints (``study replay``) into :class:`CheckpointScores`, and
+:func:`checkpoint_table` makes the report's table of them. :func:`robot_tests` compares
+the frameworks on each robot: two-sided Mann–Whitney U over repetitions, Holm-corrected
+within the robot. The family is the robot: "framework A is significantly best on robot r"
+is a statement about r, tested once for each robot. A correction over the whole table
+would ask for the impossible at small repetition counts: with 5 repetitions a side the
+smallest two-sided U-test p is 2 / C(10, 5) = 0.0079, which no Holm step over 60 tests
+brings under 0.05.
 """
 
 from __future__ import annotations
@@ -20,15 +23,20 @@ import numpy as np
 
 import modbot_gym
 from baselines.frameworks import FRAMEWORKS
+from baselines.scoring import NOISE_RAD, SEED
 from baselines.study import stats
-from baselines.study.database import Database
+from baselines.study.database import CHAOS_RAD, Database
+from baselines.study.replay import own_integration
 
 __all__ = [
     "ALPHA",
+    "CheckpointScores",
     "RobotTest",
     "StudyData",
+    "checkpoint_table",
     "checkpoints",
     "load",
+    "load_checkpoint_scores",
     "load_replays",
     "robot_tests",
 ]
@@ -137,6 +145,20 @@ def load(db_path: str | Path) -> StudyData:
     )
 
 
+def _starts(kinds: list[tuple[float | None, int | None]]) -> str:
+    """How replays of these ``(noise, seed)`` were started, in words."""
+
+    def one(noise: float | None) -> str:
+        return f"k × {CHAOS_RAD:g} rad off" if noise is None else f"within ±{noise:g} rad"
+
+    counts: dict[str, int] = {}
+    for noise, _ in kinds:
+        counts[one(noise)] = counts.get(one(noise), 0) + 1
+    if len(counts) == 1:
+        return next(iter(counts))
+    return "mixed: " + ", ".join(f"{n} runs {text}" for text, n in counts.items())
+
+
 def load_replays(db_path: str | Path, integration: str) -> StudyData | None:
     """The study's replayed runs under ``integration`` as a study of one "evaluation" each:
     a run's value is the mean speed of its perturbed draws (draw 1 and on, cm/s; a diverged
@@ -144,10 +166,14 @@ def load_replays(db_path: str | Path, integration: str) -> StudyData | None:
 
     Only the verdicts on final speeds apply to it
     (:data:`~baselines.study.verdicts.FINAL_CLAIMS`); ``diverged`` counts diverged draws.
+    Its ``measure`` says how the perturbed starts were drawn: the honest score's (within
+    ±noise rad) or, for replays stored before, k × 1e-6 rad off, or both where a replay
+    has not finished replacing the one before.
     """
     with Database(db_path, readonly=True) as db:
         settings = db.settings()
         replays = db.replays(integration)
+        starts = db.replay_starts(integration)
         runs = {(r.framework, r.robot, r.repetition): r for r in db.done_runs()}
         versions = db.versions()
     replays = {key: found for key, found in replays.items() if len(found[0]) > 1}
@@ -179,9 +205,133 @@ def load_replays(db_path: str | Path, integration: str) -> StudyData | None:
         settings=settings,
         versions=versions,
         diverged={key: sum(b for _, b, _ in group) for key, group in grouped.items()},
-        measure=f"replayed speed ({integration}, mean of {draws - 1} perturbed starts)",
+        measure=(
+            f"replayed speed ({integration}, mean of {draws - 1} perturbed starts, "
+            f"{_starts([starts[key] for key in replays])})"
+        ),
         learning=False,
     )
+
+
+@dataclass(frozen=True)
+class CheckpointScores:
+    """The runs' checkpoints scored honestly (``study replay``): learning curves that rest
+    on no lucky episode, read from the ``checkpoint_replays`` table.
+
+    Attributes:
+        integration: the integration they were replayed under (the study's own).
+        evaluations: the checkpoints, ascending; the runs read have a score at each.
+        draws: the perturbed starts each score is the mean of (the fewest stored).
+        noise, seed: how those starts were drawn (:func:`baselines.scoring.start_offsets`).
+        honest: (framework, robot) -> (repetitions, checkpoints) each run's score at each
+            checkpoint: the mean speed of its perturbed draws, cm/s (a diverged draw 0).
+        learned: (framework, robot) -> (repetitions, checkpoints) each run's best speed so
+            far in learning at those evaluations, cm/s: what the paper's curves show.
+        diverged: (framework, robot) -> (checkpoints,) diverged draws over the repetitions.
+    """
+
+    integration: str
+    evaluations: tuple[int, ...]
+    draws: int
+    noise: float
+    seed: int
+    honest: dict[tuple[str, str], np.ndarray]
+    learned: dict[tuple[str, str], np.ndarray]
+    diverged: dict[tuple[str, str], np.ndarray]
+
+
+def load_checkpoint_scores(
+    db_path: str | Path,
+    integration: str | None = None,
+    *,
+    noise: float = NOISE_RAD,
+    seed: int = SEED,
+) -> CheckpointScores | None:
+    """The honest scores of the done runs' checkpoints under ``integration`` (default the
+    study's own) from starts of ``noise`` and ``seed``; None where none was replayed so.
+
+    The checkpoints are those that some run has a score of; a run without a score at one
+    of them (a replay that has not finished) is left out.
+    """
+    with Database(db_path, readonly=True) as db:
+        settings = db.settings()
+        integration = integration or own_integration(settings)
+        replays = {
+            key: found
+            for key, found in db.checkpoint_replays(integration).items()
+            if found[2:] == (noise, seed) and len(found[0]) > 1
+        }
+        fitness = {(r.framework, r.robot, r.repetition): r.fitness for r in db.done_runs()}
+    if not replays:
+        return None
+    evaluations = tuple(sorted({key[3] for key in replays}))
+    runs = sorted(
+        {key[:3] for key in replays}
+        - {key[:3] for key in replays for e in evaluations if (*key[:3], e) not in replays}
+    )
+    if not runs:
+        return None
+    draws = min(len(replays[(*run, e)][0]) - 1 for run in runs for e in evaluations)
+    to_speed = modbot_gym.speed_cm_s(1.0, float(settings["episode_seconds"]))
+    honest: dict[tuple[str, str], list[list[float]]] = {}
+    learned: dict[tuple[str, str], list[list[float]]] = {}
+    diverged: dict[tuple[str, str], np.ndarray] = {}
+    for run in runs:
+        found = [replays[(*run, e)] for e in evaluations]
+        honest.setdefault(run[:2], []).append(
+            [float(f[1 : draws + 1].mean()) * to_speed for f, *_ in found]
+        )
+        best = stats.best_so_far(fitness[run])
+        learned.setdefault(run[:2], []).append([best[e - 1] * to_speed for e in evaluations])
+        blew = np.array([np.count_nonzero(d[1 : draws + 1]) for _, d, *_ in found])
+        diverged[run[:2]] = diverged.get(run[:2], 0) + blew
+    return CheckpointScores(
+        integration=integration,
+        evaluations=evaluations,
+        draws=draws,
+        noise=noise,
+        seed=seed,
+        honest={key: np.array(rows) for key, rows in honest.items()},
+        learned={key: np.array(rows) for key, rows in learned.items()},
+        diverged=diverged,
+    )
+
+
+def checkpoint_table(
+    db_path: str | Path,
+) -> tuple[list[str], list[list[Any]], list[str], list[list[str]]] | None:
+    """The report's table of the checkpoints' honest scores, or None before any replay:
+    ``(header, rows, md_header, md_rows)``, as the report's ``w.table(name, ...)`` takes
+    them. One row per checkpoint and framework, over every run of every robot: the mean
+    best speed so far in learning beside the mean, SD and quartiles of the honest scores
+    (cm/s), and the diverged draws.
+    """
+    scores = load_checkpoint_scores(db_path)
+    if scores is None:
+        return None
+    frameworks = [f for f in FRAMEWORKS if any(key[0] == f for key in scores.honest)]
+    header = ["evaluation", "framework", "runs", "learned_cm_s", "honest_cm_s", "honest_sd",
+              "honest_median", "honest_q1", "honest_q3", "diverged", "draws"]  # fmt: skip
+    md_header = ["evaluations", "framework", "runs", "best in learning",
+                 f"honest score ({scores.draws} starts ±{scores.noise:g} rad)", "SD", "median",
+                 "q1", "q3", "diverged draws"]  # fmt: skip
+    rows, md_rows = [], []
+    for k, evaluation in enumerate(scores.evaluations):
+        for f in frameworks:
+            keys = [key for key in scores.honest if key[0] == f]
+            honest = np.concatenate([scores.honest[key][:, k] for key in keys])
+            learned = np.concatenate([scores.learned[key][:, k] for key in keys])
+            blew = int(sum(scores.diverged[key][k] for key in keys))
+            sd = float(honest.std(ddof=1)) if len(honest) > 1 else 0.0
+            q1, median, q3 = np.percentile(honest, [25, 50, 75])
+            draws = len(honest) * scores.draws
+            row = [evaluation, f, len(honest), float(learned.mean()), float(honest.mean()), sd,
+                   float(median), float(q1), float(q3), blew, draws]  # fmt: skip
+            rows.append(row)
+            cells = [f"{v:.2f}" for v in row[3:9]]
+            md_rows.append([str(evaluation), FRAMEWORKS[f].label, str(len(honest)), *cells,
+                            f"{blew} of {draws}"])  # fmt: skip
+    return header, rows, md_header, md_rows
 
 
 def checkpoints(budget: int) -> tuple[int, int, int]:

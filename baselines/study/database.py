@@ -51,8 +51,24 @@ study, so older runs have none; opening a database for writing adds the table.
 ``replays`` (run_id, integration, draw) PRIMARY KEY: deterministic episodes of a done
 run's learned controller (:mod:`baselines.study.replay`), ``integration`` as
 ``integrator:timestep`` (the study's own or another), ``draw`` 0 the unperturbed start
-and draw k every hinge started k × 1e-6 rad off, ``fitness`` the episode's xy
-displacement, m (0 where it diverged), ``diverged`` 1 where the simulation blew up.
+and draws 1 and on the perturbed starts, ``fitness`` the episode's xy displacement, m (0
+where it diverged), ``diverged`` 1 where the simulation blew up, ``noise`` (rad) and
+``seed`` how the perturbed starts were drawn: draw k's hinges offset by row k - 1 of
+:func:`baselines.scoring.start_offsets` (uniform within ±noise, from
+``np.random.default_rng(seed)``), the honest score's starts. Rows stored before the two
+columns were added hold NULL there: their draw k had every hinge started k ×
+:data:`CHAOS_RAD` rad off. Opening a database for writing adds the columns.
+
+``checkpoints`` (run_id, evaluation) PRIMARY KEY: what a done run had learned by
+evaluation ``evaluation`` (:func:`baselines.callbacks.checkpoint_evaluations`: 100, 200,
+600 and 1000 of the paper's budget), ``vector`` as in ``controllers``: a RevDE or CMA-ES
+run's best controller so far, a PPO run's policy after the update that ends the rollout
+that reached the count (the final policy at the budget). ``populations`` (run_id,
+member) PRIMARY KEY: a RevDE run's final parents, best first, with their ``fitness`` (m),
+or a CMA-ES run's final mean (``fitness`` NULL: never evaluated), ``vector`` as above.
+``checkpoint_replays`` (run_id, evaluation, integration, draw) PRIMARY KEY: the replays of
+a checkpoint, columns as in ``replays``. The three were added after the paper's study;
+opening a database for writing adds them, and older runs have no rows in them.
 
 A run's evaluations are inserted in the same transaction that marks it ``done``; a run
 that is handed out again first loses any evaluation rows in the transaction that claims
@@ -86,11 +102,21 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["SCHEMA_VERSION", "Database", "DatabaseError", "RunRecord", "SettingsMismatch"]
+__all__ = [
+    "CHAOS_RAD",
+    "SCHEMA_VERSION",
+    "Database",
+    "DatabaseError",
+    "RunRecord",
+    "SettingsMismatch",
+]
 
 #: 2: leases (``lease_owner``, ``lease_expires``) and the bodies' specs in ``meta``.
 SCHEMA_VERSION = 2
 _SQLITE_HEADER = b"SQLite format 3\x00"
+#: The start offset of every hinge from one draw to the next of the replays stored before
+#: their starts' noise and seed were (those columns NULL), rad.
+CHAOS_RAD = 1e-6
 
 # The view evaluation_speeds is modbot_gym.speed_cm_s written in SQL, in the same order
 # (100.0 * fitness, then / seconds): the view is stored in the file, for readers of it
@@ -141,6 +167,32 @@ CREATE TABLE IF NOT EXISTS replays (
     diverged INTEGER NOT NULL CHECK (diverged IN (0, 1)),
     PRIMARY KEY (run_id, integration, draw)
 ) WITHOUT ROWID;
+CREATE TABLE IF NOT EXISTS checkpoints (
+    run_id INTEGER NOT NULL REFERENCES runs (id) ON DELETE CASCADE,
+    evaluation INTEGER NOT NULL CHECK (evaluation >= 1),
+    vector BLOB NOT NULL,
+    PRIMARY KEY (run_id, evaluation)
+) WITHOUT ROWID;
+CREATE TABLE IF NOT EXISTS populations (
+    run_id INTEGER NOT NULL REFERENCES runs (id) ON DELETE CASCADE,
+    member INTEGER NOT NULL CHECK (member >= 0),
+    fitness REAL,
+    vector BLOB NOT NULL,
+    PRIMARY KEY (run_id, member)
+) WITHOUT ROWID;
+CREATE TABLE IF NOT EXISTS checkpoint_replays (
+    run_id INTEGER NOT NULL,
+    evaluation INTEGER NOT NULL,
+    integration TEXT NOT NULL,
+    draw INTEGER NOT NULL CHECK (draw >= 0),
+    fitness REAL NOT NULL,
+    diverged INTEGER NOT NULL CHECK (diverged IN (0, 1)),
+    noise REAL NOT NULL,
+    seed INTEGER NOT NULL,
+    PRIMARY KEY (run_id, evaluation, integration, draw),
+    FOREIGN KEY (run_id, evaluation) REFERENCES checkpoints (run_id, evaluation)
+        ON DELETE CASCADE
+) WITHOUT ROWID;
 CREATE VIEW IF NOT EXISTS evaluation_speeds AS
     SELECT r.framework, r.robot, r.repetition, e.run_id, e.evaluation, e.timestep, e.fitness,
            100.0 * e.fitness
@@ -148,6 +200,19 @@ CREATE VIEW IF NOT EXISTS evaluation_speeds AS
                AS speed_cm_s
     FROM evaluations AS e JOIN runs AS r ON r.id = e.run_id;
 """
+
+#: Columns added to tables of databases made before them: table -> (name, type), NULL in
+#: the rows already there.
+ADDED_COLUMNS = {"replays": (("noise", "REAL"), ("seed", "INTEGER"))}
+
+
+def _vector(blob: bytes) -> np.ndarray:
+    """A stored vector: little-endian float64 bytes."""
+    return np.frombuffer(blob, dtype="<f8").copy()
+
+
+def _blob(vector: np.ndarray) -> bytes:
+    return np.asarray(vector, dtype="<f8").tobytes()
 
 
 class SettingsMismatch(Exception):
@@ -293,6 +358,10 @@ class Database:
             # One statement at a time: executescript would COMMIT the open transaction.
             for statement in filter(str.strip, SCHEMA.split(";")):
                 self.conn.execute(statement)
+            for table, columns in ADDED_COLUMNS.items():
+                for name, kind in columns:
+                    if not self._has_column(table, name):
+                        self.conn.execute(f"ALTER TABLE {table} ADD COLUMN {name} {kind}")
             self.conn.execute(
                 "INSERT OR IGNORE INTO meta (key, value) VALUES ('schema_version', ?)",
                 (json.dumps(SCHEMA_VERSION),),
@@ -455,9 +524,12 @@ class Database:
         started_at: float,
         finished_at: float,
         controller: np.ndarray | None = None,
+        checkpoints: dict[int, np.ndarray] | None = None,
+        population: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> bool:
-        """Insert a run's evaluations (and what it learned) and mark it done, in one
-        transaction.
+        """Insert a run's evaluations (and what it learned: its controller, its controllers
+        at the checkpoints, by evaluation, and its final population, members and fitness)
+        and mark it done, in one transaction.
 
         Returns False, storing nothing, when ``owner`` no longer holds the run's lease
         (it expired and another driver took the run over).
@@ -475,13 +547,7 @@ class Database:
                     for index, (value, step) in enumerate(zip(fitness, timesteps), start=1)
                 ],
             )
-            self.conn.execute("DELETE FROM controllers WHERE run_id = ?", (run_id,))
-            self.conn.execute("DELETE FROM replays WHERE run_id = ?", (run_id,))
-            if controller is not None:
-                self.conn.execute(
-                    "INSERT INTO controllers (run_id, vector) VALUES (?, ?)",
-                    (run_id, np.asarray(controller, dtype="<f8").tobytes()),
-                )
+            self._replace_learned(run_id, controller, checkpoints, population)
             self.conn.execute(
                 "UPDATE runs SET status = 'done', num_params = ?, hyperparameters = ?, "
                 "versions = ?, host = ?, started_at = ?, finished_at = ?, lease_owner = NULL, "
@@ -497,6 +563,35 @@ class Database:
                 ),
             )
         return True
+
+    def _replace_learned(
+        self,
+        run_id: int,
+        controller: np.ndarray | None,
+        checkpoints: dict[int, np.ndarray] | None,
+        population: tuple[np.ndarray, np.ndarray] | None,
+    ) -> None:
+        """What a run learned, in place of what it held and of the replays of that."""
+        for table in ("controllers", "replays", "checkpoint_replays", "checkpoints", "populations"):
+            self.conn.execute(f"DELETE FROM {table} WHERE run_id = ?", (run_id,))
+        if controller is not None:
+            self.conn.execute(
+                "INSERT INTO controllers (run_id, vector) VALUES (?, ?)",
+                (run_id, _blob(controller)),
+            )
+        self.conn.executemany(
+            "INSERT INTO checkpoints (run_id, evaluation, vector) VALUES (?, ?, ?)",
+            [(run_id, int(n), _blob(v)) for n, v in sorted((checkpoints or {}).items())],
+        )
+        if population is not None:
+            members, values = population
+            self.conn.executemany(
+                "INSERT INTO populations (run_id, member, fitness, vector) VALUES (?, ?, ?, ?)",
+                [
+                    (run_id, k, None if np.isnan(f) else float(f), _blob(m))
+                    for k, (m, f) in enumerate(zip(members, values))
+                ],
+            )
 
     def record_failed(
         self, key: tuple[str, str, int], owner: str, error: str, *, retry: bool
@@ -551,17 +646,58 @@ class Database:
             "WHERE r.framework = ? AND r.robot = ? AND r.repetition = ? AND r.status = 'done'",
             key,
         ).fetchone()
-        return None if row is None else np.frombuffer(row[0], dtype="<f8").copy()
+        return None if row is None else _vector(row[0])
 
-    def store_controller(self, key: tuple[str, str, int], vector: np.ndarray) -> None:
-        """Store what a done run learned, where it has none yet (a run relearned with its
-        seed, :func:`baselines.study.replay.relearn`)."""
+    def checkpoints(self, key: tuple[str, str, int]) -> dict[int, np.ndarray]:
+        """What a done run had learned at each checkpoint (evaluation -> vector), in
+        evaluation order; empty for a run stored before the table existed."""
+        if not self._has_table("checkpoints"):
+            return {}
+        rows = self.conn.execute(
+            "SELECT c.evaluation, c.vector FROM checkpoints c JOIN runs r ON r.id = c.run_id "
+            "WHERE r.framework = ? AND r.robot = ? AND r.repetition = ? AND r.status = 'done' "
+            "ORDER BY c.evaluation",
+            key,
+        )
+        return {evaluation: _vector(blob) for evaluation, blob in rows}
+
+    def population(self, key: tuple[str, str, int]) -> tuple[np.ndarray, np.ndarray] | None:
+        """A done run's final population: members (k, P) and fitness (k,), m (NaN: never
+        evaluated); None where it stored none (PPO, or a run stored before the table)."""
+        if not self._has_table("populations"):
+            return None
+        rows = self.conn.execute(
+            "SELECT p.fitness, p.vector FROM populations p JOIN runs r ON r.id = p.run_id "
+            "WHERE r.framework = ? AND r.robot = ? AND r.repetition = ? AND r.status = 'done' "
+            "ORDER BY p.member",
+            key,
+        ).fetchall()
+        if not rows:
+            return None
+        fitness = np.array([np.nan if f is None else f for f, _ in rows])
+        return np.stack([_vector(blob) for _, blob in rows]), fitness
+
+    def store_learned(
+        self,
+        key: tuple[str, str, int],
+        controller: np.ndarray,
+        checkpoints: dict[int, np.ndarray] | None = None,
+        population: tuple[np.ndarray, np.ndarray] | None = None,
+    ) -> None:
+        """Store what a done run learned (as :meth:`record_done` does), in place of what
+        it held: a run relearned with its seed (:func:`baselines.study.replay.relearn`)."""
         with self.transaction():
-            run_id = self._done_id(key)
-            self.conn.execute(
-                "INSERT OR REPLACE INTO controllers (run_id, vector) VALUES (?, ?)",
-                (run_id, np.asarray(vector, dtype="<f8").tobytes()),
-            )
+            self._replace_learned(self._done_id(key), controller, checkpoints, population)
+
+    def stored_checkpoints(self) -> list[tuple[str, str, int, int]]:
+        """Every done run's checkpoints: (framework, robot, repetition, evaluation)."""
+        if not self._has_table("checkpoints"):
+            return []
+        rows = self.conn.execute(
+            "SELECT r.framework, r.robot, r.repetition, c.evaluation FROM checkpoints c "
+            "JOIN runs r ON r.id = c.run_id WHERE r.status = 'done' ORDER BY r.id, c.evaluation"
+        )
+        return [tuple(row) for row in rows]
 
     def record_replays(
         self,
@@ -569,18 +705,59 @@ class Database:
         integration: str,
         fitness: np.ndarray,
         diverged: np.ndarray,
+        *,
+        noise: float,
+        seed: int,
     ) -> None:
-        """Store a done run's replays under one integration, draw 0 first, replacing any."""
+        """Store a done run's replays under one integration, draw 0 first, replacing any;
+        ``noise`` and ``seed`` are how its perturbed starts were drawn."""
         with self.transaction():
             run_id = self._done_id(key)
             self.conn.execute(
                 "DELETE FROM replays WHERE run_id = ? AND integration = ?", (run_id, integration)
             )
             self.conn.executemany(
-                "INSERT INTO replays (run_id, integration, draw, fitness, diverged) "
-                "VALUES (?, ?, ?, ?, ?)",
+                "INSERT INTO replays (run_id, integration, draw, fitness, diverged, noise, seed) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?)",
                 [
-                    (run_id, integration, draw, float(value), int(bool(blew)))
+                    (run_id, integration, draw, float(value), int(bool(blew)), noise, seed)
+                    for draw, (value, blew) in enumerate(zip(fitness, diverged))
+                ],
+            )
+
+    def record_checkpoint_replays(
+        self,
+        key: tuple[str, str, int],
+        evaluation: int,
+        integration: str,
+        fitness: np.ndarray,
+        diverged: np.ndarray,
+        *,
+        noise: float,
+        seed: int,
+    ) -> None:
+        """Store the replays of a done run's checkpoint, as :meth:`record_replays` does."""
+        with self.transaction():
+            run_id = self._done_id(key)
+            self.conn.execute(
+                "DELETE FROM checkpoint_replays WHERE run_id = ? AND evaluation = ? "
+                "AND integration = ?",
+                (run_id, evaluation, integration),
+            )
+            self.conn.executemany(
+                "INSERT INTO checkpoint_replays (run_id, evaluation, integration, draw, "
+                "fitness, diverged, noise, seed) VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+                [
+                    (
+                        run_id,
+                        evaluation,
+                        integration,
+                        draw,
+                        float(value),
+                        int(bool(blew)),
+                        noise,
+                        seed,
+                    )
                     for draw, (value, blew) in enumerate(zip(fitness, diverged))
                 ],
             )
@@ -604,6 +781,61 @@ class Database:
             diverged.append(bool(blew))
         return {key: (np.array(f), np.array(d)) for key, (f, d) in found.items()}
 
+    def replay_starts(
+        self, integration: str
+    ) -> dict[tuple[str, str, int], tuple[float | None, int | None]]:
+        """How each done run's replays under ``integration`` were started: their
+        ``(noise, seed)``, or ``(None, None)`` for replays stored before those were
+        recorded (draw k every hinge k × :data:`CHAOS_RAD` rad off)."""
+        if not self._has_table("replays"):
+            return {}
+        if not self._has_column("replays", "noise"):
+            return {key: (None, None) for key in self.replays(integration)}
+        rows = self.conn.execute(
+            "SELECT DISTINCT r.framework, r.robot, r.repetition, p.noise, p.seed "
+            "FROM replays p JOIN runs r ON r.id = p.run_id "
+            "WHERE p.integration = ? AND r.status = 'done' AND p.draw = 0",
+            (integration,),
+        )
+        return {(f, robot, k): (noise, seed) for f, robot, k, noise, seed in rows}
+
+    def checkpoint_replays(
+        self, integration: str
+    ) -> dict[tuple[str, str, int, int], tuple[np.ndarray, np.ndarray, float, int]]:
+        """The replays of every done run's checkpoints under ``integration``, by
+        (framework, robot, repetition, evaluation): (fitness, m; diverged) by draw, and
+        the ``noise`` and ``seed`` of their perturbed starts."""
+        if not self._has_table("checkpoint_replays"):
+            return {}
+        rows = self.conn.execute(
+            "SELECT r.framework, r.robot, r.repetition, p.evaluation, p.fitness, p.diverged, "
+            "p.noise, p.seed FROM checkpoint_replays p JOIN runs r ON r.id = p.run_id "
+            "WHERE p.integration = ? AND r.status = 'done' ORDER BY r.id, p.evaluation, p.draw",
+            (integration,),
+        )
+        found: dict[tuple[str, str, int, int], tuple[list[float], list[bool], float, int]] = {}
+        for framework, robot, repetition, evaluation, value, blew, noise, seed in rows:
+            entry = found.setdefault(
+                (framework, robot, repetition, evaluation), ([], [], noise, seed)
+            )
+            entry[0].append(value)
+            entry[1].append(bool(blew))
+        return {key: (np.array(f), np.array(d), n, s) for key, (f, d, n, s) in found.items()}
+
+    def checkpoint_counts(self) -> tuple[int, int]:
+        """The done runs' checkpoints stored, and those replayed (under any integration)."""
+        if not self._has_table("checkpoints"):
+            return 0, 0
+        (stored,) = self.conn.execute(
+            "SELECT COUNT(*) FROM checkpoints c JOIN runs r ON r.id = c.run_id "
+            "WHERE r.status = 'done'"
+        ).fetchone()
+        (replayed,) = self.conn.execute(
+            "SELECT COUNT(*) FROM (SELECT DISTINCT p.run_id, p.evaluation "
+            "FROM checkpoint_replays p JOIN runs r ON r.id = p.run_id WHERE r.status = 'done')"
+        ).fetchone()
+        return int(stored), int(replayed)
+
     def replay_counts(self) -> tuple[dict[str, int], int]:
         """The done runs replayed under each integration, and the done runs that stored
         no controller (and cannot be replayed without learning them again)."""
@@ -626,6 +858,9 @@ class Database:
                 "SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = ?", (name,)
             ).fetchone()
         )
+
+    def _has_column(self, table: str, name: str) -> bool:
+        return any(row[1] == name for row in self.conn.execute(f"PRAGMA table_info({table})"))
 
     def _done_id(self, key: tuple[str, str, int]) -> int:
         row = self.conn.execute(

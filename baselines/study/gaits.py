@@ -5,15 +5,17 @@
 
 For every framework of the study, the run of ``repetition`` on ``robot`` has its learned
 controller replayed as ``baselines.study replay`` does (:func:`~baselines.study.replay.
-trace_controller`): draw 0 from the start state, draw k with every hinge started k ×
-``CHAOS_RAD`` rad off, under the study's own integration (or ``integration``). The top
+trace_controller`): draw 0 from the start state, draws 1 to ``draws`` (default
+:data:`GAIT_DRAWS`) with every hinge started uniformly within ±``NOISE_RAD`` rad (the
+first starts of the honest score), under the study's own integration (or
+``integration``). The top
 row draws the core's path seen from above, the bottom row its distance from the start
 over the episode. Where the paths of draw 0 and the perturbed draws part, the gait is
 chaotic: a run's best fitness in learning (draw 0 of a RevDE run) is one of its spread.
 With ``--video``, draw 0 of each framework is also rendered side by side
 (:func:`gait_video`), from the very states the figure draws.
 
-Cost: ``draws`` 30 s episodes per framework in one batch, 30,000 MuJoCo steps each under
+Cost: ``draws`` + 1 30 s episodes per framework in one batch, 30,000 MuJoCo steps each under
 Euler 1 ms (60,000 under RK4 0.5 ms): seconds a robot.
 The video renders a frame a control step, 151 a framework for 30 s: about 40 s for three
 at 320 x 240 through software EGL on a 2-core machine.
@@ -36,8 +38,7 @@ from baselines import train
 from baselines.frameworks import FRAMEWORKS
 from baselines.study.database import Database, DatabaseError
 from baselines.study.replay import (
-    CHAOS_RAD,
-    DRAWS,
+    NOISE_RAD,
     Trace,
     check_integration,
     learned_model,
@@ -48,7 +49,10 @@ from baselines.study.runner import single_threaded
 from modbot_gym.cli import integer
 from modbot_gym.env import ModBotEnv
 
-__all__ = ["Gait", "gait_figure", "gait_video", "trace_gaits"]
+__all__ = ["GAIT_DRAWS", "Gait", "gait_figure", "gait_video", "trace_gaits"]
+
+#: Perturbed starts drawn per run, besides draw 0: a figure of five paths a panel.
+GAIT_DRAWS = 4
 
 
 @dataclass(frozen=True)
@@ -88,11 +92,9 @@ class Gait:
 
     @property
     def replayed_cm_s(self) -> float:
-        """The mean speed of the perturbed draws (draw 1 and on; with one draw, draw 0's),
-        cm/s: a run's replayed speed, as in the report."""
-        final = self.trace.distance[-1]
-        perturbed = final[1:] if len(final) > 1 else final
-        return float(modbot_gym.speed_cm_s(perturbed.mean(), self.seconds))
+        """The mean speed of the perturbed draws (draw 1 and on), cm/s: a run's replayed
+        speed, as in the report."""
+        return float(modbot_gym.speed_cm_s(self.trace.distance[-1, 1:].mean(), self.seconds))
 
 
 def _learned_runs(db: Database, robot: str, repetition: int) -> list[tuple[str, str, int]]:
@@ -122,7 +124,7 @@ def trace_gaits(
     robot: str,
     repetition: int = 0,
     integration: str | None = None,
-    draws: int = DRAWS,
+    draws: int = GAIT_DRAWS,
 ) -> tuple[list[Gait], str]:
     """Trace the learned controller of every framework's run ``repetition`` on ``robot``.
 
@@ -249,8 +251,8 @@ def gait_figure(gaits: list[Gait]) -> Figure:
     axes[1, 0].legend(fontsize=7, loc="upper left")
     first = gaits[0]
     fig.suptitle(
-        f"{first.robot}: the core's path under {first.integration}, draw k started with "
-        f"every hinge k × {CHAOS_RAD:g} rad off (x: diverged)",
+        f"{first.robot}: the core's path under {first.integration} from the start state "
+        f"(draw 0) and from starts with every hinge within ±{NOISE_RAD:g} rad (x: diverged)",
         fontsize=9,
     )
     return fig

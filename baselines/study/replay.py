@@ -1,7 +1,7 @@
 """What the study's runs learned, replayed: under the study's integration and under others.
 
     python -m baselines.study replay --db study.sqlite                  # + rk4:0.0005
-    python -m baselines.study replay --db study.sqlite --against rk4:0.00025 --draws 8
+    python -m baselines.study replay --db study.sqlite --against rk4:0.00025 --draws 30
     python -m baselines.study replay --db study.sqlite --relearn         # older runs too
 
 A study's fitness is what each run found while it learned, under the study's integration.
@@ -10,37 +10,50 @@ best episode may be a lucky one. So every done run's learned controller (the
 ``controllers`` table: a RevDE or CMA-ES run's best controller, a PPO run's final policy)
 is replayed here, deterministic episodes of the run's body and physics:
 
-- ``draws`` episodes at once in one :class:`~modbot_gym.batch.ModBotBatch` (MuJoCo's
-  batched stepping, in C): draw 0 from the environment's start state, draw k with every
-  hinge started k × :data:`CHAOS_RAD` rad off. Their spread is how far the gait moves by
-  chaos alone;
+- ``draws`` perturbed starts and draw 0 at once in one
+  :class:`~modbot_gym.batch.ModBotBatch` (MuJoCo's batched stepping, in C, through
+  :func:`baselines.scoring.rollout`): draw 0 from the environment's start state, draws
+  1 to ``draws`` from the honest score's starts, every hinge offset uniformly within
+  ±:data:`~baselines.scoring.NOISE_RAD` rad (:func:`~baselines.scoring.start_offsets`,
+  seeded). The mean speed of draws 1 and on is the controller's score, as
+  :func:`baselines.evaluate` gives it;
 - under the study's own integration, and under each ``--against`` integration of the
-  same model (default ``rk4:0.0005``).
+  same model (default ``rk4:0.0005``);
+- and, under the study's own integration, every checkpoint the run stored (what it had
+  learned by evaluation 100, 200, 600 and 1000, the ``checkpoints`` table): its learning
+  curve scored so, without learning again (``checkpoint_replays``). A checkpoint that is
+  the run's learned controller itself takes that replay.
 
 A CPG's or ANN's draw 0 under its own integration is the run's best fitness again (the
 same episode, which the optimiser picked as its best of all); a PPO policy's is its final
 policy's mean action, not its best sampled episode. So the replayed speed of a run is the
 mean of its perturbed draws (1 and on), under every integration alike, and draw 0 checks
 that the replay reproduces what was learned. A replay that diverges scores 0. The
-replays are stored per run as they finish (the ``replays`` table), so an interrupted
-replay resumes, and the report gives the verdicts that rest on final speeds once more on
-the replayed speeds.
+replays are stored per run as they finish (the ``replays`` table, with the ``noise`` and
+``seed`` of their starts), so an interrupted replay resumes, and the report gives the
+verdicts that rest on final speeds once more on the replayed speeds. Replays stored
+before the starts were the honest score's (draw k every hinge k × :data:`CHAOS_RAD` rad
+off; noise and seed NULL) still load and report as what they are; a run whose replays
+are not of the asked noise, seed and number of draws is replayed again, in their place.
 
 Runs done before the ``controllers`` table existed stored nothing; ``--relearn`` learns
 each of them again with its seed and settings (one study run each, on one core), checks
 that every evaluation comes out as stored (the same seed gives the same result), and then
-stores what it learned.
+stores what it learned (its checkpoints and population too). Runs done before the
+``checkpoints`` table existed have no checkpoints to replay.
 
-Cost: a run's replays are ``draws`` 30 s episodes per integration. At 5 draws under
-Euler 1 ms and RK4 0.5 ms, 22 runs of the paper's model took 8 min 10 s on one core
-beside a study's two workers on a 2-core machine (22 s a run, most of it RK4's).
+Cost: a run's replays are ``draws`` + 1 30 s episodes per integration and checkpoint. At
+5 draws under Euler 1 ms and RK4 0.5 ms, 22 runs of the paper's model took 8 min 10 s on
+one core beside a study's two workers on a 2-core machine (22 s a run, most of it RK4's);
+MuJoCo's share grows with the draws, so 20 draws and 4 checkpoints make that about 4 and
+then 2 times more: some 3 min a run.
 """
 
 from __future__ import annotations
 
 import json
 from collections.abc import Iterator
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -48,9 +61,9 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from baselines import train
-from baselines.study.database import Database, DatabaseError
+from baselines.scoring import DRAWS, NOISE_RAD, SEED, rollout, start_offsets
+from baselines.study.database import CHAOS_RAD, Database, DatabaseError
 from baselines.study.runner import RunSpec, execute_run, single_threaded
-from modbot_gym.batch import ModBotBatch
 from modbot_gym.cli import FieldError, check_physics, integer, parse_integration
 from modbot_gym.env import ModBotEnv
 from modbot_gym.model import DEFAULT_PHYSICS
@@ -59,6 +72,7 @@ __all__ = [
     "AGAINST",
     "CHAOS_RAD",
     "DRAWS",
+    "NOISE_RAD",
     "ReplayPlan",
     "Trace",
     "check_integration",
@@ -68,15 +82,12 @@ __all__ = [
     "policy_model",
     "relearn",
     "replay_controller",
+    "replay_env",
     "replay_study",
     "run_config",
     "trace_controller",
 ]
 
-#: The start offset of every hinge from one draw to the next, rad.
-CHAOS_RAD = 1e-6
-#: Episodes per run and integration: draw 0 and four perturbed starts.
-DRAWS = 5
 #: The integration replays are compared under by default.
 AGAINST = ("rk4:0.0005",)
 
@@ -147,30 +158,52 @@ def learned_model(db: Database, key: tuple[str, str, int]) -> tuple[train.TrainC
     return config, model
 
 
+def replay_env(config: train.TrainConfig, integration: str) -> ModBotEnv:
+    """The run's body and physics (its environment's arguments) under ``integration``."""
+    integrator, timestep = check_integration(integration)
+    kwargs = {**config.env_kwargs, "integrator": integrator, "timestep": timestep}
+    return ModBotEnv(config.body, **kwargs)
+
+
+def _starts(draws: int, num_hinges: int, noise: float, seed: int) -> np.ndarray:
+    """(draws + 1, N): draw 0 unperturbed, then the honest score's starts."""
+    return np.vstack([np.zeros(num_hinges), start_offsets(draws, num_hinges, noise, seed)])
+
+
 def replay_controller(
     model,
     config: train.TrainConfig,
     integration: str,
     draws: int = DRAWS,
     threads: int = 1,
-    chaos: float = CHAOS_RAD,
+    noise: float = NOISE_RAD,
+    seed: int = SEED,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """``draws`` deterministic episodes of ``model``'s policy, batched.
+    """Draw 0 and ``draws`` perturbed deterministic episodes of ``model``'s policy, batched.
 
     Args:
         model: an SB3 model whose policy holds the controller to replay.
         config: the run's config (body, physics, episode length).
         integration: ``integrator:timestep`` to run the run's physics under.
-        draws: episodes; draw k starts every hinge k × ``chaos`` rad off.
+        draws: perturbed starts (:func:`baselines.scoring.start_offsets`).
         threads: MuJoCo threads of the batch.
-        chaos: the start offset from one draw to the next, rad.
+        noise, seed: the perturbed starts' bound (rad) and seed.
 
     Returns:
-        each draw's xy displacement after the episode (m, 0 where it diverged), and
-        whether it diverged.
+        each draw's xy displacement after the episode (m, 0 where it diverged), draw 0
+        first, and whether it diverged.
     """
-    trace = trace_controller(model, config, integration, draws, threads, chaos)
-    return trace.distance[-1], trace.diverged
+    env = replay_env(config, integration)
+    try:
+        return rollout(
+            model,
+            env,
+            _starts(draws, env.num_hinges, noise, seed),
+            episode_steps=config.max_episode_steps,
+            nthread=threads,
+        )
+    finally:
+        env.close()
 
 
 @dataclass(frozen=True)
@@ -206,66 +239,96 @@ def trace_controller(
     integration: str,
     draws: int = DRAWS,
     threads: int = 1,
-    chaos: float = CHAOS_RAD,
+    noise: float = NOISE_RAD,
+    seed: int = SEED,
 ) -> Trace:
     """The episodes of :func:`replay_controller` (the same arguments), step by step."""
-    integrator, timestep = check_integration(integration)
-    kwargs = {**config.env_kwargs, "integrator": integrator, "timestep": timestep}
-    env = ModBotEnv(config.body, **kwargs)
-    core = ModBotBatch(env, draws, nthread=threads)
-    offsets = chaos * np.arange(draws, dtype=np.float64)[:, None]
-    core.reset(hinge_offsets=np.repeat(offsets, env.num_hinges, axis=1))
-    alive = np.ones(draws, dtype=bool)
-    state, start = None, np.ones(draws, dtype=bool)
-    xy, distance = [core.xy - core.start_xy], [core.distance.copy()]
-    living, qpos = [alive.copy()], [core.qpos.copy()]
-    for _ in range(config.max_episode_steps):
-        ids = np.flatnonzero(alive)
-        if not ids.size:
-            break
-        action, state = model.policy.predict(
-            core.observations(), state=state, episode_start=start, deterministic=True
+    env = replay_env(config, integration)
+    rows: dict[str, list[np.ndarray]] = {"xy": [], "distance": [], "alive": [], "qpos": []}
+
+    def observe(core, alive: np.ndarray) -> None:
+        rows["xy"].append(core.xy - core.start_xy)
+        rows["distance"].append(core.distance.copy())
+        rows["alive"].append(alive.copy())
+        rows["qpos"].append(core.qpos.copy())
+
+    try:
+        rollout(
+            model,
+            env,
+            _starts(draws, env.num_hinges, noise, seed),
+            episode_steps=config.max_episode_steps,
+            nthread=threads,
+            observe=observe,
         )
-        start = np.zeros(draws, dtype=bool)
-        result = core.step(np.asarray(action)[ids], ids)
-        alive[ids[result.diverged]] = False
-        xy.append(core.xy - core.start_xy)
-        distance.append(core.distance.copy())
-        living.append(alive.copy())
-        qpos.append(core.qpos.copy())
-    env.close()
-    return Trace(
-        np.array(xy), np.array(distance), np.array(living), np.array(qpos), core.control_period
-    )
+    finally:
+        env.close()
+    arrays = {name: np.array(found) for name, found in rows.items()}
+    return Trace(**arrays, control_period=env.control_period)
 
 
 @dataclass(frozen=True)
 class ReplayPlan:
-    """What ``replay_study`` will do: the replays missing, and the runs it cannot replay."""
+    """What ``replay_study`` will do: the replays missing (per run, the integrations; and
+    per run, the checkpoints' evaluations, replayed under the first integration, the
+    study's own), and the runs it cannot replay."""
 
     integrations: list[str]
     missing: list[tuple[tuple[str, str, int], list[str]]]
     without_controller: list[tuple[str, str, int]]
+    checkpoints: list[tuple[tuple[str, str, int], list[int]]] = field(default_factory=list)
+
+    @property
+    def steps(self) -> int:
+        """The batches of replays to run."""
+        return sum(len(i) for _, i in self.missing) + sum(len(e) for _, e in self.checkpoints)
 
 
-def plan(db: Database, integrations: list[str], draws: int) -> ReplayPlan:
-    """The done runs with a controller and fewer than ``draws`` replays of some integration."""
+def _current(stored: tuple | None, draws: int, noise: float, seed: int) -> bool:
+    """Whether stored replays (fitness, diverged, noise, seed) are at least ``draws``
+    perturbed starts of ``noise`` and ``seed``."""
+    return stored is not None and len(stored[0]) > draws and stored[2:] == (noise, seed)
+
+
+def plan(
+    db: Database,
+    integrations: list[str],
+    draws: int,
+    noise: float = NOISE_RAD,
+    seed: int = SEED,
+) -> ReplayPlan:
+    """The done runs with a controller and fewer than ``draws`` perturbed starts of
+    ``noise`` and ``seed`` replayed under some integration, and the stored checkpoints
+    with fewer under the first of ``integrations``."""
     done = [tuple(row[:3]) for row in db.run_table() if row[3] == "done"]
-    stored = {i: db.replays(i) for i in integrations}
+    stored = {i: _stored(db, i) for i in integrations}
     missing, without = [], []
     for key in done:
         if db.controller(key) is None:
             without.append(key)
             continue
-        todo = [i for i in integrations if len(stored[i].get(key, ((), ()))[0]) < draws]
+        todo = [i for i in integrations if not _current(stored[i].get(key), draws, noise, seed)]
         if todo:
             missing.append((key, todo))
-    return ReplayPlan(integrations, missing, without)
+    replayed = db.checkpoint_replays(integrations[0])
+    checkpoints: dict[tuple[str, str, int], list[int]] = {}
+    for *key, evaluation in db.stored_checkpoints():
+        if not _current(replayed.get((*key, evaluation)), draws, noise, seed):
+            checkpoints.setdefault(tuple(key), []).append(evaluation)
+    return ReplayPlan(integrations, missing, without, list(checkpoints.items()))
+
+
+def _stored(
+    db: Database, integration: str
+) -> dict[tuple[str, str, int], tuple[np.ndarray, np.ndarray, float | None, int | None]]:
+    """Every done run's replays under ``integration``: fitness, diverged, noise, seed."""
+    starts = db.replay_starts(integration)
+    return {key: (*found, *starts[key]) for key, found in db.replays(integration).items()}
 
 
 def relearn(db: Database, key: tuple[str, str, int]) -> np.ndarray:
     """Learn a done run again with its seed and config, check that every evaluation is as
-    stored, and store what it learned.
+    stored, and store what it learned (its controller, checkpoints and population).
 
     Raises:
         DatabaseError: the relearned run's evaluations differ from the stored ones (then
@@ -281,20 +344,47 @@ def relearn(db: Database, key: tuple[str, str, int]) -> np.ndarray:
             f"{'/'.join(map(str, key))} learned again differs from the study's run "
             f"(first at evaluation {first or n + 1}): not stored; the versions may differ"
         )
-    db.store_controller(key, result.controller)
+    db.store_learned(key, result.controller, result.checkpoints, result.population)
     return result.controller
 
 
 def _steps(
-    db: Database, todo: ReplayPlan, draws: int, threads: int
-) -> Iterator[tuple[tuple[str, str, int], str]]:
-    for key, integrations in todo.missing:
+    db: Database, todo: ReplayPlan, draws: int, threads: int, noise: float, seed: int
+) -> Iterator[tuple[tuple[str, str, int], str | int]]:
+    """Replay and store what ``todo`` lists, run by run; yields each batch's run and its
+    integration (or checkpoint's evaluation)."""
+    own = todo.integrations[0]
+    integrations = dict(todo.missing)
+    evaluations = dict(todo.checkpoints)
+    stored_own = _stored(db, own)
+    starts = {"noise": noise, "seed": seed}
+    for key in dict.fromkeys([*integrations, *evaluations]):
         with single_threaded():
-            config, model = learned_model(db, key)
-            for integration in integrations:
-                fitness, diverged = replay_controller(model, config, integration, draws, threads)
-                db.record_replays(key, integration, fitness, diverged)
+            config = run_config(db, key)
+            model = policy_model(config)
+            learned = db.controller(key)
+            # the replays under the own integration of each vector, to reuse
+            scored: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+            if key in stored_own and own not in integrations.get(key, []):  # up to date
+                fitness, diverged, *_ = stored_own[key]
+                scored[learned.tobytes()] = fitness[: draws + 1], diverged[: draws + 1]
+            for integration in integrations.get(key, []):
+                model.policy.load_from_vector(learned)
+                found = replay_controller(model, config, integration, draws, threads, **starts)
+                db.record_replays(key, integration, *found, **starts)
+                if integration == own:
+                    scored[learned.tobytes()] = found
                 yield key, integration
+            vectors = db.checkpoints(key)
+            for evaluation in evaluations.get(key, []):
+                vector = vectors[evaluation]
+                found = scored.get(vector.tobytes())
+                if found is None:
+                    model.policy.load_from_vector(vector)
+                    found = replay_controller(model, config, own, draws, threads, **starts)
+                    scored[vector.tobytes()] = found
+                db.record_checkpoint_replays(key, evaluation, own, *found, **starts)
+                yield key, evaluation
 
 
 def replay_study(
@@ -303,36 +393,40 @@ def replay_study(
     *,
     draws: int = DRAWS,
     threads: int = 1,
+    noise: float = NOISE_RAD,
+    seed: int = SEED,
     relearn_missing: bool = False,
     progress: bool = True,
 ) -> ReplayPlan:
-    """Replay every done run of a study (module docstring); resumable.
+    """Replay every done run of a study, and its checkpoints (module docstring); resumable.
 
     Returns the plan it carried out. Runs without a stored controller are relearned with
     ``relearn_missing``, else left out (and listed in the plan).
 
     Raises:
-        FieldError: a bad ``against``, ``draws`` or ``threads``, named.
+        FieldError: a bad ``against``, ``draws``, ``threads``, ``noise`` or ``seed``, named.
         DatabaseError: the database is no study, or a relearned run differs.
     """
-    integer("draws", draws, 1)
+    integer("draws", draws, 2)
     integer("threads", threads, 1)
+    integer("seed", seed, 0)
+    if not isinstance(noise, int | float) or isinstance(noise, bool) or not 0 <= noise < np.inf:
+        raise FieldError(f"{{noise}} must be a finite number of rad >= 0, got {noise!r}", "noise")
     for integration in against:
         check_integration(integration)
     with Database(db_path) as db:
         own = own_integration(db.settings())
         integrations = list(dict.fromkeys([own, *against]))
-        todo = plan(db, integrations, draws)
+        todo = plan(db, integrations, draws, noise, seed)
         if relearn_missing and todo.without_controller:
             for key in tqdm(
                 todo.without_controller, desc="relearning", unit="run", disable=not progress
             ):
                 relearn(db, key)
-            todo = plan(db, integrations, draws)
-        steps = sum(len(i) for _, i in todo.missing)
+            todo = plan(db, integrations, draws, noise, seed)
         for _ in tqdm(
-            _steps(db, todo, draws, threads),
-            total=steps,
+            _steps(db, todo, draws, threads, noise, seed),
+            total=todo.steps,
             desc="replaying",
             unit="replay",
             disable=not progress,

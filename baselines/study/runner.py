@@ -45,7 +45,7 @@ import traceback
 from collections import deque
 from collections.abc import Iterable, Iterator, Sequence
 from contextlib import contextmanager
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from hashlib import sha256
 from pathlib import Path
 from typing import Any
@@ -57,7 +57,7 @@ from tqdm.auto import tqdm
 import modbot_gym
 from baselines import train
 from baselines.black_box import BlackBoxAlgorithm
-from baselines.callbacks import FitnessLogger
+from baselines.callbacks import FitnessLogger, checkpoint_evaluations
 from baselines.frameworks import DEFAULT_FRAMEWORKS, FRAMEWORKS
 from baselines.study.database import Database, driver_id
 from modbot_gym.cli import (
@@ -185,7 +185,9 @@ class RunSpec:
 
 @dataclass(frozen=True)
 class RunResult:
-    """What a worker returns: every evaluation's fitness (m) and the run's particulars."""
+    """What a worker returns: every evaluation's fitness (m), what the run learned (its
+    controller, its controllers at the checkpoints by evaluation, a black-box search's
+    final population: members and fitness) and the run's particulars."""
 
     fitness: np.ndarray
     timesteps: np.ndarray
@@ -196,6 +198,8 @@ class RunResult:
     started_at: float
     finished_at: float
     controller: np.ndarray | None = None
+    checkpoints: dict[int, np.ndarray] = field(default_factory=dict)
+    population: tuple[np.ndarray, np.ndarray] | None = None
 
 
 def run_seed(framework: str, robot: str, repetition: int) -> int:
@@ -313,11 +317,15 @@ def execute_run(spec: RunSpec) -> RunResult:
     with single_threaded():
         model = train.build_model(spec.config)
         recorder = FitnessLogger(
-            None, _episode_seconds(model, spec.config), max_evaluations=spec.config.evaluations
+            None,
+            _episode_seconds(model, spec.config),
+            max_evaluations=spec.config.evaluations,
+            checkpoints=checkpoint_evaluations(spec.config.evaluations),
         )
         model.learn(spec.config.total_timesteps, callback=recorder)
         hyperparameters = train.hyperparameters(model)
         controller = learned_vector(model)
+        population = model.population() if isinstance(model, BlackBoxAlgorithm) else None
         model.get_env().close()
     return RunResult(
         fitness=np.array(recorder.fitness),
@@ -329,6 +337,8 @@ def execute_run(spec: RunSpec) -> RunResult:
         started_at=started,
         finished_at=time.time(),
         controller=controller,
+        checkpoints=recorder.checkpoints,
+        population=population,
     )
 
 

@@ -56,10 +56,10 @@ def test_draw_0_under_the_own_integration_is_the_learned_episode_for_cpg_and_ann
     assert set(own) == set(other) == set(runs)
     for key, run in runs.items():
         fitness, diverged = own[key]
-        assert len(fitness) == 3 and not diverged.any()
+        assert len(fitness) == 4 and not diverged.any()  # draw 0 and 3 perturbed
         if key[0] != "drl-ppo":  # a RevDE run's controller is its best episode's
             assert fitness[0] == pytest.approx(run.fitness.max(), abs=1e-12)
-        assert len(other[key][0]) == 3 and np.isfinite(other[key][0]).all()
+        assert len(other[key][0]) == 4 and np.isfinite(other[key][0]).all()
 
 
 def test_a_batched_replay_is_the_single_environment_episode(study):
@@ -75,8 +75,11 @@ def test_a_batched_replay_is_the_single_environment_episode(study):
 
 def test_replays_resume_and_a_second_call_replays_nothing(replayed):
     with Database(replayed) as db:
-        assert plan(db, [OWN, *AGAINST], 3).missing == []
-        assert len(plan(db, [OWN, *AGAINST], 4).missing) == 6  # one draw more for each
+        done = plan(db, [OWN, *AGAINST], 3)
+        assert done.missing == [] and done.checkpoints == [] and done.steps == 0
+        more = plan(db, [OWN, *AGAINST], 4)  # one draw more for each
+        assert len(more.missing) == 6 and len(more.checkpoints) == 6 and more.steps == 18
+        assert len(plan(db, [OWN, *AGAINST], 3, noise=0.02).missing) == 6  # other starts
     assert replay_study(replayed, AGAINST, draws=3, progress=False).missing == []
 
 
@@ -132,7 +135,7 @@ def test_the_report_judges_the_final_speed_claims_on_the_replays(replayed, tmp_p
         rows = list(csv.DictReader(f))
     assert len(rows) == 6 and {r["framework"] for r in rows} == set(FRAMEWORKS)
     for row in rows:
-        assert float(row[f"{OWN} replayed_cm_s"]) >= 0 and row[f"{AGAINST[0]} draws"] == "2"
+        assert float(row[f"{OWN} replayed_cm_s"]) >= 0 and row[f"{AGAINST[0]} draws"] == "3"
     with open(tmp_path / "report" / "replay_summary.csv") as f:
         means = {r["framework"]: r for r in csv.DictReader(f)}
     for framework, mean in means.items():
@@ -167,7 +170,7 @@ def test_a_report_without_replays_has_no_replay_section(study, tmp_path):
 @pytest.mark.parametrize(
     ("flags", "message"),
     [
-        (["--draws", "0"], "--draws must be >= 1, got 0"),
+        (["--draws", "1"], "--draws must be >= 2, got 1"),
         (["--against", "rk4"], "--against: 'rk4': write integrator:timestep"),
         (["--against", "verlet:0.001"], "--against 'verlet:0.001': unknown integrator"),
         (["--threads", "0"], "--threads must be >= 1, got 0"),
@@ -185,10 +188,12 @@ def test_status_counts_the_replayed_runs(replayed, study, capsys):
     assert cli.main(["status", "--db", str(replayed), "--workers", "2"]) == 0
     line = capsys.readouterr().out.strip()
     assert line.endswith(
-        f"; replayed: 6 under {OWN}, 6 under {AGAINST[0]} (0 done runs stored no controller)."
+        f"; replayed: 6 under {OWN}, 6 under {AGAINST[0]} (0 done runs stored no controller)"
+        "; checkpoints: 6 stored, 6 replayed."
     )
     assert cli.main(["status", "--db", str(study), "--workers", "2"]) == 0
-    assert "replayed" not in capsys.readouterr().out
+    line = capsys.readouterr().out.strip()
+    assert "replayed:" not in line and line.endswith("; checkpoints: 6 stored, 0 replayed.")
 
 
 # ---------------------------------------------------------------- gaits
@@ -199,7 +204,7 @@ def test_a_traced_replay_is_the_replay_step_by_step(study):
         config, model = learned_model(db, ("ann-revde", "gecko", 0))
     fitness, diverged = replay_controller(model, config, AGAINST[0], draws=3)
     trace = trace_controller(model, config, AGAINST[0], draws=3)
-    assert trace.xy.shape == (config.max_episode_steps + 1, 3, 2)
+    assert trace.xy.shape == (config.max_episode_steps + 1, 4, 2)  # draw 0 and 3
     assert trace.control_period == pytest.approx(0.2)
     np.testing.assert_array_equal(trace.distance[-1], fitness)
     np.testing.assert_array_equal(trace.diverged, diverged)
@@ -232,7 +237,7 @@ def test_the_gaits_command_draws_the_figure(study, tmp_path, capsys):
     lines = capsys.readouterr().out.strip().splitlines()
     assert out.stat().st_size > 10_000 and out.read_bytes()[:4] == b"\x89PNG"
     assert [line.split(":")[0] for line in lines[:3]] == [f"{f}/gecko/0" for f in FRAMEWORKS]
-    assert f"(2 draws under {OWN})" in lines[0] and lines[-1] == f"gaits: {out}"
+    assert f"(2 perturbed draws under {OWN})" in lines[0] and lines[-1] == f"gaits: {out}"
 
 
 @pytest.mark.parametrize(
