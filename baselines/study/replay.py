@@ -365,7 +365,8 @@ def _steps(
             learned = db.controller(key)
             # the replays under the own integration of each vector, to reuse
             scored: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
-            if key in stored_own and own not in integrations.get(key, []):  # up to date
+            up_to_date = learned is not None and own not in integrations.get(key, [])
+            if up_to_date and key in stored_own:
                 fitness, diverged, *_ = stored_own[key]
                 scored[learned.tobytes()] = fitness[: draws + 1], diverged[: draws + 1]
             for integration in integrations.get(key, []):
