@@ -30,7 +30,8 @@ from modbot_gym import speed_cm_s
 
 SETTINGS = StudySettings(evaluations=120, physics="fast", max_episode_steps=5)
 OWN = "implicitfast:0.002"  # the fast preset's integration
-REVDE, PPO = ("cpg-revde", "gecko", 0), ("drl-ppo", "gecko", 0)
+ROBOT = "snake"  # whose RevDE run of this seed betters its best after evaluation 100
+REVDE, PPO = ("cpg-revde", ROBOT, 0), ("drl-ppo", ROBOT, 0)
 SECONDS = 5 * 0.2
 COMMITTED = Path(__file__).resolve().parents[2] / "docs" / "study" / "study.sqlite.gz"
 
@@ -44,7 +45,7 @@ def copy(db: Path, to: Path) -> Path:
 @pytest.fixture(scope="module")
 def study(tmp_path_factory):
     db = tmp_path_factory.mktemp("checkpoints") / "study.sqlite"
-    run_study(db, ["cpg-revde", "drl-ppo"], ["gecko"], 1, SETTINGS, workers=2, progress=False)
+    run_study(db, ["cpg-revde", "drl-ppo"], [ROBOT], 1, SETTINGS, workers=2, progress=False)
     return db
 
 
@@ -74,7 +75,8 @@ def test_a_run_stores_its_controller_at_the_checkpoints(study):
     # PPO's at 100 is the policy after its 10th update, the final one after the 11th
     assert not np.array_equal(stored[PPO][100], stored[PPO][120])
     members, kept = populations[REVDE]
-    assert members.shape == (10, 18) and kept[0] == fitness.max() and (np.diff(kept) <= 0).all()
+    assert members.shape == (10, len(controllers[REVDE])) and kept[0] == fitness.max()
+    assert (np.diff(kept) <= 0).all()  # best first
     np.testing.assert_array_equal(members[0], controllers[REVDE])
     assert populations[PPO] is None
 
@@ -123,12 +125,12 @@ def test_the_report_reads_the_honest_scores_at_the_checkpoints(replayed, study, 
     with Database(replayed, readonly=True) as db:
         fitness = db.done_runs()[0].fitness
         stored = db.checkpoint_replays(OWN)
-    honest = scores.honest["cpg-revde", "gecko"]
+    honest = scores.honest["cpg-revde", ROBOT]
     assert honest.shape == (1, 2)
     expected = [speed_cm_s(stored[(*REVDE, e)][0][1:].mean(), SECONDS) for e in (100, 120)]
     np.testing.assert_allclose(honest[0], expected, rtol=1e-12)
     learned = [speed_cm_s(fitness[:100].max(), SECONDS), speed_cm_s(fitness.max(), SECONDS)]
-    np.testing.assert_allclose(scores.learned["cpg-revde", "gecko"][0], learned, rtol=1e-12)
+    np.testing.assert_allclose(scores.learned["cpg-revde", ROBOT][0], learned, rtol=1e-12)
     assert checkpoint_table(study) is None  # not replayed yet
     table = checkpoint_table(replayed)
     header, rows, _, md_rows = table
