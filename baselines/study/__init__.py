@@ -18,10 +18,12 @@ are a :class:`~baselines.study.runner.StudySettings`, checked when made (a ``Val
 naming the field), and :func:`~baselines.study.runner.run_study` checks its other
 arguments the same way before it opens the database. ``status`` prints one line: the
 runs by status and framework, the repetitions complete, the worker hours spent and the
-rest's time projected from the done runs' own times. ``replay`` replays what every done
-run learned, under the study's integration and others, from a few perturbed starts
-(:mod:`baselines.study.replay`), resumably, into the same database; ``gaits`` draws the
-paths one robot's learned controllers take from those starts (:mod:`baselines.study.gaits`).
+rest's time projected from the done runs' own times. ``replay`` scores what every done
+run learned, under the study's integration and others, and what it had learned at its
+checkpoints (evaluations 100, 200, 600, 1000), by their mean speed from 20 starts
+perturbed ±0.01 rad (:mod:`baselines.study.replay`, :func:`baselines.evaluate`),
+resumably, into the same database; ``gaits`` draws the paths one robot's learned
+controllers take from such starts (:mod:`baselines.study.gaits`).
 ``report`` writes
 the paper's figures and tables, the KPIs and a verdict on each of the paper's claims
 (:mod:`baselines.study.report`, :mod:`baselines.study.verdicts`), reading the database

@@ -1,15 +1,16 @@
 """A study's done runs as arrays, and the per-robot tests the report and the verdicts share.
 
 :func:`load` reads a database into :class:`StudyData`: best-so-far speed curves (cm/s) per
-framework and robot. :func:`load_checkpoint_scores` reads the honest scores of the runs'
-checkpoints (``study replay``) into :class:`CheckpointScores`, and
-:func:`checkpoint_table` makes the report's table of them. :func:`robot_tests` compares
-the frameworks on each robot: two-sided Mann–Whitney U over repetitions, Holm-corrected
-within the robot. The family is the robot: "framework A is significantly best on robot r"
-is a statement about r, tested once for each robot. A correction over the whole table
-would ask for the impossible at small repetition counts: with 5 repetitions a side the
-smallest two-sided U-test p is 2 / C(10, 5) = 0.0079, which no Holm step over 60 tests
-brings under 0.05.
+framework and robot. :func:`robot_tests` compares the frameworks on each robot: two-sided
+Mann–Whitney U over repetitions, Holm-corrected within the robot. The family is the robot:
+"framework A is significantly best on robot r" is a statement about r, tested once for
+each robot. A correction over the whole table would ask for the impossible at small
+repetition counts: with 5 repetitions a side the smallest two-sided U-test p is
+2 / C(10, 5) = 0.0079, which no Holm step over 60 tests brings under 0.05.
+
+:func:`load_checkpoint_scores` reads the honest scores of the runs' checkpoints (``study
+replay``) into :class:`CheckpointScores`, and :func:`checkpoint_table` makes the report's
+table of them.
 """
 
 from __future__ import annotations
