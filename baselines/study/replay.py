@@ -45,8 +45,8 @@ stores what it learned (its checkpoints and population too). Runs done before th
 Cost: a run's replays are ``draws`` + 1 30 s episodes per integration and checkpoint. At
 5 draws under Euler 1 ms and RK4 0.5 ms, 22 runs of the paper's model took 8 min 10 s on
 one core beside a study's two workers on a 2-core machine (22 s a run, most of it RK4's);
-MuJoCo's share grows with the draws, so 20 draws and 4 checkpoints make that about 4 and
-then 2 times more: some 3 min a run.
+MuJoCo's share grows with the draws, so 20 draws and 4 checkpoints should make that about
+4 and then 2 times more, some 3 min a run (estimated from those figures, not timed).
 """
 
 from __future__ import annotations
