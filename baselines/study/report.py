@@ -38,9 +38,12 @@ file                             what it shows
 ``replays``, ``replay_summary``  per run: its best speed in learning and its learned
                                  controller replayed (:mod:`baselines.study.replay`) under
                                  each integration: draw 0 and the mean of the perturbed
-                                 draws; their means per framework; ``replay_verdicts``:
-                                 claims 1, 5, 6, 7, 8 judged on those speeds (only once
-                                 ``study replay`` has run)
+                                 draws; their means per framework, and the share of the
+                                 best each keeps; ``replay_verdicts``: claims 1, 5, 6, 7, 8
+                                 judged on those speeds (only once ``study replay`` has run)
+``checkpoint_scores``            per checkpoint and framework: the best so far in learning
+                                 and the honest score of the controller there (only for
+                                 runs that stored checkpoints, once replayed)
 ``cost``                         per framework: runs, worker hours, mean seconds per run
 ``report.md``                    all of the above
 ===============================  ===========================================================
@@ -69,13 +72,14 @@ from baselines.study import stats, verdicts
 from baselines.study.data import (
     ALPHA,
     StudyData,
+    checkpoint_table,
     checkpoints,
     load,
     load_replays,
     robot_tests,
 )
 from baselines.study.database import Database
-from baselines.study.replay import CHAOS_RAD, own_integration
+from baselines.study.replay import own_integration
 from modbot_gym import speed_cm_s
 
 __all__ = ["StudyData", "checkpoints", "load", "write_report"]
@@ -674,16 +678,18 @@ def _replay_section(
         cells = [_label(f), len(mine), _fmt(raw[-1])]
         for k, _ in enumerate(integrations):
             draw0, replayed, blew, draws = mine[:, 1 + 4 * k : 5 + 4 * k].T
-            raw += [draw0.mean(), replayed.mean(), int(blew.sum()), int(draws.sum())]
-            cells += [_fmt(draw0.mean()), _fmt(replayed.mean()),
+            kept = replayed.mean() / raw[2] if raw[2] > 0 else math.nan
+            raw += [draw0.mean(), replayed.mean(), kept, int(blew.sum()), int(draws.sum())]
+            cells += [_fmt(draw0.mean()), _fmt(replayed.mean()), f"{100 * kept:.0f}%",
                       f"{int(blew.sum())} of {int(draws.sum())}"]  # fmt: skip
         summary.append(raw)
         md_summary.append(cells)
     header = ["framework", "runs", "best_cm_s"]
     md_header = ["framework", "runs", "best in learning"]
     for i in integrations:
-        header += [f"{i} draw0_cm_s", f"{i} replayed_cm_s", f"{i} diverged", f"{i} draws"]
-        md_header += [f"{i} draw 0", f"{i} replayed", f"{i} diverged draws"]
+        header += [f"{i} draw0_cm_s", f"{i} replayed_cm_s", f"{i} kept", f"{i} diverged",
+                   f"{i} draws"]  # fmt: skip
+        md_header += [f"{i} draw 0", f"{i} replayed", f"{i} kept", f"{i} diverged draws"]
     summary_table = w.table("replay_summary", header, summary, md_header, md_summary)
     readings = {i: load_replays(db_path, i) for i in integrations}
     judged = {
@@ -705,16 +711,18 @@ def _replay_section(
         for i, found_verdicts in judged.items()
         for v in found_verdicts
     )
+    starts = "; ".join(f"{r.measure}" for r in readings.values() if r is not None)
     w.section(
         "Learned controllers replayed",
         "Every run's learned controller (a RevDE run's best, a PPO run's final policy) "
         "replayed, deterministic 30 s episodes batched (`python -m baselines.study replay`): "
-        "draw 0 from the start state, the other draws with every hinge started k × "
-        f"{CHAOS_RAD:g} rad off, under the study's own integration ({own}) and others of the "
-        "same model. A CPG's or ANN's draw 0 under its own integration is its best "
-        "episode of learning again; the optimiser picked that episode as its best of all, "
-        "so a run's replayed speed is the mean of its perturbed draws. Means over the "
-        f"{len(keys)} runs replayed under every integration (cm/s):\n",
+        "draw 0 from the start state, the other draws from perturbed starts, under the "
+        f"study's own integration ({own}) and others of the same model ({starts}). A CPG's "
+        "or ANN's draw 0 under its own integration is its best episode of learning again; "
+        "the optimiser picked that episode as its best of all, so a run's replayed speed is "
+        "the mean of its perturbed draws, and *kept* is that mean over the best in "
+        f"learning's. Means over the {len(keys)} runs replayed under every integration "
+        "(cm/s):\n",
         summary_table,
         "\n" + w.figure("replays", fig),
         "Each point a run; on the dotted line a run's replays walk as fast as its best "
@@ -728,6 +736,20 @@ def _replay_section(
         "([replays.csv](replays.csv), [replay_verdicts.csv](replay_verdicts.csv))\n",
     )
     return {f"replayed, {i}": found for i, found in judged.items()}
+
+
+def _honest_checkpoint_section(w: _Writer, db_path: str | Path) -> None:
+    """The checkpoints' honest scores beside the best so far, where they were replayed."""
+    table = checkpoint_table(db_path)
+    if table is None:
+        return
+    w.section(
+        "Honest scores at the checkpoints",
+        "Each run's best-so-far controller (PPO: its policy) at the checkpoints, scored by "
+        "its mean speed over perturbed starts (`python -m baselines.study replay`), beside "
+        "the best speed so far in learning that the paper's curves plot (cm/s):\n",
+        w.table("checkpoint_scores", *table),
+    )
 
 
 def _busy_seconds(intervals: Sequence[tuple[float, float]]) -> float:
@@ -804,6 +826,7 @@ def write_report(
     _parameters_section(w, data)
     if integrations:
         readings |= _replay_section(w, db_path, data, integrations, n_boot, seed)
+    _honest_checkpoint_section(w, db_path)
     _cost_section(w, data, db_path)
     _glance_section(w, data, readings)
     s = data.settings

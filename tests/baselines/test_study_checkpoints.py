@@ -139,6 +139,9 @@ def test_the_report_reads_the_honest_scores_at_the_checkpoints(replayed, study, 
     ]
     assert rows[0][header.index("honest_cm_s")] == pytest.approx(expected[0])
     assert md_rows[0][-1] == "0 of 3"
+    report = write_report(replayed, tmp_path / "report", n_boot=20).read_text()
+    assert "## Honest scores at the checkpoints" in report
+    assert (tmp_path / "report" / "checkpoint_scores.csv").exists()
     # what the report calls, in one line
     text = _Writer(tmp_path).table("checkpoint_scores", *table)
     assert "| honest score (3 starts ±0.01 rad) |" in text

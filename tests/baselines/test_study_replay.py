@@ -144,6 +144,8 @@ def test_the_report_judges_the_final_speed_claims_on_the_replays(replayed, tmp_p
         for column in ("best_cm_s", f"{AGAINST[0]} replayed_cm_s"):
             expected = np.mean([float(r[column]) for r in mine])
             assert float(mean[column]) == pytest.approx(expected, rel=1e-12)
+        kept = float(mean[f"{AGAINST[0]} replayed_cm_s"]) / float(mean["best_cm_s"])
+        assert float(mean[f"{AGAINST[0]} kept"]) == pytest.approx(kept, rel=1e-12)
     with open(tmp_path / "report" / "replay_verdicts.csv") as f:
         judged = list(csv.DictReader(f))
     assert sorted({(int(r["number"]), r["replayed under"]) for r in judged}) == [
