@@ -361,7 +361,11 @@ def main(argv: list[str] | None = None) -> dict:
             print(f"{name}:", flush=True)
             row = results["robots"].setdefault(name, {})
             run_robot(name, SUITE.index(name), args, row, save=lambda: save(out, results))
-    lines = summarise(results, args.robots, args.candidates, args.chaos, args.kinds)
+    # the families asked for that some robot has: a file made before a family existed
+    # (the periodic gaits) still reports the families it holds
+    stored = {kind for row in results["robots"].values() for kind in row}
+    kinds = [kind for kind in args.kinds if kind in stored]
+    lines = summarise(results, args.robots, args.candidates, args.chaos, kinds)
     print("\n".join(lines))
     return results
 
