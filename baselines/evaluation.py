@@ -187,12 +187,19 @@ class BatchEvaluator:
         return self._core
 
     def evaluate(
-        self, controller: BatchController, params: np.ndarray, *, record: bool = False
+        self,
+        controller: BatchController,
+        params: np.ndarray,
+        *,
+        record: bool = False,
+        hinge_offsets: np.ndarray | None = None,
     ) -> Evaluation:
         """One episode for each row of ``params`` (B, P) under ``controller``.
 
         ``record`` keeps what every control step returned (observations, targets,
         rewards, positions, velocities, distances) in the result's :class:`StepRecord`.
+        ``hinge_offsets`` (B, N), rad, start candidate ``b``'s hinges that far from 0
+        (:meth:`~modbot_gym.batch.ModBotBatch.reset`); None starts every one at rest.
         """
         params = np.atleast_2d(np.asarray(params, dtype=np.float64))
         if controller.num_hinges != self.num_hinges:
@@ -202,7 +209,7 @@ class BatchEvaluator:
             )
         size, steps = len(params), self.episode_steps
         core = self._core_for(size)
-        core.reset()
+        core.reset(hinge_offsets=hinge_offsets)
         log = StepRecord.start(core, steps) if record else None
         act = batch_policy(controller, params, steps, core)
         alive = np.ones(size, dtype=bool)

@@ -55,6 +55,7 @@ from scipy.stats import mannwhitneyu, spearmanr
 
 from baselines.controllers import AnnController, CpgController, PeriodicController
 from baselines.evaluation import BatchEvaluator
+from baselines.scoring import start_offsets
 from modbot_gym import PHYSICS_PRESETS, SUITE, SUITE_SPECS, ModBotEnv
 from modbot_gym.cli import Parser, add_robots, parse_integration
 
@@ -77,6 +78,10 @@ REFERENCE = f"rk4:{PAPER_STEP / 2}"
 PAPER = f"rk4:{PAPER_STEP}"
 #: The chaos floor's perturbation: a 1e-6 relative change of the core's mass.
 CHAOS = "core_mass=1.000001"
+#: A setting's option that starts every hinge within ±value rad (seeded,
+#: :func:`baselines.scoring.start_offsets`): ``euler:0.001:start_noise=0.01`` against
+#: ``euler:0.001`` is the backlash floor, how far the honest score's own starts move a gait.
+START_NOISE = "start_noise"
 KINDS = {"cpg": CpgController, "ann": AnnController, "periodic": PeriodicController}
 
 _CONES = {"pyramidal": 0, "elliptic": 1}
@@ -87,6 +92,8 @@ def apply_options(env: ModBotEnv, options: dict[str, str]) -> None:
     """Set MuJoCo options (or the chaos floor's mass change) on ``env.model``."""
     opt = env.model.opt
     for key, value in options.items():
+        if key == START_NOISE:
+            continue  # a start, not a model: see evaluate
         if key == "core_mass":
             env.model.body_mass[env.model.body("core").id] *= float(value)
         elif key in ("iterations", "ls_iterations"):
@@ -114,8 +121,11 @@ def evaluate(spec: str, model: str, kind: str, params: np.ndarray, setting: str,
     apply_options(env, options)
     controller = KINDS[kind].from_body(env.body)
     evaluator = BatchEvaluator(env, nthread=threads)
+    offsets = None
+    if START_NOISE in options:  # the honest score's starts: every hinge within ±noise rad
+        offsets = start_offsets(len(params), env.num_hinges, float(options[START_NOISE]))
     start = time.perf_counter()
-    result = evaluator.evaluate(controller, params)
+    result = evaluator.evaluate(controller, params, hinge_offsets=offsets)
     # Core-seconds: the batch keeps its threads busy.
     seconds = (time.perf_counter() - start) * (threads or os.cpu_count()) / len(params)
     return result.fitness, result.diverged, seconds

@@ -40,3 +40,22 @@ def test_periodic_gaits_are_a_family_and_the_reference_is_recorded(tmp_path, cap
     assert json.loads(out.read_text()) == results
     with pytest.raises(SystemExit):  # another reference, the same file
         convergence.main([*argv[:-2], "--reference", "euler:0.001", "--out", str(out)])
+
+
+def test_the_backlash_floor_starts_every_hinge_off_its_rest_angle():
+    import numpy as np
+
+    from baselines.controllers import PeriodicController
+    from modbot_gym import SUITE_SPECS, ModBotEnv
+
+    body = ModBotEnv(SUITE_SPECS["gecko"]).body
+    params = PeriodicController.from_body(body).sample_initial_population(
+        np.random.default_rng(0), 2
+    )
+    setting = "implicitfast:0.004"
+    still, *_ = convergence.evaluate(SUITE_SPECS["gecko"], "fast", "periodic", params, setting)
+    noisy = f"{setting}:{convergence.START_NOISE}=0.01"
+    moved, *_ = convergence.evaluate(SUITE_SPECS["gecko"], "fast", "periodic", params, noisy)
+    again, *_ = convergence.evaluate(SUITE_SPECS["gecko"], "fast", "periodic", params, noisy)
+    assert not np.array_equal(still, moved)
+    np.testing.assert_array_equal(moved, again)  # seeded starts
