@@ -22,7 +22,11 @@ optimiser finds. Each family is evaluated under:
   changed by 1e-6 (relative), against it unchanged: how far two runs of one gait drift
   apart by chaos alone;
 - each **candidate** ``integrator:timestep``, optionally with MuJoCo options that change
-  the per-step cost (``implicitfast:0.004:iterations=20,cone=elliptic``).
+  the per-step cost (``implicitfast:0.004:iterations=20,cone=elliptic``);
+- optionally the **backlash floor** of an integration, ``rk4:0.0005:start_noise=0.01``
+  among the candidates: its gaits from starts with every hinge within ±0.01 rad (the
+  honest score's, :mod:`baselines.scoring`) against the same integration from rest, how
+  far a real servo's backlash alone moves a gait. It is shown, not a criterion.
 
 Agreement is the Spearman rank correlation of the displacements and the median relative
 difference |d - d_ref| / max(d_ref, 1 cm), for each family separately (the ANN's closed
@@ -55,7 +59,7 @@ from scipy.stats import mannwhitneyu, spearmanr
 
 from baselines.controllers import AnnController, CpgController, PeriodicController
 from baselines.evaluation import BatchEvaluator
-from baselines.scoring import start_offsets
+from baselines.scoring import NOISE_RAD, start_offsets
 from modbot_gym import PHYSICS_PRESETS, SUITE, SUITE_SPECS, ModBotEnv
 from modbot_gym.cli import Parser, add_robots, parse_integration
 
@@ -82,6 +86,8 @@ CHAOS = "core_mass=1.000001"
 #: :func:`baselines.scoring.start_offsets`): ``euler:0.001:start_noise=0.01`` against
 #: ``euler:0.001`` is the backlash floor, how far the honest score's own starts move a gait.
 START_NOISE = "start_noise"
+#: The backlash floor's start noise, rad: the honest score's (baselines.scoring.NOISE_RAD).
+BACKLASH = NOISE_RAD
 KINDS = {"cpg": CpgController, "ann": AnnController, "periodic": PeriodicController}
 
 _CONES = {"pyramidal": 0, "elliptic": 1}
@@ -240,6 +246,12 @@ def summarise(
     pairs = [(PAPER, reference, "paper step vs reference")]
     if all(f"{own}:{CHAOS}" in robots[n][k] for n in robots for k in kinds):
         pairs.append((f"{own}:{CHAOS}", own, f"chaos at {own}"))
+    # backlash floors: an integration's gaits from the honest score's starts, against
+    # the same integration from rest, wherever every robot has both
+    for setting in dict.fromkeys([PAPER, *candidates]):
+        noisy = f"{setting}:{START_NOISE}={BACKLASH}"
+        if all(noisy in robots[n][k] and setting in robots[n][k] for n in robots for k in kinds):
+            pairs.append((noisy, setting, f"backlash at {setting}"))
     width = 16 * len(kinds)
     lines.append(f"{'robot':<11}" + "".join(f"{label:>{width}}" for *_, label in pairs))
     for name in robots:
