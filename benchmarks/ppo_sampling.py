@@ -31,6 +31,7 @@ from tqdm.auto import tqdm
 from baselines.scoring import evaluate
 from baselines.study.database import Database
 from baselines.study.replay import learned_model, own_integration, replay_env
+from benchmarks.convergence import save
 from modbot_gym import speed_cm_s
 from modbot_gym.cli import Parser
 
@@ -113,10 +114,7 @@ def main(argv: list[str] | None = None) -> dict:
             entry = score_run(db, key, args.draws, integration)
             entry |= {"robot": run.robot, "best": float(speed_cm_s(run.fitness.max(), seconds))}
             results["runs"][f"{run.robot}/{run.repetition}"] = entry
-            out.parent.mkdir(parents=True, exist_ok=True)
-            partial = out.with_suffix(".partial")
-            partial.write_text(json.dumps(results))
-            partial.replace(out)
+            save(out, results)
     if results["runs"]:
         print("\n".join(report(results)))
     return results

@@ -52,6 +52,7 @@ import torch
 from baselines.controllers import AnnController, CpgController
 from baselines.controllers.cpg import AS_RUN as AS_RUN_CPG
 from baselines.evaluation import BatchEvaluator
+from benchmarks.convergence import save
 from modbot_gym import SUITE, SUITE_SPECS, ModBotEnv, speed_cm_s
 from modbot_gym.cli import Parser, add_robots, parse_integration
 from modbot_gym.model import AS_RUN_CPG_DAMPING, AS_RUN_DENSITY, AS_RUN_STIFFNESS
@@ -244,14 +245,6 @@ def report(results: dict, robots: list[str]) -> list[str]:
     scale = ", ".join(f"{LABELS[f]} {v} cm/s" for f, v in AUTHORS_SCALE.items())
     lines += ["", f"(!n: n evaluations diverged, scored 0; the authors' scale at 580: {scale})"]
     return lines
-
-
-def save(out: Path, results: dict) -> None:
-    """Write the results whole, replacing the file only once written (a kill loses none)."""
-    out.parent.mkdir(parents=True, exist_ok=True)
-    partial = out.with_suffix(".partial")
-    partial.write_text(json.dumps(results))
-    partial.replace(out)
 
 
 def main(argv: list[str] | None = None) -> dict:
