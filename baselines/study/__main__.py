@@ -132,18 +132,23 @@ def estimate(
     workers: int | None,
     settings: StudySettings,
 ) -> str:
-    """The study's estimated wall time, from one timed control step per robot."""
-    runs = len(frameworks) * repetitions
+    """The study's estimated wall time, from one timed control step per robot and physics
+    (under ``as-run`` the CPG's runs have a model and an integration of their own)."""
     steps = settings.evaluations * settings.max_episode_steps
-    seconds = sum(
-        train.time_control_step(train_config(frameworks[0], robot, 0, settings)) for robot in robots
-    )
+    timed: dict[tuple[str, str], float] = {}  # (physics, robot) -> s a control step
+    seconds = 0.0
+    for framework in frameworks:
+        for robot in robots:
+            config = train_config(framework, robot, 0, settings)
+            if (config.physics, robot) not in timed:
+                timed[config.physics, robot] = train.time_control_step(config)
+            seconds += timed[config.physics, robot]
     workers = workers or default_workers()
-    total = seconds * steps * runs / workers
+    total = seconds * steps * repetitions / workers
     return (
         f"estimated wall time: {train.duration(total)} for "
-        f"{runs * len(robots)} runs on {workers} workers, if none is done yet "
-        "(simulation only, from one timed control step per robot)"
+        f"{len(frameworks) * repetitions * len(robots)} runs on {workers} workers, if none is "
+        "done yet (simulation only, from one timed control step per robot and physics)"
     )
 
 
