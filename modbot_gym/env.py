@@ -10,7 +10,7 @@ import numpy as np
 from gymnasium import spaces
 
 from modbot_gym._opengl import has_display
-from modbot_gym.arguments import validate_env_kwargs
+from modbot_gym.arguments import MAX_FRAME_SKIP, validate_env_kwargs
 from modbot_gym.body import Body
 from modbot_gym.model import (
     DEFAULT_PHYSICS,
@@ -207,7 +207,10 @@ class ModBotEnv(gym.Env):
 
     Every argument is checked first (:func:`~modbot_gym.arguments.validate_env_kwargs`):
     a wrong type raises ``TypeError``, a value out of range (a NaN, a negative damping,
-    a time step under 1e-6 s) ``ValueError``, each naming the argument.
+    a time step under 1e-6 s, a gain or coefficient over its bound of
+    :data:`~modbot_gym.arguments.MAX_VALUES`, ``reset_noise_scale`` over a turn, a
+    control period over :data:`~modbot_gym.arguments.MAX_FRAME_SKIP` time steps)
+    ``ValueError``, each naming the argument.
 
     ## Rendering
 
@@ -273,6 +276,9 @@ class ModBotEnv(gym.Env):
             reset_noise_scale=reset_noise_scale,
             width=width,
             height=height,
+            camera_name=camera_name,
+            camera_id=camera_id,
+            default_camera_config=default_camera_config,
         )
         self.body = body if isinstance(body, Body) else Body.parse(body)
         self.physics = resolve_physics(
@@ -287,10 +293,15 @@ class ModBotEnv(gym.Env):
             root_damping=root_damping,
             core_density=core_density,
         )
-        if not control_frequency > 0:
-            raise ValueError(f"control_frequency must be > 0 Hz, got {control_frequency!r}")
         period = 1.0 / control_frequency
         frame_skip = round(period / self.physics.timestep)
+        if frame_skip > MAX_FRAME_SKIP:
+            lowest = 1.0 / (MAX_FRAME_SKIP * self.physics.timestep)
+            raise ValueError(
+                f"control_frequency must be >= {lowest:g} Hz at a time step of "
+                f"{self.physics.timestep} s (one control step at most MAX_FRAME_SKIP = "
+                f"{MAX_FRAME_SKIP} MuJoCo steps), got {control_frequency!r} Hz"
+            )
         if frame_skip < 1 or abs(frame_skip * self.physics.timestep - period) > 1e-9:
             raise ValueError(
                 f"the control period {period} s is not a whole number of time steps of "
@@ -429,15 +440,21 @@ class ModBotEnv(gym.Env):
             return name
         if index is not None and index >= 0:
             if index >= self.model.ncam:
-                raise ValueError(f"camera_id {index} out of range: the model has {self.model.ncam}")
+                raise ValueError(
+                    f"camera_id must be in [-1, {self.model.ncam - 1}] (the model has "
+                    f"{self.model.ncam} cameras; -1: the free camera), got {index}"
+                )
             return index
         if index is None and not self.default_camera_config:
             return "track"
         camera = mujoco.MjvCamera()
         mujoco.mjv_defaultFreeCamera(self.model, camera)
-        for key, value in self.default_camera_config.items():
-            if not hasattr(camera, key):
-                raise ValueError(f"default_camera_config: MjvCamera has no {key!r}")
+        for key, value in self.default_camera_config.items():  # keys checked first
+            if key == "trackbodyid" and value >= self.model.nbody:
+                raise ValueError(
+                    f"default_camera_config['trackbodyid'] must be in [-1, "
+                    f"{self.model.nbody - 1}] (the model's bodies), got {value}"
+                )
             if isinstance(value, np.ndarray | list | tuple):
                 getattr(camera, key)[:] = value
             else:

@@ -33,6 +33,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from modbot_gym.arguments import MAX_TIMESTEP, MAX_VALUES, MIN_TIMESTEP
 from modbot_gym.body import FACE_YAW, Body, Module, check_limits
 
 __all__ = [
@@ -127,6 +128,10 @@ class Physics:
         core_density: None for every geom's nominal mass; a density (kg/m³) to give the
             geoms of the core's rigid body (the core, the bricks fixed to it, the frames
             of the hinges on it) their mass from their volume instead.
+
+    The time step lies in [:data:`~modbot_gym.arguments.MIN_TIMESTEP`,
+    :data:`~modbot_gym.arguments.MAX_TIMESTEP`] and each model field within its bound of
+    :data:`~modbot_gym.arguments.MAX_VALUES`; else ``ValueError`` names the field.
     """
 
     integrator: str
@@ -145,22 +150,28 @@ class Physics:
                 f"unknown integrator {self.integrator!r}; choose one of {', '.join(_INTEGRATORS)}"
             )
         object.__setattr__(self, "integrator", self.integrator.lower())
-        if not (_is_number(self.timestep) and 1e-6 <= self.timestep <= 0.2):
-            raise ValueError(f"timestep must be in [1e-6, 0.2] s, got {self.timestep!r}")
-        for name, unit in _MODEL_FIELDS.items():
-            value = getattr(self, name)
-            if not (_is_number(value) and 0 <= value < math.inf):
-                raise ValueError(f"{name} must be a finite number >= 0 {unit}, got {value!r}")
-        if not (_is_number(self.torque_limit) and self.torque_limit > 0):
+        if not (_is_number(self.timestep) and MIN_TIMESTEP <= self.timestep <= MAX_TIMESTEP):
             raise ValueError(
-                f"torque_limit must be > 0 N·m (math.inf for none), got {self.torque_limit!r}"
+                f"timestep must be in [{MIN_TIMESTEP:g}, {MAX_TIMESTEP:g}] s, got {self.timestep!r}"
             )
+        for name in _MODEL_FIELDS:
+            high, unit = MAX_VALUES[name]
+            value = getattr(self, name)
+            if not (_is_number(value) and 0 <= value <= high):
+                raise ValueError(f"{name} must be a number in [0, {high:g}] {unit}, got {value!r}")
+        high, unit = MAX_VALUES["torque_limit"]
+        limit = self.torque_limit
+        if not (_is_number(limit) and (0 < limit <= high or limit == math.inf)):
+            raise ValueError(
+                f"torque_limit must be in (0, {high:g}] {unit} (math.inf for none), got {limit!r}"
+            )
+        high, unit = MAX_VALUES["core_density"]
         if self.core_density is not None and not (
-            _is_number(self.core_density) and 0 < self.core_density < math.inf
+            _is_number(self.core_density) and 0 < self.core_density <= high
         ):
             raise ValueError(
-                f"core_density must be a finite number > 0 kg/m³ (None: nominal masses), "
-                f"got {self.core_density!r}"
+                f"core_density must be a number in (0, {high:g}] {unit} (None: nominal "
+                f"masses), got {self.core_density!r}"
             )
 
     def with_integration(
@@ -191,14 +202,8 @@ def _is_number(value: Any) -> bool:
     return isinstance(value, int | float) and not isinstance(value, bool)
 
 
-#: The model's fields that are a number >= 0, and their units.
-_MODEL_FIELDS = {
-    "armature": "kg·m²",
-    "damping": "N·m·s/rad",
-    "stiffness": "N·m/rad",
-    "root_stiffness": "N/m",
-    "root_damping": "N·s/m",
-}
+#: The model's fields that are a number >= 0 (their bounds and units: MAX_VALUES).
+_MODEL_FIELDS = ("armature", "damping", "stiffness", "root_stiffness", "root_damping")
 #: What :meth:`Physics.to_dict` gives whatever their values.
 _ALWAYS_RECORDED = ("integrator", "timestep", "armature", "torque_limit")
 #: The paper's runs as its code ran them, less the damping of the CPG runs.

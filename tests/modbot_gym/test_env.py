@@ -10,6 +10,7 @@ from gymnasium.utils.env_checker import check_env
 
 import modbot_gym
 from modbot_gym import SUITE, ModBotEnv, env_id
+from modbot_gym.arguments import MAX_FRAME_SKIP, MAX_RESET_NOISE, MAX_VALUES
 
 INFO_KEYS = {
     "x_position",
@@ -332,11 +333,61 @@ def test_speed_is_one_function_of_distance_and_time_for_floats_and_arrays():
         ({"width": 0}, ValueError, "width"),
         ({"height": 480.5}, TypeError, "height"),
         ({"width": 10**6}, ValueError, "width"),
+        ({"timestep": 0.5}, ValueError, "timestep"),
+        ({"reset_noise_scale": 1e308}, ValueError, "reset_noise_scale"),
+        ({"reset_noise_scale": 6.3}, ValueError, "reset_noise_scale"),
+        ({"control_frequency": 0.001}, ValueError, "control_frequency"),
+        ({"control_frequency": 0.005, "timestep": 0.0005}, ValueError, "control_frequency"),
+        ({"kp": 1e308}, ValueError, "kp"),
+        ({"kv": 1e7}, ValueError, "kv"),
+        ({"damping": 1e308}, ValueError, "damping"),
+        ({"armature": 1e308}, ValueError, "armature"),
+        ({"stiffness": 1e308}, ValueError, "stiffness"),
+        ({"root_stiffness": 1e308}, ValueError, "root_stiffness"),
+        ({"root_damping": 1e308}, ValueError, "root_damping"),
+        ({"core_density": 1e308}, ValueError, "core_density"),
+        ({"torque_limit": 1e308}, ValueError, "torque_limit"),
+        ({"camera_id": -5}, ValueError, "camera_id"),
+        ({"camera_id": 1}, ValueError, "camera_id"),
+        ({"camera_id": 0.0}, TypeError, "camera_id"),
+        ({"camera_name": 0}, TypeError, "camera_name"),
+        ({"default_camera_config": 5}, TypeError, "default_camera_config"),
+        ({"default_camera_config": {"distance": "far"}}, TypeError, "default_camera_config"),
+        ({"default_camera_config": {"distance": -1.0}}, ValueError, "default_camera_config"),
+        ({"default_camera_config": {"azimuth": math.inf}}, ValueError, "default_camera_config"),
+        ({"default_camera_config": {"lookat": [0, 0]}}, TypeError, "default_camera_config"),
+        ({"default_camera_config": {"lookat": "abc"}}, TypeError, "default_camera_config"),
+        ({"default_camera_config": {"trackbodyid": 1.5}}, TypeError, "default_camera_config"),
+        ({"default_camera_config": {"trackbodyid": 99}}, ValueError, "default_camera_config"),
+        ({"default_camera_config": {"zoom": 2}}, ValueError, "default_camera_config"),
     ],
 )
 def test_every_bad_keyword_argument_is_named_at_construction(kwargs, error, name):
-    with pytest.raises(error, match=rf"^{name} must"):
+    with pytest.raises(error, match=rf"^{name}(\['\w+'\])? must"):  # a dict's key too
         ModBotEnv("C[F:H0]", **kwargs)
+
+
+def test_the_bounds_are_named_and_each_argument_at_its_bound_steps_without_an_error():
+    # The largest value of each bound builds, resets and steps: it may diverge (a
+    # terminated episode), never raise, and never give a NaN.
+    with pytest.raises(ValueError, match=r"kp must be in \(0.0, 1e\+06\] N·m/rad"):
+        ModBotEnv("C[F:H0]", kp=2e6)
+    with pytest.raises(ValueError, match=r"reset_noise_scale must be in \[0.0, 6.28\d*\] rad"):
+        ModBotEnv("C[F:H0]", reset_noise_scale=7.0)
+    cheap = {"integrator": "euler", "timestep": 0.002}
+    at_bound = [{name: high} for name, (high, _) in MAX_VALUES.items()]
+    at_bound += [
+        {"reset_noise_scale": MAX_RESET_NOISE},
+        {"control_frequency": 1 / (MAX_FRAME_SKIP * 0.002), "physics": "fast"},  # 0.0025 Hz
+        {"default_camera_config": {"distance": 1e6, "lookat": [1e6, -1e6, 0], "trackbodyid": 1}},
+    ]
+    for kwargs in at_bound:
+        env = ModBotEnv("C[F:H0]", **({} if "physics" in kwargs else cheap), **kwargs)
+        obs, _ = env.reset(seed=0)
+        if "control_frequency" not in kwargs:  # one step of 400 s is 200 000 MuJoCo steps
+            obs, reward, *_ = env.step(np.ones(1))
+            assert np.isfinite(reward), kwargs
+        assert env.frame_skip <= MAX_FRAME_SKIP and np.isfinite(obs).all(), kwargs
 
 
 def test_an_action_of_the_wrong_shape_is_refused_naming_both_shapes():
