@@ -255,9 +255,14 @@ class Body:
         return cls(root, parser.positions)
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> Body:
-        """Build from the form :meth:`to_dict` returns; errors name the path."""
-        return cls(_module_from_dict(data, ()))
+    def from_dict(cls, data: Any) -> Body:
+        """Build from the form :meth:`to_dict` returns.
+
+        Raises:
+            BodySpecError: for any other value, JSON's or not, naming the path in the
+                tree (``C.F.R``) where it goes wrong.
+        """
+        return cls(_module_from_dict(data, (), [0]))
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-able dict: ``{"module": "core", "children": {"F": {...}}}``.
@@ -474,17 +479,30 @@ def _module_to_dict(module: Module) -> dict[str, Any]:
     return out
 
 
-def _module_from_dict(data: Any, path: Path) -> Module:
+def _module_from_dict(data: Any, path: Path, count: list[int]) -> Module:
+    """The module of ``data`` at ``path``; ``count`` holds the modules read so far.
+
+    Any value (what ``json.load`` gives, a dict with other keys or values than strings)
+    is either a module or a :class:`BodySpecError` naming the path. The limits are
+    checked as the modules are read, so that a dict sharing one subtree between many
+    faces (3 ** MAX_DEPTH modules to visit) is refused at once too.
+    """
     if len(path) > MAX_DEPTH:
         raise _too_deep(path)
+    count[0] += 1
+    if count[0] > MAX_MODULES:
+        raise _too_large()
     where = _path_str(path)
     if not isinstance(data, dict):
         raise BodySpecError(f"a module must be a dict, not {type(data).__name__}", path=where)
-    unknown = set(data) - {"module", "rotation", "children"}
+    unknown = [key for key in data if key not in ("module", "rotation", "children")]
     if unknown:
-        raise BodySpecError(f"unknown keys {sorted(unknown)}", path=where)
+        names = ", ".join(sorted(repr(key) for key in unknown))
+        raise BodySpecError(
+            f"unknown keys {names} (a module has 'module', 'rotation', 'children')", path=where
+        )
     kind = data.get("module")
-    if kind not in FACES:
+    if not isinstance(kind, str) or kind not in FACES:
         raise BodySpecError(f"unknown module {kind!r} (expected core, brick or hinge)", path=where)
     if kind == "core" and path:
         raise BodySpecError("a core can only be the root of a body", path=where)
@@ -493,7 +511,7 @@ def _module_from_dict(data: Any, path: Path) -> Module:
     if not isinstance(children, dict):
         raise BodySpecError("'children' must be a dict of face to module", path=where)
     for face in children:
-        if face not in FACES[kind]:
+        if not isinstance(face, str) or face not in FACES[kind]:
             raise BodySpecError(
                 f"a {kind} has no face {face!r} (it has {', '.join(FACES[kind])})", path=where
             )
@@ -501,7 +519,7 @@ def _module_from_dict(data: Any, path: Path) -> Module:
         return Module(
             kind,
             rotation,
-            tuple((f, _module_from_dict(c, (*path, f))) for f, c in children.items()),
+            tuple((f, _module_from_dict(c, (*path, f), count)) for f, c in children.items()),
         )
     except BodySpecError as exc:
         if exc.path is not None:

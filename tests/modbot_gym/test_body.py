@@ -2,6 +2,8 @@ import json
 import re
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from modbot_gym.body import MAX_DEPTH, MAX_MODULES, Body, BodySpecError, brick, core, hinge
 from zoo import load_suite
@@ -166,3 +168,82 @@ def test_a_body_of_more_than_max_modules_is_refused():
         Body.parse(f"C[{legs}]")  # 81 modules, none deeper than 20
     largest = "C[F:" + "-".join(["H0"] * 31) + ",Bk:" + "-".join(["H0"] * 32) + "]"
     assert len(Body.parse(largest).modules) == MAX_MODULES
+
+
+@pytest.mark.parametrize(
+    "data",
+    [
+        {"module": ["core"]},
+        {"module": {"a": 1}},
+        {"module": "core", 1: "x"},
+        {"module": "core", "children": {None: {"module": "hinge"}}},
+        {"module": "core", "children": {"F": {"module": "hinge", "rotation": [0]}}},
+        {"module": "core", "children": []},
+        ["core"],
+    ],
+)
+def test_a_dict_of_the_wrong_types_is_a_body_spec_error_naming_the_path(data):
+    with pytest.raises(BodySpecError, match=r"\(at C\)$|\(at C\.F\)$"):
+        Body.from_dict(data)
+
+
+def test_a_dict_sharing_one_subtree_between_faces_is_refused_at_once():
+    shared = {"module": "brick", "rotation": 0}
+    for _ in range(MAX_DEPTH - 1):  # 3 ** 31 modules to visit, were they all visited
+        shared = {"module": "brick", "rotation": 0, "children": dict.fromkeys("FRL", shared)}
+    with pytest.raises(BodySpecError, match=f"more than MAX_MODULES = {MAX_MODULES}"):
+        Body.from_dict({"module": "core", "children": {"F": shared}})
+
+
+# Values as json.load gives them, biased towards the words of the dict form, and keys
+# that JSON cannot have (numbers, None) too.
+WORDS = ["module", "rotation", "children", "core", "brick", "hinge", "F", "R", "Bk", "L"]
+SCALARS = (
+    st.sampled_from([*WORDS, 0, 90, -90, 180, 45, 90.0, True, None, ""])
+    | st.integers()
+    | st.floats()
+    | st.text(max_size=4)
+)
+KEYS = st.sampled_from(WORDS) | st.text(max_size=3) | st.integers() | st.none()
+JSON_VALUES = st.recursive(
+    SCALARS,
+    lambda inner: st.lists(inner, max_size=3) | st.dictionaries(KEYS, inner, max_size=4),
+    max_leaves=40,
+)
+FUZZ = settings(max_examples=200, deadline=None, derandomize=True)
+
+
+def parses_or_is_a_body_spec_error(data) -> None:
+    try:
+        body = Body.from_dict(data)
+    except BodySpecError as exc:
+        assert exc.path is not None and exc.path.startswith("C"), exc
+    else:
+        assert Body.from_dict(body.to_dict()) == body
+
+
+@FUZZ
+@given(JSON_VALUES)
+def test_any_json_value_is_a_body_or_a_body_spec_error(data):
+    parses_or_is_a_body_spec_error(data)
+
+
+def positions(value, at=()):
+    """The paths to every value inside ``value`` (dict keys and list indices)."""
+    yield at
+    if isinstance(value, dict | list):
+        for key, item in value.items() if isinstance(value, dict) else enumerate(value):
+            yield from positions(item, (*at, key))
+
+
+@FUZZ
+@given(st.sampled_from(sorted(SUITE)), st.data())
+def test_a_suite_body_with_one_value_replaced_is_a_body_or_a_body_spec_error(name, data):
+    tree = Body.parse(SUITE[name]).to_dict()
+    where = data.draw(st.sampled_from(list(positions(tree))[1:]))
+    value = data.draw(JSON_VALUES | st.sampled_from(WORDS))
+    parent = tree
+    for key in where[:-1]:
+        parent = parent[key]
+    parent[where[-1]] = value
+    parses_or_is_a_body_spec_error(tree)
