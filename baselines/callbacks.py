@@ -136,6 +136,7 @@ class FitnessLogger(BaseCallback):
         if self._writer is not None:
             row = (self.count, timestep, f"{fitness:.9g}", f"{self.speed(fitness):.9g}")
             self._writer.writerow(row)
+            self._file.flush()  # on disk as it happens: a killed run keeps every row
         if self._tb is not None:
             for key, value in (("fitness", fitness), ("best_so_far", self.best_so_far)):
                 self._tb.add_scalar(f"fitness_by_evaluation/{key}", value, self.count)
@@ -176,8 +177,6 @@ class FitnessLogger(BaseCallback):
                 self._pending.append(fitness)
                 if self.count in self._checkpoint_at:
                     self._due.append(self.count)
-        if self._file is not None:
-            self._file.flush()
         return not self.budget_spent
 
     @property

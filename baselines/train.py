@@ -11,7 +11,8 @@ The budget is exactly ``--evaluations`` 30 s episodes (the paper's 1000; a diver
 counts as one): RevDE runs 34 generations, PPO 100 updates of 10 episodes (a budget
 that is not a whole number of PPO updates is refused). ``-params`` and ``--env-kwargs``
 take RL Zoo's ``key:value`` syntax. Before it starts, the run prints its estimated wall
-time; Ctrl-C saves the best so far and marks ``config.json`` incomplete. Each run writes
+time; Ctrl-C (or SIGTERM) saves the best so far and marks ``config.json`` incomplete.
+Each run writes
 ``<log-dir>/<algo>_<policy>/<Name>_<N>/`` (the robot's name, ``Body-<hash>`` for a
 custom body, or ``--name``):
 
@@ -28,7 +29,8 @@ file                   what it holds
                        update), each written as it is reached
 ``population.npz``     RevDE, CMA-ES: the search's final population, ``params``
                        (k, P) and ``fitness`` (m; CMA-ES: its mean, fitness NaN)
-``evaluations.csv``    every evaluation: index, timestep, fitness (m, cm/s)
+``evaluations.csv``    every evaluation: index, timestep, fitness (m, cm/s),
+                       each row on disk as the evaluation ends
 ``progress.csv``       the SB3 logger's table, one row per generation/update
 ``events.out.*``       TensorBoard: ``fitness/*``, ``fitness_by_evaluation/*``,
                        ``train/*`` (PPO), the HParams tab, the best gait (--video)
@@ -46,9 +48,12 @@ import hashlib
 import json
 import math
 import os
+import signal
 import sys
+import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, BinaryIO
@@ -710,9 +715,11 @@ def train(
 ) -> Path:
     """Run one training as configured; returns the run folder.
 
-    Ctrl-C ends the run cleanly: the best parameters so far and the model are saved,
-    ``config.json`` says ``"complete": false``, and :class:`Interrupted` (exit status
-    130 from the command line) is raised after one line.
+    Ctrl-C, or SIGTERM while it learns (:func:`sigterm_as_ctrl_c`), ends the run
+    cleanly: the best parameters so far and the model are saved, ``config.json`` says
+    ``"complete": false, "status": "interrupted"``, and :class:`Interrupted` (exit
+    status 130 for Ctrl-C, 143 for SIGTERM, from the command line) is raised after one
+    line.
     """
     model = build_model(config)
     estimate, step = estimate_seconds(config, model)
@@ -748,33 +755,37 @@ def train(
     )
     callbacks = CallbackList([fitness_log, ProgressBarCallback()])
     start = time.perf_counter()
-    interrupted = False
+    interrupted: signal.Signals | None = None  # the signal that ended the run early
     try:
-        model.learn(config.total_timesteps, callback=callbacks)
-    except KeyboardInterrupt:
-        interrupted = True
+        with sigterm_as_ctrl_c():
+            model.learn(config.total_timesteps, callback=callbacks)
+    except KeyboardInterrupt as exc:
+        interrupted = signal.SIGTERM if isinstance(exc, Terminated) else signal.SIGINT
         callbacks.on_training_end()  # closes evaluations.csv and the progress bar
     model.save(run / "model.zip")
     write_population(run, model)
     best, best_fitness = fitness_log.best_parameters, fitness_log.best_so_far
     ran: dict[str, Any] = {
-        "complete": not interrupted,
-        "status": "interrupted" if interrupted else "complete",
+        "complete": interrupted is None,
+        "status": "complete" if interrupted is None else "interrupted",
         "evaluations": fitness_log.count,
         "timesteps": int(model.num_timesteps),
         "seconds": round(time.perf_counter() - start, 1),
     }
     if best is None:  # interrupted before the first evaluation finished
         write_config(run, config, hparams, ran)
-        raise Interrupted(f"interrupted before any evaluation finished; {run} holds model.zip")
+        raise Interrupted(
+            f"interrupted before any evaluation finished; {run} holds model.zip", interrupted
+        )
     np.save(run / "best_params.npy", best)
     sampled = fitness_log.speed(best_fitness)
     ran["best_speed_cm_s"] = sampled
-    if interrupted:
+    if interrupted is not None:
         write_config(run, config, hparams, ran)
         raise Interrupted(
             f"interrupted after {fitness_log.count} of {config.evaluations} evaluations: "
-            f"best so far {sampled:.3f} cm/s saved in {run} (config.json marks it incomplete)"
+            f"best so far {sampled:.3f} cm/s saved in {run} (config.json marks it incomplete)",
+            interrupted,
         )
     speed = deterministic_speed(model, config, best)
     ran["deterministic_speed_cm_s"] = speed
@@ -801,11 +812,39 @@ def train(
 
 
 class Interrupted(SystemExit):
-    """Ctrl-C during training: one line on stderr, exit status 130, the run folder kept."""
+    """Ctrl-C or SIGTERM during training: one line on stderr, the run folder kept, and
+    the shell's exit status of the signal, 128 + its number (130 for SIGINT, 143 for
+    SIGTERM)."""
 
-    def __init__(self, message: str):
+    def __init__(self, message: str, signum: signal.Signals):
         print(f"train: {message}", file=sys.stderr)
-        super().__init__(130)
+        super().__init__(128 + signum)
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where the main thread was, so that it ends a run as Ctrl-C does."""
+
+
+@contextmanager
+def sigterm_as_ctrl_c() -> Iterator[None]:
+    """Within it, SIGTERM raises :class:`Terminated` in the main thread.
+
+    By default SIGTERM (``kill``, a batch system's end of a job) ends Python at once,
+    with nothing saved and ``config.json`` still saying "running". Outside the main
+    thread, where Python cannot set a handler, it changes nothing.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def terminate(signum, frame):
+        raise Terminated
+
+    previous = signal.signal(signal.SIGTERM, terminate)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def record_best(model: Any, config: TrainConfig, run: Path, best: np.ndarray) -> Path:

@@ -274,7 +274,10 @@ def test_env_kwargs_robot_names_and_custom_body_names(tmp_path):
     assert named.name == "stub_1"
 
 
-def test_ctrl_c_ends_a_run_cleanly_and_enjoy_and_plot_take_the_folder(tmp_path):
+@pytest.mark.parametrize(("signum", "status"), [("SIGINT", 130), ("SIGTERM", 143)])
+def test_ctrl_c_or_sigterm_ends_a_run_cleanly_and_enjoy_and_plot_take_the_folder(
+    tmp_path, signum, status
+):
     import os
     import signal
     import subprocess
@@ -298,20 +301,44 @@ def test_ctrl_c_ends_a_run_cleanly_and_enjoy_and_plot_take_the_folder(tmp_path):
         not csv_path.is_file() or len(csv_path.read_text().splitlines()) < 3
     ):
         time.sleep(0.2)
-    os.kill(process.pid, signal.SIGINT)
+    os.kill(process.pid, getattr(signal, signum))
     _, err = process.communicate(timeout=120)
-    assert process.returncode == 130
+    assert process.returncode == status
     assert len(err.strip().splitlines()) == 1 and "interrupted after" in err, err
     run = csv_path.parent
     assert (run / "model.zip").is_file() and (run / "best_params.npy").is_file()
     ran = json.loads((run / "config.json").read_text())["ran"]
     assert ran["complete"] is False and ran["status"] == "interrupted"
     assert ran["evaluations"] >= 2
-    best = max(float(r["speed_cm_s"]) for r in read_rows(csv_path)[: ran["evaluations"]])
+    rows = read_rows(csv_path)
+    assert len(rows) == ran["evaluations"]  # every evaluation, and only those, on disk
+    best = max(float(r["speed_cm_s"]) for r in rows)
     assert enjoy.main(["--run", str(run)]) == pytest.approx(best, rel=1e-6)
     from baselines import plot
 
     assert plot.read_run(run)[1].endswith(", interrupted")
+
+
+def test_each_evaluation_is_on_disk_as_it_ends(tmp_path):
+    # RevDE and CMA-ES end an evaluation in a step that carries candidate_fitness: its
+    # row must be flushed there, not when the 8 KiB buffer fills or training ends.
+    from types import SimpleNamespace
+
+    from baselines.callbacks import FitnessLogger
+
+    path = tmp_path / "evaluations.csv"
+    log = FitnessLogger(path, 30.0)
+    policy = SimpleNamespace(parameters_to_vector=lambda: np.zeros(2))
+    model = SimpleNamespace(
+        policy=policy, logger=SimpleNamespace(output_formats=[]), num_timesteps=0
+    )
+    log.init_callback(model)
+    log.on_training_start({"candidate_fitness": None}, {})
+    for fitness in (0.3, 0.6):
+        log.update_locals({"candidate_fitness": fitness})
+        log.on_step()
+    assert [row["fitness_m"] for row in read_rows(path)] == ["0.3", "0.6"]  # before the end
+    log.on_training_end()
 
 
 def test_enjoy_rejects_a_folder_that_is_not_a_run(tmp_path, capsys):
