@@ -152,7 +152,8 @@ class Physics:
         object.__setattr__(self, "integrator", self.integrator.lower())
         if not (_is_number(self.timestep) and MIN_TIMESTEP <= self.timestep <= MAX_TIMESTEP):
             raise ValueError(
-                f"timestep must be in [{MIN_TIMESTEP:g}, {MAX_TIMESTEP:g}] s, got {self.timestep!r}"
+                f"timestep must be in [{_shown(MIN_TIMESTEP)}, {_shown(MAX_TIMESTEP)}] s, "
+                f"got {self.timestep!r}"
             )
         for name in _MODEL_FIELDS:
             high, unit = MAX_VALUES[name]
@@ -196,6 +197,11 @@ class Physics:
             if item.name not in out and getattr(self, item.name) != item.default:
                 out[item.name] = getattr(self, item.name)
         return out
+
+
+def _shown(value: float) -> str:
+    """``value`` as people write it: 1e-6, not Python's 1e-06."""
+    return f"{value:g}".replace("e-0", "e-").replace("e+0", "e+")
 
 
 def _is_number(value: Any) -> bool:

@@ -266,6 +266,8 @@ def load_checkpoint_scores(
     of them (a replay that has not finished) is left out.
     """
     with Database(db_path, readonly=True) as db:
+        if not db.checkpoint_counts()[1]:
+            return None  # nothing replayed (and a study of old may not name its integration)
         settings = db.settings()
         integration = integration or own_integration(settings)
         replays = {
