@@ -33,7 +33,11 @@ OWN = "implicitfast:0.002"  # the fast preset's integration
 ROBOT = "snake"  # whose RevDE run of this seed betters its best after evaluation 100
 REVDE, PPO = ("cpg-revde", ROBOT, 0), ("drl-ppo", ROBOT, 0)
 SECONDS = 5 * 0.2
-COMMITTED = Path(__file__).resolve().parents[2] / "docs" / "study" / "study.sqlite.gz"
+#: Six runs of the paper's study (gecko and spider, repetition 0, each framework) as
+#: they were committed before checkpoints and honest replays existed: the study's own
+#: database of then, cut down to those runs (its schema, settings and rows untouched).
+COMMITTED = Path(__file__).resolve().parents[1] / "data" / "study_before_checkpoints.sqlite.gz"
+ROBOTS = ["gecko", "spider"]
 
 
 def copy(db: Path, to: Path) -> Path:
@@ -153,7 +157,7 @@ def test_the_report_reads_the_honest_scores_at_the_checkpoints(replayed, study, 
 
 @pytest.fixture
 def committed(tmp_path):
-    """The committed study, 300 runs of the paper, made before checkpoints were kept."""
+    """Six runs of the paper's study, as committed before checkpoints were kept."""
     db = tmp_path / "committed.sqlite"
     with gzip.open(COMMITTED) as source, open(db, "wb") as target:
         shutil.copyfileobj(source, target)
@@ -173,9 +177,9 @@ def test_the_committed_study_opens_reports_and_resumes(committed, tmp_path, caps
     old = load_replays(committed, "euler:0.001")
     assert old.measure.endswith("(euler:0.001, mean of 4 perturbed starts, k × 1e-06 rad off)")
     settings = StudySettings(evaluations=1000, physics="paper", timestep=0.001, integrator="euler")
-    summary = run_study(committed, DEFAULT_FRAMEWORKS, "all", 5, settings, progress=False)
+    summary = run_study(committed, DEFAULT_FRAMEWORKS, ROBOTS, 1, settings, progress=False)
     assert (summary.planned, summary.done_before, summary.done_now, summary.failed) == (
-        300, 300, 0, 0,
+        6, 6, 0, 0,
     )  # fmt: skip
     after = schema(committed)
     assert {"checkpoints", "populations", "checkpoint_replays"} <= set(after)
@@ -192,13 +196,13 @@ def test_the_committed_study_opens_reports_and_resumes(committed, tmp_path, caps
         assert db.replay_starts("euler:0.001")[key] == (None, None)
         assert db.checkpoints(key) == {} and db.population(key) is None
         todo = plan(db, ["euler:0.001", "rk4:0.0005"], 20)
-        assert len(todo.missing) == 300 and todo.checkpoints == []  # old replays: redone
+        assert len(todo.missing) == 6 and todo.checkpoints == []  # old replays: redone
     assert load(committed).budget == 1000 and checkpoint_table(committed) is None
     report = write_report(committed, tmp_path / "report", n_boot=20).read_text()
     assert "## Learned controllers replayed" in report
     assert cli.main(["status", "--db", str(committed), "--workers", "2"]) == 0
     line = capsys.readouterr().out.strip()
-    assert "300 of 300 runs done" in line and "checkpoints:" not in line
+    assert "6 of 6 runs done" in line and "checkpoints:" not in line
 
 
 def test_a_database_of_the_schema_before_resumes_its_runs_with_checkpoints(
