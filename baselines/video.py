@@ -1,7 +1,8 @@
 """Replaying a learned controller for one episode, and writing it as a video.
 
 Used by ``baselines.train --video`` (a GIF in the run folder and on TensorBoard) and by
-``baselines.enjoy`` (``--video gait.gif`` or ``gait.mp4``).
+``baselines.enjoy`` (``--video gait.gif`` or ``gait.mp4``), and the study's gallery of gaits
+(animated WebP, :mod:`baselines.study.gallery`).
 """
 
 from __future__ import annotations
@@ -12,7 +13,20 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["gif_bytes", "replay", "tensorboard_video", "write_video"]
+__all__ = [
+    "VIDEO_SUFFIXES",
+    "gif_bytes",
+    "replay",
+    "tensorboard_video",
+    "webp_bytes",
+    "write_video",
+]
+
+#: The video files :func:`write_video` writes.
+VIDEO_SUFFIXES = (".gif", ".mp4", ".webp")
+#: An animated WebP's quality (0 to 100) and effort (0 to 6): at 240 x 180 px a frame of a
+#: gait is some 1.7 kB, its robot still sharp, and written in a few ms.
+WEBP_QUALITY, WEBP_METHOD = 25, 4
 
 
 def replay(
@@ -48,12 +62,27 @@ def gif_bytes(frames: list[np.ndarray], fps: float) -> bytes:
     return out.getvalue()
 
 
+def webp_bytes(frames: list[np.ndarray], fps: float) -> bytes:
+    """The frames as an animated, lossy WebP that loops (Pillow): a small file for a page."""
+    from PIL import Image
+
+    images = [Image.fromarray(f) for f in frames]
+    out = io.BytesIO()
+    images[0].save(out, format="WEBP", save_all=True, append_images=images[1:],
+                   duration=int(1000 / fps), loop=0, quality=WEBP_QUALITY,
+                   method=WEBP_METHOD)  # fmt: skip
+    return out.getvalue()
+
+
 def write_video(frames: list[np.ndarray], path: str | Path, fps: float) -> Path:
-    """Write ``.gif`` (Pillow) or ``.mp4`` (imageio's ffmpeg) by the file's suffix."""
+    """Write ``.gif`` or ``.webp`` (Pillow) or ``.mp4`` (imageio's ffmpeg) by the file's
+    suffix."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     if path.suffix.lower() == ".gif":
         path.write_bytes(gif_bytes(frames, fps))
+    elif path.suffix.lower() == ".webp":
+        path.write_bytes(webp_bytes(frames, fps))
     elif path.suffix.lower() == ".mp4":
         import imageio.v2 as imageio
 
@@ -62,7 +91,7 @@ def write_video(frames: list[np.ndarray], path: str | Path, fps: float) -> Path:
             for frame in frames:
                 writer.append_data(frame)
     else:
-        raise ValueError(f"video file must end in .gif or .mp4, got {path.name!r}")
+        raise ValueError(f"video file must end in .gif, .mp4 or .webp, got {path.name!r}")
     return path
 
 

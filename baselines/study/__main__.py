@@ -12,6 +12,7 @@ import numpy as np
 from baselines import study, train
 from baselines.study.database import Database, DatabaseError, SettingsMismatch
 from baselines.study.gaits import GAIT_DRAWS, gait_figure, gait_video, trace_gaits
+from baselines.study.gallery import write_gallery
 from baselines.study.replay import AGAINST, DRAWS, NOISE_RAD, replay_study
 from baselines.study.report import write_report
 from baselines.study.runner import (
@@ -94,10 +95,25 @@ def build_parser() -> Parser:
     replay.add_argument("--quiet", action="store_true", help="no progress bar")
     replay.set_defaults(replay_parser=replay)
     gaits = sub.add_parser(
-        "gaits", help="draw one robot's learned gaits: the core's path from perturbed starts"
+        "gaits",
+        help="draw one robot's learned gaits (the core's path from perturbed starts), or "
+        "with --gallery every robot's best, walking, on one page",
     )
     gaits.add_argument("--db", default="study.sqlite", help="SQLite file (study.sqlite)")
-    gaits.add_argument("--robot", required=True, help="a robot of the study")
+    gaits.add_argument("--robot", help="a robot of the study (needed without --gallery)")
+    gaits.add_argument(
+        "--gallery",
+        metavar="FOLDER",
+        help="render each framework's best run on every robot into FOLDER as animated "
+        "WebP and write the page FOLDER.md (docs/gallery -> docs/gallery.md)",
+    )
+    gaits.add_argument(
+        "--robots",
+        nargs="+",
+        action=ListAction,
+        metavar="NAME",
+        help="a,b or a b: the gallery's robots (default: every robot of the study)",
+    )
     gaits.add_argument("--repetition", type=int, default=0, help="whose runs to draw (default 0)")
     gaits.add_argument(
         "--integration",
@@ -271,7 +287,27 @@ def replay(args: argparse.Namespace) -> int:
     return 0
 
 
+def gallery(args: argparse.Namespace) -> int:
+    folder = Path(args.gallery)
+    if folder.exists() and not folder.is_dir():
+        raise _error(f"--gallery {folder} is a file, not a folder")
+    if not Path(args.db).is_file():
+        raise _error(f"no database {args.db}")
+    try:
+        page = write_gallery(args.db, folder, args.robots, progress=not args.quiet)
+    except DatabaseError as exc:
+        raise _error(str(exc)) from None
+    except OSError as exc:
+        raise _error(f"--gallery {folder}: {exc.strerror or exc}") from None
+    print(f"gallery: {page}, {len(list(folder.glob('*.webp')))} clips in {folder}")
+    return 0
+
+
 def gaits(args: argparse.Namespace) -> int:
+    if args.gallery:
+        return gallery(args)
+    if args.robot is None:
+        raise _error("gaits needs --robot NAME, or --gallery FOLDER")
     out = Path(args.out or f"gaits_{args.robot}.png")
     if out.is_dir():
         raise _error(f"--out {out} is a folder, not a file")

@@ -141,13 +141,20 @@ def trace_gaits(
     with Database(db_path, readonly=True) as db:
         integration = integration or own_integration(db.settings())
         check_integration(integration, "integration")
-        gaits = []
-        for key in _learned_runs(db, robot, repetition):
-            with single_threaded():
-                config, model = learned_model(db, key)
-                trace = trace_controller(model, config, integration, draws)
-            gaits.append(Gait(key[0], robot, db.best_fitness(key), trace, config, integration))
+        keys = _learned_runs(db, robot, repetition)
+        gaits = [trace_gait(db, key, integration, draws) for key in keys]
     return gaits, integration
+
+
+def trace_gait(
+    db: Database, key: tuple[str, str, int], integration: str, draws: int = GAIT_DRAWS
+) -> Gait:
+    """The learned controller of the done run ``key`` (framework, robot, repetition) of an
+    open study, traced under ``integration`` from draw 0 and ``draws`` perturbed starts."""
+    with single_threaded():
+        config, model = learned_model(db, key)
+        trace = trace_controller(model, config, integration, draws)
+    return Gait(key[0], key[1], db.best_fitness(key), trace, config, integration)
 
 
 def gait_video(
