@@ -1,6 +1,7 @@
 """Replay the best controller of a training run for one episode.
 
     python -m baselines.enjoy --run logs/revde_cpg/Spider_1
+    python -m baselines.enjoy --run logs/ppo_drl/Snake_2 --video    # <run>/gait.gif
     python -m baselines.enjoy --run logs/ppo_drl/Snake_2 --video gait.mp4
     python -m baselines.enjoy --run logs/revde_ann/Spider_1 --draws 20
 
@@ -37,7 +38,7 @@ from baselines.archive import read_member
 from baselines.frameworks import ALGORITHMS
 from baselines.scoring import NOISE_RAD, Score, evaluate
 from baselines.train import TrainConfig, build_model, make_env
-from baselines.video import replay, write_video
+from baselines.video import VIDEO_SUFFIXES, replay, write_video
 from modbot_gym.cli import ArgumentError, FieldError, Parser
 
 
@@ -121,10 +122,21 @@ def draws(model, config: TrainConfig, env, n: int, speed: float | None = None) -
     return score
 
 
+#: ``--video`` with no file name writes this file in the run folder.
+DEFAULT_VIDEO = "gait.gif"
+
+
 def main(argv: list[str] | None = None) -> float:
     parser = Parser(prog="python -m baselines.enjoy", description=__doc__.splitlines()[0])
     parser.add_argument("--run", required=True, help="a run folder written by baselines.train")
-    parser.add_argument("--video", help="write the episode to this .gif or .mp4 file")
+    parser.add_argument(
+        "--video",
+        nargs="?",
+        const=DEFAULT_VIDEO,
+        metavar="FILE",
+        help="write the episode to FILE: .gif, .mp4 or .webp "
+        f"(--video alone: <run>/{DEFAULT_VIDEO})",
+    )
     parser.add_argument(
         "--draws",
         type=int,
@@ -140,8 +152,10 @@ def main(argv: list[str] | None = None) -> float:
         raise ArgumentError(f"--run {run} is not a run folder (no config.json)")
     config = read_config(run)  # one line for a damaged file, before anything reads it
     ran = json.loads((run / "config.json").read_text()).get("ran", {})
-    if args.video and Path(args.video).suffix.lower() not in (".gif", ".mp4"):
-        raise ArgumentError(f"--video must end in .gif or .mp4, got {args.video!r}")
+    if args.video == DEFAULT_VIDEO:
+        args.video = str(run / DEFAULT_VIDEO)
+    if args.video and Path(args.video).suffix.lower() not in VIDEO_SUFFIXES:
+        raise ArgumentError(f"--video must end in .gif, .mp4 or .webp, got {args.video!r}")
     if not (run / "model.zip").exists() or not (run / "best_params.npy").exists():
         why = (
             "it was interrupted before any evaluation finished"

@@ -218,7 +218,9 @@ class ModBotEnv(gym.Env):
     ``"depth_array"`` (height, width) float32 distances from the camera, m, and
     ``"rgbd_tuple"`` both. Without a camera named, frames come from ``"track"``, which
     follows the core from behind and above. The environment pickles, rendered or not
-    (the renderer is left out and made again when needed).
+    (the renderer is left out and made again when needed). Gymnasium's ``RecordVideo``
+    writes its videos through moviepy, which ``pip install "modbot-gym[video]"``
+    installs; ``baselines.train --video`` and ``baselines.enjoy --video`` need no moviepy.
 
     ## Info
 

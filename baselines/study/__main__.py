@@ -24,7 +24,7 @@ from baselines.study.runner import (
     run_study,
     train_config,
 )
-from baselines.video import write_video
+from baselines.video import VIDEO_SUFFIXES, write_video
 from modbot_gym.cli import ArgumentError, FieldError, ListAction, Parser, add_options, from_args
 
 
@@ -129,7 +129,7 @@ def build_parser() -> Parser:
     gaits.add_argument("--out", help="the figure, .png or .pdf (default gaits_<robot>.png)")
     gaits.add_argument(
         "--video",
-        help="also render draw 0 of each framework side by side, to this .gif or .mp4",
+        help="also render draw 0 of each framework side by side, to this .gif, .mp4 or .webp",
     )
     gaits.add_argument("--quiet", action="store_true", help="no progress bar")
     gaits.set_defaults(gaits_parser=gaits)
@@ -311,8 +311,8 @@ def gaits(args: argparse.Namespace) -> int:
     out = Path(args.out or f"gaits_{args.robot}.png")
     if out.is_dir():
         raise _error(f"--out {out} is a folder, not a file")
-    if args.video and Path(args.video).suffix.lower() not in (".gif", ".mp4"):
-        raise _error(f"--video must end in .gif or .mp4, got {args.video!r}")
+    if args.video and Path(args.video).suffix.lower() not in VIDEO_SUFFIXES:
+        raise _error(f"--video must end in .gif, .mp4 or .webp, got {args.video!r}")
     for flag, path in (("--out", out), ("--video", args.video and Path(args.video))):
         if path and any(p.exists() and not p.is_dir() for p in path.parents):
             raise _error(f"{flag} {path}: a folder on its way is a file")

@@ -156,3 +156,13 @@ def test_draws_below_two_are_refused_in_one_line(runs, capsys, draws):
     assert caught.value.code == 2
     message = f"--draws must be >= 2 (an interval needs two), got {draws}"
     assert capsys.readouterr().err.strip().endswith(message)
+
+
+def test_video_alone_writes_the_gait_into_the_run_folder(runs, tmp_path, capsys):
+    run = copy_run(runs["revde"], tmp_path / "run")
+    speed = enjoy.main(["--run", str(run), "--video"])
+    assert (run / enjoy.DEFAULT_VIDEO).read_bytes()[:6] == b"GIF89a"
+    named = tmp_path / "gait.webp"
+    assert enjoy.main(["--video", str(named), "--run", str(run)]) == speed
+    assert named.read_bytes()[8:12] == b"WEBP"
+    assert capsys.readouterr().out.splitlines()[-1] == f"wrote {named}"

@@ -294,7 +294,7 @@ def test_the_gaits_command_writes_the_video(study, tmp_path, capsys):
     with pytest.raises(SystemExit) as exit_info:
         cli.main(["gaits", "--db", str(study), "--robot", "gecko", "--video", "g.avi"])
     assert exit_info.value.code == 2
-    assert "--video must end in .gif or .mp4, got 'g.avi'" in capsys.readouterr().err
+    assert "--video must end in .gif, .mp4 or .webp, got 'g.avi'" in capsys.readouterr().err
 
 
 def test_a_diverged_draw_is_drawn_to_its_last_live_step_and_crossed(replayed):
