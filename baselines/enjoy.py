@@ -32,10 +32,9 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
-import torch
 
 from baselines.archive import read_member
-from baselines.frameworks import ALGORITHMS
+from baselines.frameworks import algorithm
 from baselines.scoring import NOISE_RAD, Score, evaluate
 from baselines.train import TrainConfig, build_model, make_env
 from baselines.video import VIDEO_SUFFIXES, replay, write_video
@@ -73,9 +72,11 @@ def load_model(config: TrainConfig, run: Path, env):
     path = run / "model.zip"
     if config.algo != "ppo":
         try:  # with the run's env: a model of other spaces than its body's is refused
-            return ALGORITHMS[config.algo].load(path, env=env, device="cpu")
+            return algorithm(config.algo).load(path, env=env, device="cpu")
         except ValueError as exc:
             raise ArgumentError(str(exc)) from None
+    import torch
+
     model = build_model(replace(config, params={**config.params, "n_envs": 1, "vec_env": "dummy"}))
     try:
         weights = torch.load(io.BytesIO(read_member(path, "policy.pth")), weights_only=True)

@@ -22,33 +22,58 @@ framework names its default policy. Under ``--physics as-run`` each policy gets 
 of its own runs in the paper's code (:func:`as_run`): the CPG its model ``as-run-cpg``
 and the CPG as that code ran it. The policy alias is the name the algorithm's class
 knows the policy by (SB3's ``policy_aliases``): ``RevDE("CpgPolicy", env)``.
+
+The names are read without importing a learner: :data:`ALGORITHMS`, the classes, imports
+torch and Stable-Baselines3 when first asked for (a command's ``--help`` needs neither).
 """
 
 from __future__ import annotations
 
+import importlib
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from stable_baselines3.common.base_class import BaseAlgorithm
+if TYPE_CHECKING:
+    from stable_baselines3.common.base_class import BaseAlgorithm
 
-from baselines.cmaes import CMAES
-from baselines.controllers.cpg import AS_RUN as AS_RUN_CPG
-from baselines.ppo import PaperPPO
-from baselines.revde import RevDE
-
-__all__ = [
+__all__ = [  # noqa: F822  (ALGORITHMS: made by __getattr__ when first asked for)
     "ALGORITHMS",
+    "ALGORITHM_NAMES",
     "DEFAULT_FRAMEWORKS",
     "FRAMEWORKS",
     "POLICIES",
     "VALID_POLICIES",
     "Framework",
+    "algorithm",
     "as_run",
     "find",
 ]
 
-#: ``--algo`` name -> the algorithm's class.
-ALGORITHMS: dict[str, type[BaseAlgorithm]] = {"revde": RevDE, "cmaes": CMAES, "ppo": PaperPPO}
+#: ``--algo`` name -> the module and name of the algorithm's class.
+_CLASSES = {
+    "revde": ("baselines.revde", "RevDE"),
+    "cmaes": ("baselines.cmaes", "CMAES"),
+    "ppo": ("baselines.ppo", "PaperPPO"),
+}
+#: The ``--algo`` names.
+ALGORITHM_NAMES: tuple[str, ...] = tuple(_CLASSES)
+
+
+def algorithm(name: str) -> type[BaseAlgorithm]:
+    """The class of the algorithm ``--algo name`` (imported now: torch and SB3 with it)."""
+    module, attribute = _CLASSES[name]
+    return getattr(importlib.import_module(module), attribute)
+
+
+def __getattr__(name: str) -> Any:
+    # ALGORITHMS: ``--algo`` name -> the algorithm's class, made when first asked for.
+    if name == "ALGORITHMS":
+        found = {algo: algorithm(algo) for algo in ALGORITHM_NAMES}
+        globals()["ALGORITHMS"] = found
+        return found
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 #: ``--policy`` name -> the policy alias of the algorithms' ``policy_aliases``.
 POLICIES: dict[str, str] = {
     "cpg": "CpgPolicy",
@@ -93,7 +118,7 @@ FRAMEWORKS: dict[str, Framework] = {
 DEFAULT_FRAMEWORKS: tuple[str, ...] = ("cpg-revde", "ann-revde", "drl-ppo")
 #: The policies each algorithm trains, its default first: those of its frameworks.
 VALID_POLICIES: dict[str, tuple[str, ...]] = {
-    algo: tuple(f.policy for f in FRAMEWORKS.values() if f.algo == algo) for algo in ALGORITHMS
+    algo: tuple(f.policy for f in FRAMEWORKS.values() if f.algo == algo) for algo in ALGORITHM_NAMES
 }
 
 
@@ -107,7 +132,7 @@ def find(algo: str, policy: str) -> Framework:
         if (framework.algo, framework.policy) == (algo, policy):
             return framework
     if algo not in VALID_POLICIES:
-        raise ValueError(f"unknown algo {algo!r}; choose one of {', '.join(ALGORITHMS)}")
+        raise ValueError(f"unknown algo {algo!r}; choose one of {', '.join(ALGORITHM_NAMES)}")
     choices = ", ".join(VALID_POLICIES[algo])
     raise ValueError(f"algo {algo!r} cannot train policy {policy!r}; choose one of {choices}")
 
@@ -122,5 +147,7 @@ def as_run(policy: str, physics: str, params: dict[str, Any]) -> tuple[str, dict
     """
     if physics != "as-run" or policy != "cpg":
         return physics, params
+    from baselines.controllers.cpg import AS_RUN as AS_RUN_CPG
+
     policy_kwargs = {**AS_RUN_CPG, **params.get("policy_kwargs", {})}
     return "as-run-cpg", {**params, "policy_kwargs": policy_kwargs}

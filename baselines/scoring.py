@@ -30,17 +30,18 @@ import numbers
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
-import torch
-from scipy import stats
 
 from baselines.evaluation import batch_policy
 from modbot_gym.batch import ModBotBatch
 from modbot_gym.env import ModBotEnv
 from modbot_gym.task import MAX_EPISODE_STEPS, speed_cm_s
+
+if TYPE_CHECKING:
+    import torch
 
 __all__ = [
     "CONFIDENCE",
@@ -161,6 +162,8 @@ def _check_model(model: Any, env: ModBotEnv) -> None:
 @contextmanager
 def _torch_seeded(seed: int, device: torch.device) -> Iterator[None]:
     """torch's random generator seeded with ``seed`` inside, restored afterwards."""
+    import torch
+
     devices = [device] if device.type == "cuda" else []
     with torch.random.fork_rng(devices=devices):
         torch.manual_seed(seed)
@@ -237,6 +240,8 @@ def rollout(
         if observe is not None:
             observe(core, alive)
         policy = getattr(model, "policy", model)
+        import torch
+
         device = getattr(policy, "device", torch.device("cpu"))
         with _torch_seeded(seed, torch.device(device)):
             act = _actions(model, core, steps, deterministic)
@@ -312,6 +317,8 @@ def evaluate(
     finally:
         if made:
             core_env.close()
+    from scipy import stats
+
     speeds = speed_cm_s(distance, seconds)
     mean = float(speeds.mean())
     half = stats.t.ppf(0.5 + CONFIDENCE / 2, draws - 1) * speeds.std(ddof=1) / math.sqrt(draws)

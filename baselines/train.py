@@ -60,18 +60,9 @@ from typing import Any, BinaryIO
 
 import gymnasium as gym
 import numpy as np
-import torch
-from stable_baselines3.common.callbacks import CallbackList, ProgressBarCallback
-from stable_baselines3.common.logger import HParam, configure
-from stable_baselines3.common.utils import LinearSchedule
-from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
 import modbot_gym
-from baselines.black_box import BlackBoxAlgorithm
-from baselines.callbacks import FitnessLogger, checkpoint_evaluations
-from baselines.frameworks import ALGORITHMS, POLICIES, VALID_POLICIES, as_run
-from baselines.ppo import PAPER_N_ENVS, make_paper_ppo, make_vec_env_for
-from baselines.vec_env import ModBotVecEnv
+from baselines.frameworks import ALGORITHM_NAMES, POLICIES, VALID_POLICIES, algorithm, as_run
 from baselines.video import replay, tensorboard_video, write_video
 from modbot_gym.body import Body, BodySpecError
 from modbot_gym.cli import (
@@ -93,8 +84,8 @@ from modbot_gym.env import ModBotEnv
 
 #: PPO's ``-params vec_env:...``: its environments in one MuJoCo batch (the default; with
 #: ``nthread:K`` MuJoCo threads, 0 = every core), one after another in this process, or
-#: one process each.
-VEC_ENVS = {"batched": ModBotVecEnv, "dummy": DummyVecEnv, "subproc": SubprocVecEnv}
+#: one process each (SB3's ``DummyVecEnv``, ``SubprocVecEnv``).
+VEC_ENVS = ("batched", "dummy", "subproc")
 
 
 #: The run folder's folder of controllers at the checkpoints, one ``evaluation_<n>.npy``
@@ -164,9 +155,10 @@ class TrainConfig:
 
     def _check_framework(self) -> Body:
         """The algorithm, a policy it trains, and the body (returned, parsed)."""
-        if self.algo not in ALGORITHMS:
+        if self.algo not in ALGORITHM_NAMES:
             raise FieldError(
-                f"unknown {{algo}} {self.algo!r}; choose one of {', '.join(ALGORITHMS)}", "algo"
+                f"unknown {{algo}} {self.algo!r}; choose one of {', '.join(ALGORITHM_NAMES)}",
+                "algo",
             )
         valid = VALID_POLICIES[self.algo]
         if self.policy not in valid:
@@ -291,7 +283,7 @@ def param_names(algo: str, policy: str) -> tuple[list[str], set[str] | None]:
     """The hyperparameters ``algo`` takes (its class's keyword arguments, PPO's
     :data:`PPO_ENV_PARAMS` too), and the ``policy_kwargs`` names of its ``policy``
     (None: any)."""
-    cls = ALGORITHMS[algo]
+    cls = algorithm(algo)
     names = accepted_names(cls) or set()
     names -= {"policy", "env", "seed"}  # given by the run
     names |= set(PPO_ENV_PARAMS) if algo == "ppo" else set()
@@ -309,7 +301,7 @@ def check_params(params: dict[str, Any], algo: str, policy: str) -> None:
         FieldError: of ``params``.
     """
     names, policy_names = param_names(algo, policy)
-    label = f"{ALGORITHMS[algo].__name__} hyperparameter"
+    label = f"{algorithm(algo).__name__} hyperparameter"
     for key, value in params.items():
         choose(key, names, label, "params", exact=True)
         if key in DICT_PARAMS and not isinstance(value, dict):
@@ -395,6 +387,8 @@ def resolve_schedules(params: dict[str, Any]) -> dict[str, Any]:
                 raise FieldError(
                     f"{{params}} {key}:{value}: a schedule is lin_<initial value>", "params"
                 )
+            from stable_baselines3.common.utils import LinearSchedule
+
             out[key] = LinearSchedule(start, 0.0, 1.0)
     return out
 
@@ -408,6 +402,8 @@ def check_ppo_budget(evaluations: int, episode_steps: int, params: dict[str, Any
     Raises:
         FieldError: of ``params`` (``n_steps``) or ``evaluations``.
     """
+    from baselines.ppo import PAPER_N_ENVS
+
     n_envs = int(params.get("n_envs", PAPER_N_ENVS))
     n_steps = int(params.get("n_steps", episode_steps))
     if n_steps % episode_steps:
@@ -436,7 +432,7 @@ class TrainArgs:
     ``video`` and ``verbose`` say where and how to run it, not what runs.
     """
 
-    algo: str = option(help="the learner", choices=list(ALGORITHMS))
+    algo: str = option(help="the learner", choices=list(ALGORITHM_NAMES))
     policy: str | None = option(None, help="default: cpg, or drl for ppo", choices=list(POLICIES))
     robot: str | None = option(
         None, help=f"a suite robot, any case (default spider): {', '.join(modbot_gym.SUITE)}"
@@ -586,8 +582,14 @@ def build_model(config: TrainConfig):
     """The algorithm of a config (checked when it was made), on a fresh environment."""
     params = resolve_schedules(config.params)
     if config.algo != "ppo":
-        algo = ALGORITHMS[config.algo]
+        algo = algorithm(config.algo)
         return algo(POLICIES[config.policy], make_env(config), seed=config.seed, **params)
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    from baselines.ppo import PAPER_N_ENVS, make_paper_ppo, make_vec_env_for
+    from baselines.vec_env import ModBotVecEnv
+
+    vec_envs = {"batched": ModBotVecEnv, "dummy": DummyVecEnv, "subproc": SubprocVecEnv}
     n_envs = int(params.pop("n_envs", PAPER_N_ENVS))
     vec_env = params.pop("vec_env", "batched")
     nthread = params.pop("nthread", 0)
@@ -599,7 +601,7 @@ def build_model(config: TrainConfig):
         Body.parse(config.body),
         n_envs=n_envs,
         seed=config.seed,
-        vec_env_cls=VEC_ENVS[vec_env],
+        vec_env_cls=vec_envs[vec_env],
         env_kwargs={**config.env_kwargs, "max_episode_steps": config.max_episode_steps},
         nthread=nthread,
     )
@@ -643,6 +645,10 @@ def estimate_seconds(config: TrainConfig, model: Any) -> tuple[float, float]:
     evaluation, one per environment process for PPO's ``SubprocVecEnv``, else one.
     Simulation only: PPO's updates add about a quarter.
     """
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    from baselines.black_box import BlackBoxAlgorithm
+
     step = time_control_step(config)
     cores = os.cpu_count() or 1
     if isinstance(model, BlackBoxAlgorithm):
@@ -692,6 +698,8 @@ def write_population(run: Path, model: Any) -> None:
     """``population.npz`` of a black-box search (:meth:`BlackBoxAlgorithm.population
     <baselines.black_box.BlackBoxAlgorithm.population>`), atomically; nothing for PPO or
     before the first generation."""
+    from baselines.black_box import BlackBoxAlgorithm
+
     found = model.population() if isinstance(model, BlackBoxAlgorithm) else None
     if found is not None:
         params, fitness = found
@@ -721,6 +729,12 @@ def train(
     status 130 for Ctrl-C, 143 for SIGTERM, from the command line) is raised after one
     line.
     """
+    from stable_baselines3.common.callbacks import CallbackList, ProgressBarCallback
+    from stable_baselines3.common.logger import HParam, configure
+
+    from baselines.black_box import BlackBoxAlgorithm
+    from baselines.callbacks import FitnessLogger, checkpoint_evaluations
+
     model = build_model(config)
     estimate, step = estimate_seconds(config, model)
     print(
@@ -869,6 +883,8 @@ def main(argv: list[str] | None = None) -> Path:
     # The networks are small: one torch thread runs PPO's update many times faster than
     # one per core, whose threads also fight MuJoCo's batch for the cores
     # (python -m benchmarks.ppo_speed --torch-threads 0 against the default 1).
+    import torch
+
     torch.set_num_threads(1)
     return train(config, args.log_dir, video=args.video, verbose=args.verbose)
 

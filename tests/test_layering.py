@@ -56,3 +56,31 @@ def test_the_paper_suite_is_package_data_of_modbot_gym_and_zoo_re_exports_it():
     assert modbot_gym.SUITE_DIR.parent == Path(modbot_gym.__file__).parent
     assert zoo.SUITE_DIR == modbot_gym.SUITE_DIR and zoo.load_suite is modbot_gym.load_suite
     assert modbot_gym.load_suite() == modbot_gym.SUITE_SPECS and len(modbot_gym.SUITE) == 20
+
+
+HELP_CHECK = """
+import runpy, sys
+sys.argv = ["{command}", "--help"]
+try:
+    runpy.run_module("{command}", run_name="__main__", alter_sys=True)
+except SystemExit:
+    pass
+print(sorted(m for m in ("torch", "stable_baselines3", "matplotlib", "scipy", "cma", "ray")
+             if m in sys.modules), file=sys.stderr)
+"""
+
+
+@pytest.mark.parametrize(
+    "command", ["baselines.train", "baselines.enjoy", "baselines.study", "zoo.generate", "zoo.draw"]
+)
+def test_a_commands_help_imports_no_learner_nor_plotting(command):
+    # what --help needs is the command's options: torch, SB3 and matplotlib wait for a run
+    out = subprocess.run(
+        [sys.executable, "-c", HELP_CHECK.format(command=command)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    assert out.stdout.startswith("usage: python -m ")
+    assert out.stderr.strip().splitlines()[-1] == "[]"

@@ -93,11 +93,8 @@ from numbers import Real
 from pathlib import Path
 
 import numpy as np
-import scipy.stats
 from tqdm import tqdm
 
-from baselines.controllers.cpg import CpgController
-from baselines.evaluation import BatchEvaluator
 from modbot_gym.body import MAX_MODULES as MAX_BODY_MODULES
 from modbot_gym.body import Body
 from modbot_gym.cli import (
@@ -328,6 +325,8 @@ def rank_sum(speeds: np.ndarray, novelties: np.ndarray) -> np.ndarray:
 
     Tied values share their mean rank (``scipy.stats.rankdata(method="average")``).
     """
+    import scipy.stats
+
     return scipy.stats.rankdata(-np.asarray(speeds)) + scipy.stats.rankdata(-np.asarray(novelties))
 
 
@@ -378,6 +377,9 @@ def body_speed(
     episodes run under the preset ``physics``, its time step or integrator replaced by
     ``timestep`` or ``integrator`` where given.
     """
+    from baselines.controllers.cpg import CpgController  # torch comes with baselines.controllers
+    from baselines.evaluation import BatchEvaluator
+
     env = ModBotEnv(body, physics=physics, timestep=timestep, integrator=integrator)
     evaluator = BatchEvaluator(env, episode_steps=steps)
     controller = CpgController.from_body(body, control_period=env.control_period)

@@ -75,9 +75,10 @@ Several drivers may run on one database at once (each run is leased to one of th
 a worker that dies fails only its own run, which is retried (3 tries in all).
 """
 
+from typing import Any
+
 from baselines.frameworks import DEFAULT_FRAMEWORKS, FRAMEWORKS
 from baselines.study.database import Database, SettingsMismatch
-from baselines.study.report import write_report
 from baselines.study.runner import StudySettings, execute_run, run_seed, run_study
 
 __all__ = [
@@ -91,3 +92,13 @@ __all__ = [
     "run_study",
     "write_report",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    # write_report, imported when first used: matplotlib and scipy come with it
+    if name == "write_report":
+        from baselines.study.report import write_report
+
+        globals()[name] = write_report
+        return write_report
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -14,7 +14,6 @@ from baselines.study.database import Database, DatabaseError, SettingsMismatch
 from baselines.study.gaits import GAIT_DRAWS, gait_figure, gait_video, trace_gaits
 from baselines.study.gallery import write_gallery
 from baselines.study.replay import AGAINST, DRAWS, NOISE_RAD, replay_study
-from baselines.study.report import write_report
 from baselines.study.runner import (
     DEFAULT_FRAMEWORKS,
     FRAMEWORKS,
@@ -241,6 +240,8 @@ def report(args: argparse.Namespace) -> int:
         raise _error(f"--seed must be >= 0, got {args.seed}")
     if Path(args.out).exists() and not Path(args.out).is_dir():
         raise _error(f"--out {args.out} is a file, not a folder")
+    from baselines.study.report import write_report  # matplotlib and scipy: when asked
+
     try:
         written = write_report(args.db, args.out, n_boot=args.bootstrap, seed=args.seed)
     except (ValueError, DatabaseError) as exc:

@@ -25,12 +25,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
-from matplotlib import colormaps
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
 from tqdm.auto import tqdm
 
 import modbot_gym
@@ -48,6 +46,9 @@ from baselines.study.replay import (
 from baselines.study.runner import single_threaded
 from modbot_gym.cli import integer
 from modbot_gym.env import ModBotEnv
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = ["GAIT_DRAWS", "Gait", "gait_figure", "gait_video", "trace_gaits"]
 
@@ -203,6 +204,9 @@ def gait_video(
 
 def _strip(labels: list[str], width: int, title: str) -> np.ndarray:
     """A white strip, ``width`` px a label, with the labels centred and a title."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
     dpi = 100
     fig = Figure(figsize=(width * len(labels) / dpi, 40 / dpi), dpi=dpi)
     canvas = FigureCanvasAgg(fig)
@@ -216,6 +220,9 @@ def _strip(labels: list[str], width: int, title: str) -> np.ndarray:
 def gait_figure(gaits: list[Gait]) -> Figure:
     """Two rows, a column per framework: the core's path from above, and its distance
     from the start over the episode; draw 0 black, the perturbed draws in colour."""
+    from matplotlib import colormaps
+    from matplotlib.figure import Figure
+
     fig = Figure(figsize=(3.6 * len(gaits), 6.4), layout="constrained")
     axes = fig.subplots(2, len(gaits), squeeze=False)
     reach = max(float(np.abs(g.trace.xy).max()) for g in gaits) * 1.08 or 0.1

@@ -31,7 +31,6 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
-from matplotlib.colors import to_rgba
 from tqdm.auto import tqdm
 
 import modbot_gym
@@ -135,6 +134,8 @@ def gait_clip(
     The frames are rendered from the traced states (those the honest replays stored), so
     a draw that diverged holds its last live state.
     """
+    from matplotlib.colors import to_rgba
+
     integer("every", every, 1)
     integrator, timestep = check_integration(gait.integration)
     kwargs = {**gait.config.env_kwargs, "integrator": integrator, "timestep": timestep}

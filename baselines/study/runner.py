@@ -51,13 +51,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import torch
 from tqdm.auto import tqdm
 
 import modbot_gym
 from baselines import train
-from baselines.black_box import BlackBoxAlgorithm
-from baselines.callbacks import FitnessLogger, checkpoint_evaluations
 from baselines.frameworks import DEFAULT_FRAMEWORKS, FRAMEWORKS
 from baselines.study.database import Database, driver_id
 from modbot_gym.cli import (
@@ -281,12 +278,18 @@ def plan_runs(
 @contextmanager
 def single_threaded() -> Iterator[None]:
     """torch on one thread, restored afterwards."""
+    import torch
+
     threads = torch.get_num_threads()
     torch.set_num_threads(1)
     try:
         yield
     finally:
         torch.set_num_threads(threads)
+
+
+#: The modules a run needs (torch and SB3 with them), imported once in the fork server.
+LEARNERS = ("baselines.callbacks", "baselines.cmaes", "baselines.ppo", "baselines.revde")
 
 
 def _versions() -> dict[str, str]:
@@ -306,6 +309,8 @@ def _episode_seconds(model: Any, config: train.TrainConfig) -> float:
 def learned_vector(model: Any) -> np.ndarray:
     """What a run learned, as float64: a black-box run's best controller (its fitness is
     the run's best), a PPO run's final policy."""
+    from baselines.black_box import BlackBoxAlgorithm
+
     if isinstance(model, BlackBoxAlgorithm) and model.best_params is not None:
         return np.array(model.best_params, dtype=np.float64)
     return np.asarray(model.policy.parameters_to_vector(), dtype=np.float64)
@@ -313,6 +318,9 @@ def learned_vector(model: Any) -> np.ndarray:
 
 def execute_run(spec: RunSpec) -> RunResult:
     """One learning run, start to end, on one core; what a worker executes."""
+    from baselines.black_box import BlackBoxAlgorithm
+    from baselines.callbacks import FitnessLogger, checkpoint_evaluations
+
     started = time.time()
     with single_threaded():
         model = train.build_model(spec.config)
@@ -429,7 +437,7 @@ class _LocalPool:
         context = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
         if context.get_start_method() == "forkserver":
             # Imported once in the fork server, so each worker starts without importing torch.
-            context.set_forkserver_preload([__name__])
+            context.set_forkserver_preload([__name__, *LEARNERS])
         self.context = context
         self.slots = workers
         self.workers: list[_Worker] = []

@@ -1,0 +1,74 @@
+"""How long each command takes to print its ``--help``, and what it imports to do so.
+
+    python -m benchmarks.help_time                 # the five commands, 3 runs each
+    python -m benchmarks.help_time --repeats 5 baselines.train
+
+Each command runs as ``python -X importtime -m <command> --help`` in a fresh process,
+``repeats`` times; prints the median wall time, the median CPU time the process used
+(user + system: on a machine shared with other jobs the wall time is mostly waiting,
+the CPU time is what the command costs), and which heavy libraries its help imported
+(torch, Stable-Baselines3, SciPy, matplotlib, pycma: none, since every command imports
+them only where it runs). Prints the machine's load average beside them.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import resource
+import statistics
+import subprocess
+import sys
+import time
+
+from modbot_gym.cli import Parser
+
+#: The commands whose help is timed.
+COMMANDS = ("baselines.train", "baselines.enjoy", "baselines.study", "zoo.generate", "zoo.draw")
+#: The libraries a ``--help`` has no need of.
+HEAVY = ("torch", "stable_baselines3", "scipy", "matplotlib", "cma", "ray")
+
+
+def time_help(command: str) -> tuple[float, float, list[str]]:
+    """One ``--help`` of ``command``: wall s, CPU s (user + system) and the heavy
+    libraries it imported."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    start = time.perf_counter()
+    done = subprocess.run(
+        [sys.executable, "-X", "importtime", "-m", command, "--help"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime
+    return wall, cpu, imported(done.stderr)
+
+
+def imported(importtime: str) -> list[str]:
+    """The libraries of :data:`HEAVY` named as top-level imports in ``-X importtime``
+    output."""
+    names = set(re.findall(r"^import time:.*\|\s+(\S+)$", importtime, re.M))
+    return [name for name in HEAVY if name in names]
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = Parser(prog="python -m benchmarks.help_time", description=__doc__.splitlines()[0])
+    parser.add_argument("commands", nargs="*", default=list(COMMANDS), metavar="COMMAND")
+    parser.add_argument("--repeats", type=int, default=3, help="runs per command (3)")
+    args = parser.parse_args(argv)
+    if args.repeats < 1:
+        parser.error(f"--repeats must be >= 1, got {args.repeats}")
+    print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    print(f"{'command':<18} {'wall (s)':>9} {'CPU (s)':>8}  heavy imports")
+    for command in args.commands:
+        runs = [time_help(command) for _ in range(args.repeats)]
+        wall = statistics.median(r[0] for r in runs)
+        cpu = statistics.median(r[1] for r in runs)
+        heavy = sorted({name for r in runs for name in r[2]})
+        print(f"{command:<18} {wall:>9.2f} {cpu:>8.2f}  {', '.join(heavy) or 'none'}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
