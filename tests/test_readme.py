@@ -30,7 +30,7 @@ def small_budgets(code: str) -> str:
         r'make_vec_env(\1, max_episode_steps=3, integrator="euler", timestep=0.002)',
         code,
     )
-    return re.sub(r"\.learn\(([^()]*)\)", r".learn(min(\1, 30))", code)
+    return re.sub(r"\.learn\(([^(),]*)([^()]*)\)", r".learn(min(\1, 30)\2)", code)
 
 
 def test_the_readme_has_its_python_blocks():
