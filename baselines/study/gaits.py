@@ -2,6 +2,7 @@
 
     python -m baselines.study gaits --db study.sqlite --robot spider --out gaits_spider.png
     python -m baselines.study gaits --db study.sqlite --robot spider --video spider.mp4
+    python -m baselines.study gaits --db study.sqlite --gallery docs/gallery  # every robot
 
 For every framework of the study, the run of ``repetition`` on ``robot`` has its learned
 controller replayed as ``baselines.study replay`` does (:func:`~baselines.study.replay.
@@ -13,7 +14,9 @@ row draws the core's path seen from above, the bottom row its distance from the 
 over the episode. Where the paths of draw 0 and the perturbed draws part, the gait is
 chaotic: a run's best fitness in learning (draw 0 of a RevDE run) is one of its spread.
 With ``--video``, draw 0 of each framework is also rendered side by side
-(:func:`gait_video`), from the very states the figure draws.
+(:func:`gait_video`), from the very states the figure draws. With ``--gallery``, each
+framework's best run on every robot is rendered walking, on one page
+(:mod:`baselines.study.gallery`).
 
 Cost: ``draws`` + 1 30 s episodes per framework in one batch, 30,000 MuJoCo steps each under
 Euler 1 ms (60,000 under RK4 0.5 ms): seconds a robot.
