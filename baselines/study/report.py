@@ -184,12 +184,15 @@ def _curves_section(w: _Writer, data: StudyData, aggregate: dict) -> None:
         ax.plot(x, mean, color=_colour(f), label=_label(f))
         ax.fill_between(x, mean - sd, mean + sd, color=_colour(f), alpha=0.2, linewidth=0)
     best = max(data.frameworks, key=lambda f: aggregate[f][0][-1])
+    marked = f"evaluations {_label(best)} needs to reach\nanother framework's final level"
     for other in data.frameworks:
         level = aggregate[other][0][-1]
         reach = stats.evaluations_to_reach(aggregate[best][0], level)
         if other != best and reach is not None:
-            ax.plot([1, reach, reach], [level, level, 0], ":", color="black", linewidth=1)
+            ax.plot([1, reach, reach], [level, level, 0], ":", color="black", linewidth=1,
+                    label=marked)  # fmt: skip
             ax.annotate(str(reach), (reach, 0), textcoords="offset points", xytext=(2, 4))
+            marked = None  # one legend entry for all the marks
     ax.set(xlabel="evaluations", ylabel="best speed so far (cm/s)", xlim=(1, data.budget))
     ax.set_ylim(bottom=0)
     ax.set_title(f"mean over {len(data.robots)} robots, ± 1 SD across robots")
@@ -235,11 +238,15 @@ def _checkpoint_section(w: _Writer, data: StudyData) -> None:
             np.concatenate([data.curves[f, r][:, mark - 1] for r in data.robots])
             for f in data.frameworks
         ]
-        ax.boxplot(values)
+        boxes = ax.boxplot(values, patch_artist=True, medianprops={"color": "black"})
+        for box, f in zip(boxes["boxes"], data.frameworks):
+            box.set(facecolor=_colour(f), alpha=0.6)
+        for flier, f in zip(boxes["fliers"], data.frameworks):
+            flier.set(markeredgecolor=_colour(f))
         ax.set_xticks(range(1, len(values) + 1), [_label(f) for f in data.frameworks])
         ax.plot(range(1, len(values) + 1), [v.mean() for v in values], "o", color="red")
         ax.set_title(f"{mark} evaluations")
-        ax.tick_params(axis="x", labelrotation=20, labelsize=8)
+        ax.tick_params(axis="x", labelsize=10)
         for f, v in zip(data.frameworks, values):
             q1, median, q3 = np.percentile(v, [25, 50, 75])
             rows.append([mark, f, len(v), float(v.mean()), float(_sd(v)), median, q1, q3])
@@ -368,12 +375,13 @@ def _aggregate_section(w: _Writer, data: StudyData, n_boot: int, seed: int) -> N
         ax_iqm.errorbar(point, i, xerr=[[point - low], [high - point]], fmt="o",
                         color=_colour(f), capsize=4)  # fmt: skip
     ax_iqm.set(yticks=range(len(iqm_rows)), yticklabels=[_label(r[0]) for r in iqm_rows])
-    ax_iqm.set(xlabel="IQM of normalised score", xlim=(0, 1))
+    whole = (-0.04, 1.04)  # a point at 0 or 1 drawn whole, not cut by the axis
+    ax_iqm.set(xlabel="IQM of normalised score", xlim=whole)
     for i, (a, _, point, low, high) in enumerate(poi_rows):
         ax_poi.errorbar(point, i, xerr=[[point - low], [high - point]], fmt="o",
                         color=_colour(a), capsize=4)  # fmt: skip
     ax_poi.axvline(0.5, color="grey", linestyle="--", linewidth=1)
-    ax_poi.set(yticks=range(len(poi_rows)), xlim=(0, 1), xlabel="P(X > Y)")
+    ax_poi.set(yticks=range(len(poi_rows)), xlim=whole, xlabel="P(X > Y)")
     ax_poi.set_yticklabels([f"{_label(a)} > {_label(b)}" for a, b, *_ in poi_rows])
     ax_poi.yaxis.tick_right()
     fig.suptitle("stratified bootstrap 95% intervals")
@@ -492,15 +500,21 @@ def _parameters_section(w: _Writer, data: StudyData) -> None:
         x = np.array([data.num_params[f, r] for r in data.robots], float)
         y = np.array([data.efficacy(f, r) for r in data.robots])
         ax.scatter(x, y, color=_colour(f), s=16)
+        for robot, xy in zip(data.robots, zip(x, y)):
+            ax.annotate(robot, xy, textcoords="offset points", xytext=(3, 2), fontsize=6,
+                        color="0.3")  # fmt: skip
+        title = _label(f)
         if len(np.unique(x)) >= 2:
             fit = scipy_stats.linregress(x, y)
             line = np.array([x.min(), x.max()])
             ax.plot(line, fit.intercept + fit.slope * line, color="red")
             p = fit.pvalue if len(x) >= 3 else float("nan")  # a line through two points
             rows.append([f, len(x), fit.slope, fit.intercept, fit.rvalue, p])
+            title += f"\nred line: r = {fit.rvalue:.2f}, p = {_fmt_p(p)}"
         else:
             rows.append([f, len(x), *([float("nan")] * 4)])
-        ax.set(title=_label(f), xlabel="controller parameters")
+        ax.set_title(title, fontsize=10)
+        ax.set_xlabel("controller parameters")
     axes[0].set_ylabel("efficacy (cm/s)")
     md_rows = [
         [_label(f), n, _fmt(slope, 5), _fmt(intercept), _fmt(r), _fmt_p(p)]
