@@ -16,9 +16,10 @@ that gives each clip its run, its best speed in learning, its honest score and t
 clip's own speed.
 
 Cost: a clip is two 30 s episodes (draw 0 and one perturbed draw) and a frame rendered
-every ``every`` control steps: at 240 x 180 px and every 3rd of the 150 steps, gecko's
-three clips took 65 s through software EGL on a 2-core machine shared with other jobs
-(``nice -n 10``, the command's start included), some 90 kB each.
+every ``every`` control steps. At 240 x 180 px and every 3rd of the 150 steps, the
+committed gallery's 60 clips (docs/gallery) took 40 min 33 s of wall time and 7 min 9 s
+of CPU through software EGL, under ``nice -n 10`` on a 2-core machine whose load average
+was 10 to 15 from other jobs: 6.5 MB in all, 79 to 127 kB a clip.
 """
 
 from __future__ import annotations
