@@ -210,7 +210,8 @@ def gallery_page(clips: list[Clip], integration: str, command: str, every: int, 
         "(its repetition), its best speed **in learning** (its best episode while it "
         "learned: for PPO a sampled one), its **honest** score, and the speed of the clip "
         "itself. A chaotic gait's clip can be faster or slower than its honest score: "
-        "the clip is one start, the score the mean of many.",
+        "the clip is one start, the score the mean of many. A draw whose simulation "
+        "diverged scores 0, and its clip holds its last state before it did.",
         "",
         "Written by",
         "",
@@ -233,10 +234,11 @@ def _cell(clip: Clip) -> str:
     pick, gait = clip.pick, clip.gait
     label = FRAMEWORKS[pick.framework].label
     diverged = f", {pick.diverged} of {pick.draws} diverged" if pick.diverged else ""
+    shown = " (diverged)" if gait.trace.diverged[0] else ""
     return (
         f"![{pick.robot}, {label}]({clip.image})<br>run {pick.repetition}: in learning "
         f"{gait.best_cm_s:.1f}, honest **{pick.honest_cm_s:.1f}**{diverged}, "
-        f"clip {gait.draw0_cm_s:.1f}"
+        f"clip {gait.draw0_cm_s:.1f}{shown}"
     )
 
 

@@ -3,6 +3,7 @@ its core's path, on one page that gives its speeds and the command that wrote it
 
 import gzip
 import shutil
+from dataclasses import replace
 from pathlib import Path
 
 import mujoco
@@ -13,7 +14,16 @@ from PIL import Image
 from baselines.study import __main__ as cli
 from baselines.study.database import Database
 from baselines.study.gaits import trace_gait
-from baselines.study.gallery import HEIGHT, WIDTH, best_runs, gait_clip
+from baselines.study.gallery import (
+    EVERY,
+    FPS,
+    HEIGHT,
+    WIDTH,
+    Clip,
+    best_runs,
+    gait_clip,
+    gallery_page,
+)
 from baselines.study.replay import replay_study
 from baselines.study.runner import StudySettings, run_study
 from modbot_gym import speed_cm_s
@@ -107,3 +117,15 @@ def test_a_study_without_honest_replays_says_how_to_make_them(tmp_path, capsys):
     with pytest.raises(SystemExit) as exit_info:
         cli.main(["gaits", "--db", str(db)])
     assert "gaits needs --robot NAME, or --gallery FOLDER" in capsys.readouterr().err
+
+
+def test_a_clip_whose_draw_diverged_says_so(replayed):
+    with Database(replayed, readonly=True) as db:
+        (pick, *_) = best_runs(db, OWN)
+        gait = trace_gait(db, pick.key, OWN, draws=1)
+    alive = gait.trace.alive.copy()
+    alive[3:, 0] = False  # draw 0 diverges after step 2
+    stopped = replace(gait, trace=replace(gait.trace, alive=alive))
+    page = gallery_page([Clip(pick, stopped, "gallery/x.webp")], OWN, "cmd", EVERY, FPS)
+    assert page.count(" (diverged)") == 1 and "its clip holds its last state" in page
+    assert " (diverged)" not in gallery_page([Clip(pick, gait, "x.webp")], OWN, "cmd", 1, 5.0)
