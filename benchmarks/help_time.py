@@ -9,6 +9,11 @@ Each command runs as ``python -X importtime -m <command> --help`` in a fresh pro
 the CPU time is what the command costs), and which heavy libraries its help imported
 (torch, Stable-Baselines3, SciPy, matplotlib, pycma: none, since every command imports
 them only where it runs). Prints the machine's load average beside them.
+
+On the 2-core development machine, shared with other jobs (load average 5.5 to 7), the
+four commands that imported torch to print their help took 5.6 to 6.6 s of wall time and
+4.1 to 4.4 s of CPU; importing it where it runs, 0.57 to 0.85 s and 0.44 to 0.53 s (zoo.draw,
+which never did, 0.5 to 0.65 s).
 """
 
 from __future__ import annotations
