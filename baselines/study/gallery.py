@@ -19,7 +19,8 @@ Cost: a clip is two 30 s episodes (draw 0 and one perturbed draw) and a frame re
 every ``every`` control steps. At 240 x 180 px and every 3rd of the 150 steps, the
 committed gallery's 60 clips (docs/gallery) took 40 min 33 s of wall time and 7 min 9 s
 of CPU through software EGL, under ``nice -n 10`` on a 2-core machine whose load average
-was 10 to 15 from other jobs: 6.5 MB in all, 79 to 127 kB a clip.
+was 10 to 15 from other jobs (13 min 15 s, 6 min 53 s of CPU, when it was about 6): 6.5
+MB in all, 79 to 127 kB a clip. The same study gives the same clips, byte for byte.
 """
 
 from __future__ import annotations
