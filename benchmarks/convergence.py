@@ -22,7 +22,9 @@ optimiser finds. Each family is evaluated under:
   changed by 1e-6 (relative), against it unchanged: how far two runs of one gait drift
   apart by chaos alone;
 - each **candidate** ``integrator:timestep``, optionally with MuJoCo options that change
-  the per-step cost (``implicitfast:0.004:iterations=20,cone=elliptic``);
+  the per-step cost (``implicitfast:0.004:iterations=20,cone=elliptic``,
+  ``euler:0.0005:disable=warmstart``, or ``self_collision=0``: no contacts between the
+  robot's own parts, only with the floor);
 - optionally the **backlash floor** of an integration, ``rk4:0.0005:start_noise=0.01``
   among the candidates: its gaits from starts with every hinge within ±0.01 rad (the
   honest score's, :mod:`baselines.scoring`) against the same integration from rest, how
@@ -90,6 +92,12 @@ START_NOISE = "start_noise"
 BACKLASH = NOISE_RAD
 KINDS = {"cpg": CpgController, "ann": AnnController, "periodic": PeriodicController}
 
+#: A setting's option that builds the robot without contacts between its own parts
+#: (``self_collision=0``): what the contact pairs of touching modules cost per step.
+SELF_COLLISION = "self_collision"
+#: Options of a setting that shape the evaluation rather than ``env.model.opt``.
+_BUILD_OPTIONS = (START_NOISE, SELF_COLLISION)
+
 _CONES = {"pyramidal": 0, "elliptic": 1}
 _SOLVERS = {"pgs": 0, "cg": 1, "newton": 2}
 
@@ -98,8 +106,8 @@ def apply_options(env: ModBotEnv, options: dict[str, str]) -> None:
     """Set MuJoCo options (or the chaos floor's mass change) on ``env.model``."""
     opt = env.model.opt
     for key, value in options.items():
-        if key == START_NOISE:
-            continue  # a start, not a model: see evaluate
+        if key in _BUILD_OPTIONS:
+            continue  # a start or a build argument, not an option: see evaluate
         if key == "core_mass":
             env.model.body_mass[env.model.body("core").id] *= float(value)
         elif key in ("iterations", "ls_iterations"):
@@ -123,7 +131,14 @@ def evaluate(spec: str, model: str, kind: str, params: np.ndarray, setting: str,
     ``threads`` MuJoCo threads step the batch (0: every core).
     """
     integrator, timestep, options = parse_integration(setting)
-    env = ModBotEnv(spec, physics=model, integrator=integrator, timestep=timestep)
+    self_collision = options.get(SELF_COLLISION, "1") not in ("0", "false")
+    env = ModBotEnv(
+        spec,
+        physics=model,
+        integrator=integrator,
+        timestep=timestep,
+        self_collision=self_collision,
+    )
     apply_options(env, options)
     controller = KINDS[kind].from_body(env.body)
     evaluator = BatchEvaluator(env, nthread=threads)
@@ -135,6 +150,13 @@ def evaluate(spec: str, model: str, kind: str, params: np.ndarray, setting: str,
     # Core-seconds: the batch keeps its threads busy.
     seconds = (time.perf_counter() - start) * (threads or os.cpu_count()) / len(params)
     return result.fitness, result.diverged, seconds
+
+
+def with_option(setting: str, option: str) -> str:
+    """``setting`` with one more ``key=value`` option (``euler:0.001`` + ``core_mass=2``
+    is ``euler:0.001:core_mass=2``; ``euler:0.001:cone=elliptic`` + it joins with a comma).
+    """
+    return f"{setting}{',' if setting.count(':') == 2 else ':'}{option}"
 
 
 def agreement(fitness, reference, diverged) -> dict:
@@ -183,7 +205,7 @@ def run_robot(name: str, index: int, args, row: dict, save) -> dict:
             np.random.default_rng(index), args.controllers
         )
         results = row.setdefault(kind, {})
-        chaos = [f"{setting}:{CHAOS}" for setting in args.chaos]
+        chaos = [with_option(setting, CHAOS) for setting in args.chaos]
         settings = [args.reference, PAPER, *args.candidates, *args.chaos, *chaos]
         for setting in settings:
             if setting in results:
@@ -244,12 +266,12 @@ def summarise(
     preset = PHYSICS_PRESETS[results["model"]]
     own = f"{preset.integrator}:{preset.timestep}"
     pairs = [(PAPER, reference, "paper step vs reference")]
-    if all(f"{own}:{CHAOS}" in robots[n][k] for n in robots for k in kinds):
-        pairs.append((f"{own}:{CHAOS}", own, f"chaos at {own}"))
+    if all(with_option(own, CHAOS) in robots[n][k] for n in robots for k in kinds):
+        pairs.append((with_option(own, CHAOS), own, f"chaos at {own}"))
     # backlash floors: an integration's gaits from the honest score's starts, against
     # the same integration from rest, wherever every robot has both
     for setting in dict.fromkeys([PAPER, *candidates]):
-        noisy = f"{setting}:{START_NOISE}={BACKLASH}"
+        noisy = with_option(setting, f"{START_NOISE}={BACKLASH}")
         if all(noisy in robots[n][k] and setting in robots[n][k] for n in robots for k in kinds):
             pairs.append((noisy, setting, f"backlash at {setting}"))
     width = 16 * len(kinds)
@@ -269,7 +291,7 @@ def summarise(
     lines.append("")
     lines.append(f"{'candidate':<40}{'s/eval':>8}{'vs paper':>10}{'passes':>8}  fails on")
     for setting in candidates:
-        needs = (setting, f"{setting}:{CHAOS}")
+        needs = (setting, with_option(setting, CHAOS))
         if not all(s in robots[n][k] for n in robots for k in kinds for s in needs):
             continue
         failed = []
@@ -278,7 +300,7 @@ def summarise(
                 passes(
                     score(name, k, setting),
                     score(name, k, PAPER),
-                    score(name, k, f"{setting}:{CHAOS}", against=setting),
+                    score(name, k, with_option(setting, CHAOS), against=setting),
                 )
                 for k in kinds
             )

@@ -59,3 +59,16 @@ def test_the_backlash_floor_starts_every_hinge_off_its_rest_angle():
     again, *_ = convergence.evaluate(SUITE_SPECS["gecko"], "fast", "periodic", params, noisy)
     assert not np.array_equal(still, moved)
     np.testing.assert_array_equal(moved, again)  # seeded starts
+
+
+def test_a_candidate_with_options_gets_its_own_chaos_floor(tmp_path):
+    assert convergence.with_option("euler:0.001", "core_mass=2") == "euler:0.001:core_mass=2"
+    joined = convergence.with_option("euler:0.001:cone=elliptic", "core_mass=2")
+    assert joined == "euler:0.001:cone=elliptic,core_mass=2"
+    candidate = "implicitfast:0.004:self_collision=0,iterations=10"
+    argv = ["--model", "fast", "--robots", "gecko", "--controllers", "2", "--kinds", "cpg",
+            "--candidates", candidate, "--reference", "implicitfast:0.002",
+            "--threads", "1", "--out", str(tmp_path / "c.json")]  # fmt: skip
+    runs = convergence.main(argv)["robots"]["gecko"]["cpg"]
+    assert convergence.with_option(candidate, convergence.CHAOS) in runs
+    assert len(runs[candidate]["fitness"]) == 2
