@@ -25,6 +25,8 @@ one).
 from __future__ import annotations
 
 import csv
+import sys
+import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -34,7 +36,7 @@ from stable_baselines3.common.logger import TensorBoardOutputFormat
 
 from modbot_gym.task import speed_cm_s
 
-__all__ = ["CHECKPOINTS", "FitnessLogger", "checkpoint_evaluations"]
+__all__ = ["CHECKPOINTS", "FitnessLogger", "ProgressLines", "checkpoint_evaluations"]
 
 CSV_COLUMNS = ("evaluation", "timestep", "fitness_m", "speed_cm_s")
 #: The evaluation counts at which a run keeps its controller: the paper's 1000 and the
@@ -211,3 +213,66 @@ class FitnessLogger(BaseCallback):
         if self._file is not None:
             self._file.close()
             self._file = None
+
+
+def clock(seconds: float) -> str:
+    """``seconds`` as ``m:ss`` (``h:mm:ss`` from an hour on)."""
+    minutes, secs = divmod(round(seconds), 60)
+    hours, minutes = divmod(minutes, 60)
+    return f"{hours}:{minutes:02d}:{secs:02d}" if hours else f"{minutes}:{secs:02d}"
+
+
+class ProgressLines(BaseCallback):
+    """A plain progress line every ``interval`` seconds, for output that is not a terminal.
+
+    A progress bar redraws one line of a terminal; written to a log file it shows
+    nothing until the run ends. ``train`` uses this callback instead when its output is
+    not a terminal: every ``interval`` seconds (and once at the end) one line such as
+    ``progress: 230/1000 evaluations (23%), best so far 9.87 cm/s, 0:51 elapsed, about
+    2:51 left``, flushed at once.
+
+    Args:
+        fitness_log: the run's :class:`FitnessLogger`, whose count and best so far are
+            reported.
+        interval: seconds between lines.
+        file: where the lines go (default ``sys.stdout`` as it is at each line).
+    """
+
+    def __init__(self, fitness_log: FitnessLogger, interval: float = 10.0, file=None):
+        super().__init__(0)
+        self.fitness_log = fitness_log
+        self.interval = float(interval)
+        self.file = file
+        self._start = self._last = 0.0
+        self._printed = -1
+
+    def _on_training_start(self) -> None:
+        self._start = self._last = time.monotonic()
+
+    def _line(self, now: float) -> None:
+        log = self.fitness_log
+        elapsed = now - self._start
+        if log.max_evaluations:
+            share = log.count / log.max_evaluations
+            parts = [f"{log.count}/{log.max_evaluations} evaluations ({100 * share:.0f}%)"]
+        else:
+            parts = [f"{log.count} evaluations"]
+        if log.count:
+            parts.append(f"best so far {log.speed(log.best_so_far):.2f} cm/s")
+        parts.append(f"{clock(elapsed)} elapsed")
+        if log.max_evaluations and 0 < log.count < log.max_evaluations:
+            left = elapsed * (log.max_evaluations - log.count) / log.count
+            parts.append(f"about {clock(left)} left")
+        print("progress: " + ", ".join(parts), file=self.file or sys.stdout, flush=True)
+        self._printed = log.count
+
+    def _on_step(self) -> bool:
+        now = time.monotonic()
+        if now - self._last >= self.interval:
+            self._last = now
+            self._line(now)
+        return True
+
+    def _on_training_end(self) -> None:
+        if self._printed != self.fitness_log.count:
+            self._line(time.monotonic())

@@ -68,7 +68,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
 import modbot_gym
 from baselines.black_box import BlackBoxAlgorithm
-from baselines.callbacks import FitnessLogger, checkpoint_evaluations
+from baselines.callbacks import FitnessLogger, ProgressLines, checkpoint_evaluations
 from baselines.frameworks import ALGORITHMS, POLICIES, VALID_POLICIES, as_run
 from baselines.ppo import PAPER_N_ENVS, make_paper_ppo, make_vec_env_for
 from baselines.vec_env import ModBotVecEnv
@@ -753,7 +753,9 @@ def train(
         ),
         exclude=("stdout", "log", "json", "csv"),
     )
-    callbacks = CallbackList([fitness_log, ProgressBarCallback()])
+    # a bar on a terminal; in a log file (or a pipe) a plain line every 10 s
+    progress = ProgressBarCallback() if sys.stdout.isatty() else ProgressLines(fitness_log)
+    callbacks = CallbackList([fitness_log, progress])
     start = time.perf_counter()
     interrupted: signal.Signals | None = None  # the signal that ended the run early
     try:

@@ -457,3 +457,38 @@ def test_checkpoints_are_written_whole_or_not_at_all(tmp_path, monkeypatch):
     with pytest.raises(KeyboardInterrupt):
         train.write_atomically(path, dies_halfway)
     np.testing.assert_array_equal(np.load(path), np.arange(3.0))  # the whole old file
+
+
+def test_progress_is_a_plain_line_at_a_fixed_interval_when_output_is_not_a_terminal(
+    tmp_path, capsys, monkeypatch
+):
+    # captured output is no terminal: no bar, but a line every interval and one at the end
+    import io
+
+    from baselines import callbacks
+
+    argv = ["--algo", "revde", "--evaluations", "20", "--log-dir", str(tmp_path), *TINY]
+    train.main(argv)
+    lines = [line for line in capsys.readouterr().out.splitlines() if line.startswith("progress")]
+    assert lines[-1].startswith("progress: 20/20 evaluations (100%), best so far ")
+    assert "elapsed" in lines[-1]
+
+    class Log:  # what ProgressLines reads of a FitnessLogger
+        count, max_evaluations, best_so_far = 0, 40, 0.3
+
+        def speed(self, fitness):
+            return speed_cm_s(fitness, 30.0)
+
+    clock = iter([0.0, 4.0, 10.0, 12.0, 25.0, 26.0])
+    monkeypatch.setattr(callbacks.time, "monotonic", lambda: next(clock))
+    out, log = io.StringIO(), Log()
+    progress = callbacks.ProgressLines(log, interval=10, file=out)
+    progress._on_training_start()  # t = 0
+    for count in (10, 20, 30, 40):  # steps at t = 4, 10, 12, 25
+        log.count = count
+        progress._on_step()
+    progress._on_training_end()  # t = 26
+    assert out.getvalue().splitlines() == [
+        "progress: 20/40 evaluations (50%), best so far 1.00 cm/s, 0:10 elapsed, about 0:10 left",
+        "progress: 40/40 evaluations (100%), best so far 1.00 cm/s, 0:25 elapsed",
+    ]
