@@ -36,7 +36,7 @@ Vectorisation: :data:`DEFAULT_VEC_ENV_CLS` is :class:`~baselines.vec_env.ModBotV
 the 10 environments are one ``mujoco.batch`` stepped on every core (``nthread``), with
 the transitions of ``DummyVecEnv`` over the same environments and no process per
 environment (``benchmarks/vector_speed.py`` and ``benchmarks/ppo_speed.py`` measure it;
-the README has the figures). ``vec_env_cls=DummyVecEnv`` or ``SubprocVecEnv`` (``-params
+``docs/vector.md`` has the figures). ``vec_env_cls=DummyVecEnv`` or ``SubprocVecEnv`` (``-params
 vec_env:dummy`` or ``vec_env:subproc`` on the command line) gives SB3's (the figures
 from before the batched VecEnv, when ``SubprocVecEnv`` was the default, are in
 ``benchmarks/results/notes.md``). Scripts that use ``SubprocVecEnv`` need the ``if

@@ -166,7 +166,7 @@ class ModBotEnv(gym.Env):
     one under ``"paper"`` (``benchmarks/cost_table.py``). It is a different task, not a
     cheaper copy: the torque limit takes away the super-rated torque that learned
     closed-loop controllers exploit under ``"paper"``, and with it the order of the
-    paper's frameworks on most robots (``benchmarks/preset_study.py``; the README has
+    paper's frameworks on most robots (``benchmarks/preset_study.py``; ``docs/preset-check.md`` has
     the figures). ``physics="as-run"`` is the model the paper's code ran its ANN and PPO
     runs on (springs on every joint, the core weighed at 1000 kg/m³), ``"as-run-cpg"``
     that of its CPG runs (a damping of 1 on every joint too); each artefact is also an

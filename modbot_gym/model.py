@@ -9,8 +9,8 @@ joint ``hinge{i}`` and actuator ``hinge{i}`` belong to ``body.hinges[i]``.
 
 By default every geom carries its nominal mass, no joint has a spring, the free joint
 has no damping and the hinges have the damping of the paper's ANN and PPO runs, 0.05.
-The artefacts of the paper's runs (the README's "The paper's set-up as its code ran
-it") are fields of :class:`Physics`, each switchable alone, and together the presets
+The artefacts of the paper's runs (``docs/paper-setup.md``, "The paper's set-up as its
+code ran it") are fields of :class:`Physics`, each switchable alone, and together the presets
 ``"as-run"`` and ``"as-run-cpg"``:
 
 - ``core_density``: the paper's model loader dropped the stated mass of the core's rigid
@@ -231,7 +231,7 @@ _AS_RUN = {
 #:   runs: ``"paper"`` with a spring of 1 on every joint, the free joint included, and
 #:   the core's rigid body weighed at 1000 kg/m³ (:data:`AS_RUN_DENSITY`).
 #: - ``"as-run-cpg"``: the model of its CPG runs: ``"as-run"`` with a damping of 1 on
-#:   every joint, the free joint included. RK4 blows up under that damping (the README
+#:   every joint, the free joint included. RK4 blows up under that damping (``docs/paper-setup.md``
 #:   says why), so it is integrated by Euler, whose damping is implicit.
 #: - ``"revolve2"``: the standard model of Revolve2 1.2.4 (the framework the paper ran
 #:   in): armature, no torque limit, RK4 at 1 ms.

@@ -52,8 +52,8 @@ option of ``run``     meaning
 ====================  =====================================================================
 
 Cost: an evaluation costs the same for each framework, the MuJoCo steps of one 30 s
-episode (``benchmarks/cost_table.py`` times them per robot and preset; the README and
-``benchmarks/results/`` hold the figures). At the paper's physics the paper's 1200 runs of
+episode (``benchmarks/cost_table.py`` times them per robot and preset; ``docs/environments.md``
+and ``benchmarks/results/`` hold the figures). At the paper's physics the paper's 1200 runs of
 1000 evaluations are a cluster's work (``--backend ray``).
 
 A reduced study that fits a laptop: 3 robots, 2 repetitions, 20 evaluations (RevDE

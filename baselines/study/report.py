@@ -589,8 +589,8 @@ def _verdicts_section(
 def _glance_section(
     w: _Writer, data: StudyData, readings: dict[str, list[verdicts.Verdict]]
 ) -> str:
-    """Every verdict of every reading in one table (``verdicts_summary.md``, which the
-    README shows too); returns its Markdown."""
+    """Every verdict of every reading in one table (``verdicts_summary.md``, which
+    ``docs/paper-study.md`` shows too); returns its Markdown."""
     first = readings[LEARNED]
     header = ["number", "claim", *readings]
     rows = []
