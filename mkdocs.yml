@@ -22,6 +22,7 @@ theme:
 hooks:
   - docs_hooks/cli_reference.py
   - docs_hooks/sphinx_roles.py
+  - docs_hooks/robot_results.py
 
 plugins:
   - search
@@ -78,6 +79,7 @@ nav:
   - The study:
       - The comparison study: study.md
       - The paper's study: paper-study.md
+      - Robot by robot: robots.md
       - Every run, replayed: replays.md
       - Does the physics preset change the verdict?: preset-check.md
       - The report: study/report.md
