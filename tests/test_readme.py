@@ -1,4 +1,5 @@
-"""Every Python block of the README runs as pasted (on small budgets)."""
+"""Every Python block of the README and of the documentation's pages runs as pasted (on
+small budgets)."""
 
 import os
 import re
@@ -11,7 +12,15 @@ import pytest
 import zoo
 
 REPO = Path(__file__).resolve().parents[1]
-BLOCKS = re.findall(r"```python\n(.*?)```", (REPO / "README.md").read_text(), re.S)
+#: The README and the site's own pages (``docs/*.md``; the study's generated tables have
+#: no code).
+SOURCES = [REPO / "README.md", *sorted((REPO / "docs").glob("*.md"))]
+#: (file, index of the block in it, the block)
+BLOCKS = [
+    (source.relative_to(REPO).as_posix(), index, block)
+    for source in SOURCES
+    for index, block in enumerate(re.findall(r"```python\n(.*?)```", source.read_text(), re.S))
+]
 
 
 def small_budgets(code: str) -> str:
@@ -33,13 +42,16 @@ def small_budgets(code: str) -> str:
     return re.sub(r"\.learn\(([^()]*)\)", r".learn(min(\1, 30))", code)
 
 
-def test_the_readme_has_its_python_blocks():
-    assert len(BLOCKS) >= 4
-    assert any(".learn(" in block for block in BLOCKS)
+def test_the_readme_and_the_docs_have_their_python_blocks():
+    assert sum(source == "README.md" for source, _, _ in BLOCKS) >= 2
+    assert len(BLOCKS) >= 8
+    assert any(".learn(" in block for _, _, block in BLOCKS)
 
 
-@pytest.mark.parametrize("index", range(len(BLOCKS)))
-def test_every_python_block_of_the_readme_runs(tmp_path, index):
+@pytest.mark.parametrize(
+    ("source", "index", "code"), BLOCKS, ids=[f"{source}:{index}" for source, index, _ in BLOCKS]
+)
+def test_every_python_block_runs(tmp_path, source, index, code):
     # suites/s0, as the README's zoo.generate command leaves it: body specs by name
     suite = tmp_path / "suites" / "s0"
     suite.mkdir(parents=True)
@@ -47,7 +59,7 @@ def test_every_python_block_of_the_readme_runs(tmp_path, index):
     (suite / "gen000.txt").write_text(specs["gecko"])
     (suite / "gen001.txt").write_text(specs["spider"])
     script = tmp_path / "block.py"
-    script.write_text(small_budgets(BLOCKS[index]))
+    script.write_text(small_budgets(code))
     env = {**os.environ, "PYTHONPATH": str(REPO)}
     result = subprocess.run(
         [sys.executable, str(script)],
@@ -57,4 +69,4 @@ def test_every_python_block_of_the_readme_runs(tmp_path, index):
         text=True,
         timeout=600,
     )
-    assert result.returncode == 0, f"block {index}:\n{BLOCKS[index]}\n{result.stderr[-3000:]}"
+    assert result.returncode == 0, f"{source}, block {index}:\n{code}\n{result.stderr[-3000:]}"
