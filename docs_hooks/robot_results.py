@@ -10,6 +10,7 @@ report`` wrote, so the page shows the committed report's numbers and nothing els
 from __future__ import annotations
 
 import csv
+import sys
 from collections import defaultdict
 from pathlib import Path
 from statistics import mean
@@ -28,6 +29,8 @@ def read(name: str) -> list[dict[str, str]]:
 
 
 def results() -> str:
+    if str(ROOT) not in sys.path:
+        sys.path.insert(0, str(ROOT))  # this clone's baselines, installed or not
     from baselines.frameworks import FRAMEWORKS
 
     efficacy = read("efficacy.csv")
