@@ -23,6 +23,7 @@ hooks:
   - docs_hooks/cli_reference.py
   - docs_hooks/sphinx_roles.py
   - docs_hooks/robot_results.py
+  - docs_hooks/search_scope.py
 
 plugins:
   - search

@@ -76,7 +76,7 @@ def block(text: str) -> str:
 
 
 def reference() -> str:
-    os.environ["COLUMNS"] = "100"  # the same wrapping on every machine
+    os.environ["COLUMNS"] = "88"  # the same wrapping on every machine, the width of a page
     if str(ROOT) not in sys.path:
         sys.path.insert(0, str(ROOT))  # the benchmarks run from the clone's root
     parts = []
