@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import functools
 import http.server
+import importlib.util
 import os
 import re
 import shutil
@@ -63,6 +64,28 @@ def test_the_readmes_relative_links_and_images_exist():
         and not target.startswith("#")
     ]
     assert not missing, f"README links to missing files: {missing}"
+
+
+def test_the_readme_reads_in_five_minutes():
+    assert len((REPO / "README.md").read_text().splitlines()) <= 170  # the rest: docs/
+
+
+def test_the_command_line_reference_covers_every_command():
+    spec = importlib.util.spec_from_file_location(
+        "cli_reference", REPO / "docs_hooks" / "cli_reference.py"
+    )
+    hook = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(hook)
+    listed = {module for _, modules in hook.COMMANDS for module in modules}
+    commands = set()  # every module that runs as ``python -m``, but the private ones
+    for package in ("baselines", "zoo", "modbot_gym", "benchmarks"):
+        for path in (REPO / package).rglob("*.py"):
+            if re.search(r'^if __name__ == "__main__":', path.read_text(), re.M):
+                parts = path.relative_to(REPO).with_suffix("").parts
+                parts = parts[:-1] if parts[-1] == "__main__" else parts
+                if not parts[-1].startswith("_"):
+                    commands.add(".".join(parts))
+    assert commands == listed
 
 
 @pytest.fixture(scope="module")
