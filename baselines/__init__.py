@@ -2,7 +2,7 @@
 
 from baselines import RevDE, CMAES, evaluate
 model = RevDE("CpgPolicy", gym.make("ModBot-Spider-v0")).learn(150_000)
-venv = make_vec_env("spider", 10, seed=0)  # an SB3 VecEnv: all 10 in one MuJoCo batch
+venv = make_vec_env("spider", 10, seed=0)  # SB3's make_vec_env: all 10 in one MuJoCo batch
 score = evaluate(model, "ModBot-Spider-v0")  # its mean speed over 20 perturbed starts
 """
 

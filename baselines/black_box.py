@@ -7,8 +7,10 @@
 - an ask/tell optimiser (:mod:`baselines.optimisers`): which vectors to try next,
 - an evaluator: every candidate of a generation in one call of
   :class:`~baselines.evaluation.BatchEvaluator` (MuJoCo's thread pool) for ModBot
-  environments and the CPG or ANN policy, or else one episode after another on the
-  VecEnv (any Gymnasium environment with a Box action space).
+  environments (a ``DummyVecEnv`` of them or a :class:`~baselines.vec_env.ModBotVecEnv`)
+  and the CPG or ANN policy, or else one episode after another on the VecEnv (any
+  Gymnasium environment with a Box action space). The CPG takes its body from the
+  ModBot environment.
 
 One generation is one ``ask``, the evaluation of every candidate, one ``tell``. The
 budget ``total_timesteps`` is charged one whole episode per evaluation, 150 steps per
@@ -53,6 +55,7 @@ from baselines.archive import read_archive, write_archive
 from baselines.evaluation import BatchEvaluator, Evaluation
 from baselines.optimisers import Optimiser
 from baselines.policies.blackbox import AnnPolicy, BlackBoxPolicy, CpgPolicy, MlpPolicy
+from baselines.vec_env import ModBotVecEnv
 from modbot_gym.env import ModBotEnv
 from modbot_gym.task import MAX_EPISODE_STEPS, speed_cm_s
 
@@ -158,16 +161,24 @@ class BlackBoxAlgorithm(BaseAlgorithm):
         raise NotImplementedError
 
     def _modbot_env(self) -> ModBotEnv | None:
-        """The ModBot environment behind ``self.env``, if it is one in this process."""
+        """The ModBot environment behind ``self.env``, if it is one in this process: the
+        first of a ``DummyVecEnv``'s, or the one a :class:`~baselines.vec_env.ModBotVecEnv`'s
+        copies are made of."""
+        if isinstance(self.env, ModBotVecEnv):
+            return self.env.env
         if isinstance(self.env, DummyVecEnv) and isinstance(self.env.envs[0].unwrapped, ModBotEnv):
             return self.env.envs[0].unwrapped
         return None
 
     def _episode_steps(self) -> int:
-        spec = self.env.envs[0].spec if isinstance(self.env, DummyVecEnv) else None
-        if spec is not None and spec.max_episode_steps is not None:
-            return int(spec.max_episode_steps)
-        return MAX_EPISODE_STEPS  # a ModBot environment without a time limit wrapper
+        """The time limit of one episode of ``self.env``, control steps."""
+        if isinstance(self.env, ModBotVecEnv):
+            steps = self.env.max_episode_steps
+        else:
+            spec = self.env.envs[0].spec if isinstance(self.env, DummyVecEnv) else None
+            steps = None if spec is None else spec.max_episode_steps
+        # MAX_EPISODE_STEPS: a ModBot environment without a time limit
+        return MAX_EPISODE_STEPS if steps is None else int(steps)
 
     def _setup_model(self) -> None:
         self.set_random_seed(self.seed)
@@ -369,9 +380,10 @@ class BlackBoxAlgorithm(BaseAlgorithm):
         fitness = np.asarray(fitness)
         return Evaluation(fitness, np.asarray(steps), ~np.isfinite(fitness)), finished
 
-    def _step_callback(self, callback: Any, n_envs: int, **step_locals: Any) -> bool:
-        """One environment step's worth of SB3 callback: ``num_timesteps`` and ``locals``."""
-        self.num_timesteps += n_envs
+    def _step_callback(self, callback: Any, steps: int, **step_locals: Any) -> bool:
+        """One VecEnv step's worth of SB3 callback, ``steps`` of them counted: advance
+        ``num_timesteps``, set ``locals``, call ``on_step``."""
+        self.num_timesteps += steps
         callback.update_locals(step_locals)
         return bool(callback.on_step())
 
@@ -449,11 +461,15 @@ class BlackBoxAlgorithm(BaseAlgorithm):
         Like SB3's ``evaluate_policy``, each of the VecEnv's environments runs its share
         of the episodes; unlike it, the returns are summed here rather than read from
         the Monitor wrapper, which rounds them to 6 decimals. With a callback,
-        ``on_step`` runs after every ``env.step`` (``num_timesteps`` advancing by the
-        number of environments, as in SB3), with the VecEnv's ``new_obs``, ``actions``,
-        ``rewards``, ``dones`` and ``infos`` in its locals, and ``candidate_fitness`` at
-        the step that finishes the candidate's evaluation; the last value says whether
-        learning goes on (False: a callback returned False).
+        ``on_step`` runs after every ``env.step``, with the VecEnv's ``new_obs``,
+        ``actions``, ``rewards``, ``dones`` and ``infos`` in its locals, and
+        ``candidate_fitness`` at the step that finishes the candidate's evaluation; the
+        last value says whether learning goes on (False: a callback returned False).
+
+        ``num_timesteps`` advances by the environments whose episode counts (those
+        still short of their share), so a candidate is charged its episodes' steps on
+        any number of environments, as on one: with fewer episodes than environments
+        the others step along idle, neither counted nor used.
         """
         env = self.env
         targets = np.array([(n + i) // env.num_envs for i in range(env.num_envs)])
@@ -465,6 +481,7 @@ class BlackBoxAlgorithm(BaseAlgorithm):
         obs, state = env.reset(), None
         starts = np.ones(env.num_envs, dtype=bool)
         while (done_counts < targets).any():
+            counting = done_counts < targets  # the envs whose episode counts
             actions, state = self._scratch_policy.predict(obs, state, starts, deterministic=True)
             obs, rewards, dones, infos = env.step(actions)
             running += rewards
@@ -478,13 +495,14 @@ class BlackBoxAlgorithm(BaseAlgorithm):
             starts = dones
             if callback is None:
                 continue
+            counted = int(np.count_nonzero(counting))
             fitness = None
             if (done_counts >= targets).all():
                 fitness = float(np.mean(returns))
                 self._finish_candidate(candidates[index], fitness)
             if not self._step_callback(
                 callback,
-                env.num_envs,
+                counted,
                 new_obs=obs,
                 actions=actions,
                 rewards=rewards,
@@ -513,8 +531,9 @@ class BlackBoxAlgorithm(BaseAlgorithm):
         (:attr:`evaluation_timesteps`), so ``learn(150_000)`` on a 150-step ModBot
         environment evaluates exactly 1000 candidates, whether or not some diverge. The
         last generation is cut short where the budget ends, and the optimiser is told
-        only the candidates evaluated. ``num_timesteps`` counts the environment steps
-        actually simulated.
+        only the candidates evaluated. ``num_timesteps`` counts the steps of the
+        evaluations' episodes (a diverged one's until it diverged), the same on a
+        ``DummyVecEnv`` and a :class:`~baselines.vec_env.ModBotVecEnv` of any size.
 
         Callbacks follow SB3's contract as sb3-contrib's ARS does: ``on_step()`` once
         per environment step of the evaluations (see :meth:`_replay_batch` for how a

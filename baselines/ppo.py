@@ -184,7 +184,9 @@ def make_vec_env_for(
     if vec_env_cls is None and is_modbot(env_id_or_body):
         vec_env_cls = DEFAULT_VEC_ENV_CLS
     if vec_env_cls is ModBotVecEnv:
-        return make_vec_env(env_id_or_body, n_envs, seed=seed, nthread=nthread, **kwargs)
+        return make_vec_env(
+            env_id_or_body, n_envs, seed, env_kwargs=kwargs, vec_env_kwargs={"nthread": nthread}
+        )
     env_id, kwargs = resolve_env(env_id_or_body, kwargs)
     return sb3_make_vec_env(
         env_id,

@@ -1,7 +1,7 @@
 """An SB3 ``VecEnv`` whose environments are one :class:`mujoco.batch.Batch`.
 
-    from baselines import make_vec_env
-    venv = make_vec_env("spider", 10, seed=0, physics="paper")   # or an id, a spec, a Body
+    from baselines import make_vec_env  # SB3's signature; a ModBot body in one batch
+    venv = make_vec_env("spider", 10, seed=0, env_kwargs={"physics": "paper"})
     model = PPO("MlpPolicy", venv).learn(15_000)
 
 :class:`ModBotVecEnv` steps all its environments with one call into MuJoCo's C thread
@@ -24,13 +24,15 @@ builds, and gives the same transitions for the same seeds and actions:
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 from gymnasium.envs.registration import registry
 from gymnasium.vector import AutoresetMode
 from gymnasium.wrappers import TimeLimit
+from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import VecEnv
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvIndices
@@ -102,6 +104,11 @@ class ModBotVecEnv(VecEnv):
         self._returns = np.zeros(n_envs)
         self._lengths = np.zeros(n_envs, dtype=np.int64)
         self._t_start = time.time()
+
+    @property
+    def max_episode_steps(self) -> int | None:
+        """The time limit of an episode, control steps (None: none)."""
+        return self.venv.max_episode_steps
 
     def _indices(self, indices: VecEnvIndices) -> list[int]:
         if indices is None:
@@ -215,51 +222,104 @@ def is_modbot(env_id_or_body: str | Body) -> bool:
     return spec is not None and spec.entry_point == _ENTRY_POINT
 
 
+def _wants_sb3(wrappers: dict[str, Any], vec_env_cls: type[VecEnv] | None) -> bool:
+    """Whether the arguments ask for SB3's per-environment wrappers or VecEnv."""
+    given = any(value is not None for value in wrappers.values())
+    return given or vec_env_cls not in (None, ModBotVecEnv)
+
+
 def make_vec_env(
-    env_id_or_body: str | Body,
+    env_id: str | Body | Callable[..., gym.Env],
     n_envs: int = 1,
     seed: int | None = None,
-    *,
-    nthread: int = 0,
-    **env_kwargs: Any,
-) -> ModBotVecEnv:
-    """``n_envs`` environments of one ModBot body as one batched SB3 VecEnv.
+    start_index: int = 0,
+    monitor_dir: str | None = None,
+    wrapper_class: Callable[[gym.Env], gym.Env] | None = None,
+    env_kwargs: dict[str, Any] | None = None,
+    vec_env_cls: type[VecEnv] | None = None,
+    vec_env_kwargs: dict[str, Any] | None = None,
+    monitor_kwargs: dict[str, Any] | None = None,
+    wrapper_kwargs: dict[str, Any] | None = None,
+) -> VecEnv:
+    """SB3's ``make_vec_env``, with ModBot environments in one batch.
 
-    The counterpart of SB3's ``make_vec_env(env_id, n_envs, seed)`` for ModBot bodies,
-    with the same transitions (module docstring).
+    The signature and the semantics of
+    :func:`stable_baselines3.common.env_util.make_vec_env`. A ModBot environment (module
+    docstring: the same transitions) comes back as one :class:`ModBotVecEnv` unless an
+    argument asks for SB3's per-environment wrappers (``monitor_dir``,
+    ``wrapper_class``, ``monitor_kwargs``, ``wrapper_kwargs``, or a ``vec_env_cls``
+    other than :class:`ModBotVecEnv`); then, and for any other environment, SB3's
+    ``make_vec_env`` builds it, with ModBot names resolved to their ids.
 
     Args:
-        env_id_or_body: a ModBot id (``"ModBot-Spider-v0"``, one of :func:`register_suite
-            <modbot_gym.suites.register_suite>`'s, ``"ModBot-v0"`` with ``body=``), a suite
-            name (``"spider"``), a body's one-line spec or a :class:`~modbot_gym.body.Body`.
+        env_id: a Gymnasium id (a ModBot one: ``"ModBot-Spider-v0"``, one of
+            :func:`register_suite <modbot_gym.suites.register_suite>`'s, ``"ModBot-v0"``
+            with ``body`` in ``env_kwargs``), a suite name (``"spider"``), a body's
+            one-line spec, a :class:`~modbot_gym.body.Body`, or a callable returning an
+            environment (SB3's).
         n_envs: number of environments.
         seed: environment ``i`` is reset with ``seed + i`` first, and the action space
-            is seeded with ``seed``; None for random.
-        nthread: MuJoCo threads; 0 uses every core.
-        **env_kwargs: ``max_episode_steps`` (default: the id's, 150) and the arguments
-            of :class:`~modbot_gym.env.ModBotEnv`.
+            is seeded with ``seed + start_index``; None for random.
+        start_index: the rank of the first environment (SB3's: it offsets the action
+            space's seed).
+        env_kwargs: ``max_episode_steps`` (default: the id's, 150) and the arguments of
+            :class:`~modbot_gym.env.ModBotEnv` (``physics``, ``body``, ...).
+        vec_env_cls: :class:`ModBotVecEnv` or None for the batch, or SB3's
+            ``DummyVecEnv`` or ``SubprocVecEnv``.
+        vec_env_kwargs: arguments of the VecEnv class; :class:`ModBotVecEnv` takes
+            ``nthread`` (MuJoCo threads; 0, the default, uses every core).
+        monitor_dir, wrapper_class, monitor_kwargs, wrapper_kwargs: SB3's.
 
     Raises:
-        ValueError: for an id that is not a ModBot environment, or ``ModBot-v0``
-            without a body.
+        ValueError: ``vec_env_cls=ModBotVecEnv`` for an environment that is not a ModBot
+            one, or ``ModBot-v0`` without a body.
     """
-    env_id, kwargs = resolve_env(env_id_or_body, dict(env_kwargs))
-    name = env_id.removeprefix("modbot_gym:")
-    spec = registry.get(name)
-    if spec is None or spec.entry_point != _ENTRY_POINT:
+    wrappers = {
+        "monitor_dir": monitor_dir,
+        "wrapper_class": wrapper_class,
+        "monitor_kwargs": monitor_kwargs,
+        "wrapper_kwargs": wrapper_kwargs,
+    }
+    batchable = isinstance(env_id, str | Body) and is_modbot(env_id)
+    if vec_env_cls is ModBotVecEnv and not batchable:
         raise ValueError(
-            f"make_vec_env batches ModBot environments only; {env_id_or_body!r} is not a "
-            "ModBot id, suite name or body spec (use SB3's make_vec_env for it)"
+            f"vec_env_cls=ModBotVecEnv batches ModBot environments only; {env_id!r} is not "
+            "a ModBot id, suite name or body spec"
         )
+    if not batchable or _wants_sb3(wrappers, vec_env_cls):
+        if isinstance(env_id, str | Body):
+            env_id, env_kwargs = resolve_env(env_id, dict(env_kwargs or {}))
+        return sb3_make_vec_env(
+            env_id,
+            n_envs,
+            seed,
+            start_index,
+            env_kwargs=env_kwargs,
+            vec_env_cls=vec_env_cls,
+            vec_env_kwargs=vec_env_kwargs,
+            **wrappers,
+        )
+    venv = _batch(env_id, n_envs, dict(env_kwargs or {}), dict(vec_env_kwargs or {}))
+    if seed is not None:
+        venv.seed(seed)
+        venv.action_space.seed(seed + start_index)
+    return venv
+
+
+def _batch(
+    env_id: str | Body, n_envs: int, env_kwargs: dict[str, Any], vec_env_kwargs: dict[str, Any]
+) -> ModBotVecEnv:
+    """The :class:`ModBotVecEnv` of a ModBot id, name, spec or body (see make_vec_env)."""
+    env_id, kwargs = resolve_env(env_id, env_kwargs)
+    name = env_id.removeprefix("modbot_gym:")
+    spec = registry[name]
     kwargs = {**spec.kwargs, **kwargs}
     body = kwargs.pop("body", None)
     if body is None:
-        raise ValueError(f"{name} needs a body: make_vec_env({name!r}, n, body='C[F:H0]')")
+        raise ValueError(
+            f"{name} needs a body: make_vec_env({name!r}, n, env_kwargs={{'body': 'C[F:H0]'}})"
+        )
     max_episode_steps = kwargs.pop("max_episode_steps", spec.max_episode_steps)
-    venv = ModBotVecEnv(
-        body, n_envs, max_episode_steps=max_episode_steps, nthread=nthread, **kwargs
+    return ModBotVecEnv(
+        body, n_envs, max_episode_steps=max_episode_steps, **vec_env_kwargs, **kwargs
     )
-    if seed is not None:
-        venv.seed(seed)
-        venv.action_space.seed(seed)
-    return venv

@@ -127,7 +127,7 @@ def build(path: str, robot: str, n: int, kwargs: dict) -> tuple[Callable, Callab
             )
         return venv.step, lambda: venv.reset(seed=0), venv.close
     if path == "ModBotVecEnv":
-        venv = make_vec_env(robot, n, seed=0, **kwargs)
+        venv = make_vec_env(robot, n, seed=0, env_kwargs=kwargs)
     else:
         cls = DummyVecEnv if path == "DummyVecEnv" else SubprocVecEnv
         venv = make_vec_env_for(robot, n, seed=0, vec_env_cls=cls, env_kwargs=kwargs)

@@ -27,7 +27,8 @@ def small_budgets(code: str) -> str:
     )
     code = re.sub(
         r"make_vec_env\(([^()]*)\)",
-        r'make_vec_env(\1, max_episode_steps=3, integrator="euler", timestep=0.002)',
+        r'make_vec_env(\1, env_kwargs=dict(max_episode_steps=3, integrator="euler", '
+        r"timestep=0.002))",
         code,
     )
     return re.sub(r"\.learn\(([^()]*)\)", r".learn(min(\1, 30))", code)

@@ -21,12 +21,13 @@ from stable_baselines3.common.callbacks import (
     StopTrainingOnMaxEpisodes,
     StopTrainingOnRewardThreshold,
 )
+from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.monitor import Monitor
 from torch.nn.utils import parameters_to_vector
 
 import modbot_gym  # noqa: F401  (registers the environments)
-from baselines import CMAES, RevDE
+from baselines import CMAES, RevDE, make_vec_env
 from baselines.callbacks import FitnessLogger
 from baselines.evaluation import BatchEvaluator
 from baselines.policies import AnnPolicy, CpgPolicy
@@ -436,3 +437,33 @@ def test_a_state_with_string_cma_options_is_refused():
     state["settings"]["cma_options"] = {"popsize": "__import__('os').getpid()"}
     with pytest.raises(ValueError, match="cma option 'popsize'"):
         optimiser.load_state_dict(state)
+
+
+def learned_on(venv, algo, policy, **kwargs):
+    # 12 evaluations of n_eval_episodes episodes of 4 steps
+    model = algo(policy, venv, seed=1, **kwargs).learn(12 * 4 * kwargs.get("n_eval_episodes", 1))
+    venv.close()
+    return model.num_evaluations, model.num_timesteps, model.best_fitness
+
+
+@pytest.mark.parametrize("algo", [RevDE, CMAES])
+@pytest.mark.parametrize(
+    ("policy", "kwargs"),
+    [
+        ("CpgPolicy", {}),
+        ("AnnPolicy", {}),
+        ("MlpPolicy", {}),
+        ("CpgPolicy", {"batched": False}),
+        ("AnnPolicy", {"batched": False, "n_eval_episodes": 3}),
+        ("MlpPolicy", {"n_eval_episodes": 2}),
+    ],
+)
+def test_a_budget_counts_the_same_on_a_modbot_vec_env_as_on_a_dummy_vec_env(algo, policy, kwargs):
+    """12 evaluations of 4 steps on 1 or 4 environments, batched or not: the same
+    evaluations, timesteps and best fitness; the CPG reads its body off either."""
+    env_kwargs = {"body": "C[F:H0-B0]", "physics": "fast", "max_episode_steps": 4}
+    dummy = sb3_make_vec_env("ModBot-v0", 1, seed=0, env_kwargs=env_kwargs)
+    ours = make_vec_env("ModBot-v0", 4, seed=0, env_kwargs=env_kwargs)
+    expected = learned_on(dummy, algo, policy, **kwargs)
+    assert expected[:2] == (12, 12 * 4 * kwargs.get("n_eval_episodes", 1))
+    assert learned_on(ours, algo, policy, **kwargs) == expected

@@ -2,17 +2,20 @@
 
 from __future__ import annotations
 
+import inspect
+
 import numpy as np
 import pytest
 import torch
+from gymnasium import make as make_env
 from gymnasium.wrappers import TimeLimit
 from stable_baselines3 import PPO
+from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 import modbot_gym
 from baselines import ModBotVecEnv, make_vec_env
-from baselines.ppo import make_vec_env_for
 from modbot_gym.body import Body
 
 BODY = "C[F:H0-B0,Bk:H0-B0]"
@@ -30,8 +33,9 @@ def sine(steps: int) -> np.ndarray:
 
 def test_transitions_equal_dummy_vec_env_through_divergence_and_autoreset():
     kwargs = {**CHEAP, "max_episode_steps": 4}
-    ours = make_vec_env(BODY, N_ENVS, seed=3, **kwargs)
-    dummy = make_vec_env_for(BODY, N_ENVS, seed=3, vec_env_cls=DummyVecEnv, env_kwargs=kwargs)
+    ours = make_vec_env(BODY, N_ENVS, seed=3, env_kwargs=kwargs)
+    dummy = make_vec_env(BODY, N_ENVS, seed=3, env_kwargs=kwargs, vec_env_cls=DummyVecEnv)
+    assert isinstance(dummy, DummyVecEnv)
     assert isinstance(ours, ModBotVecEnv)
     assert ours.observation_space == dummy.observation_space
     assert ours.action_space == dummy.action_space
@@ -73,7 +77,7 @@ def test_transitions_equal_dummy_vec_env_through_divergence_and_autoreset():
 
 def test_ppo_with_mlp_policy_trains_on_it_deterministically():
     def run(seed: int):
-        venv = make_vec_env(BODY, 2, seed=seed, **CHEAP, max_episode_steps=8)
+        venv = make_vec_env(BODY, 2, seed=seed, env_kwargs={**CHEAP, "max_episode_steps": 8})
         model = PPO("MlpPolicy", venv, n_steps=8, batch_size=8, n_epochs=2, seed=seed)
         before = torch.nn.utils.parameters_to_vector(model.policy.parameters()).detach().clone()
         model.learn(32)
@@ -100,19 +104,40 @@ def test_make_vec_env_takes_ids_names_specs_and_bodies():
         (Body.parse(spec), {}),
         ("ModBot-v0", {"body": spec}),
     ]:
-        venv = make_vec_env(source, 2, seed=0, physics="fast", **kwargs)
+        venv = make_vec_env(source, 2, seed=0, env_kwargs={"physics": "fast", **kwargs})
         assert venv.observation_space.shape == (3 * 6 + 4,)
         assert venv.venv.max_episode_steps == 150
         assert venv.reset().shape == (2, 22)
         venv.close()
     with pytest.raises(ValueError, match="ModBot environments only"):
-        make_vec_env("Pendulum-v1", 2)
+        make_vec_env("Pendulum-v1", 2, vec_env_cls=ModBotVecEnv)
     with pytest.raises(ValueError, match="needs a body"):
         make_vec_env("ModBot-v0", 2)
 
 
+def test_make_vec_env_is_sb3s_and_hands_per_env_wrappers_to_sb3(tmp_path):
+    fast = {"physics": "fast"}
+    venv = make_vec_env("gecko", 3, 0, env_kwargs=fast, vec_env_kwargs={"nthread": 1})
+    assert isinstance(venv, ModBotVecEnv) and venv.num_envs == 3
+    for kwargs in [
+        {"monitor_dir": str(tmp_path / "monitor")},
+        {"wrapper_class": TimeLimit, "wrapper_kwargs": {"max_episode_steps": 2}},
+        {"monitor_kwargs": {"info_keywords": ("x_position",)}},
+        {"vec_env_cls": DummyVecEnv},
+    ]:
+        venv = make_vec_env("gecko", 2, seed=0, env_kwargs={"physics": "fast"}, **kwargs)
+        assert isinstance(venv, DummyVecEnv), kwargs
+        assert venv.reset().shape == (2, 22)
+    assert (tmp_path / "monitor" / "0.monitor.csv").is_file()
+    assert isinstance(make_vec_env("Pendulum-v1", 2, seed=0), DummyVecEnv)
+    assert isinstance(make_vec_env(lambda: Monitor(make_env("ModBot-Gecko-v0")), 1), DummyVecEnv)
+    # SB3's parameters, in SB3's order
+    ours = list(inspect.signature(make_vec_env).parameters)
+    assert ours == list(inspect.signature(sb3_make_vec_env).parameters)
+
+
 def test_attributes_methods_and_wrappers_where_they_make_sense():
-    venv = make_vec_env(BODY, 2, seed=0, **CHEAP)
+    venv = make_vec_env(BODY, 2, seed=0, env_kwargs=CHEAP)
     assert venv.get_attr("control_period") == [0.2, 0.2]
     assert venv.get_attr("num_hinges", indices=[1]) == [2]
     assert venv.env_is_wrapped(Monitor) == [True, True]
