@@ -3,6 +3,7 @@
     python -m baselines.enjoy --run logs/revde_cpg/Spider_1
     python -m baselines.enjoy --run logs/ppo_drl/Snake_2 --video gait.mp4
     python -m baselines.enjoy --run logs/revde_ann/Spider_1 --draws 20
+    python -m baselines.enjoy --run logs/revde/ModBot-Gecko-v0_1   # an RL Zoo run
 
 Loads the run's model and its best parameters, runs one deterministic episode on the
 run's body and physics, and prints the speed in cm/s. For the deterministic controllers
@@ -15,6 +16,11 @@ batch (MuJoCo's batched stepping), each with every hinge started uniformly withi
 ±0.01 rad (:data:`~baselines.scoring.NOISE_RAD`, seeded), and prints each draw's speed,
 their mean and its 95% interval: what the controller walks at when it is not started
 exactly where it learned (``baselines.study replay`` scores a study's runs so).
+
+A run folder of RL Zoo (``python -m baselines.rl_zoo --algo revde|cmaes``, module
+:mod:`baselines.rl_zoo`) is replayed from its final model (``<env>.zip``, whose policy
+holds the best parameters found) on the environment and ``env_kwargs`` of its
+``<env>/args.yml``; RL Zoo's PPO writes pickles, which ``python -m rl_zoo3.enjoy`` loads.
 
 Nothing in the run folder is unpickled, so a run folder from anyone is safe to replay:
 a file that is not what it should be ends the command with one line naming it (exit
@@ -29,9 +35,12 @@ import pickle
 import sys
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
+import gymnasium as gym
 import numpy as np
 import torch
+import yaml
 
 from baselines.archive import read_member
 from baselines.frameworks import ALGORITHMS
@@ -103,12 +112,68 @@ def read_best(config: TrainConfig, model, run: Path) -> np.ndarray:
     return best
 
 
-def draws(model, config: TrainConfig, env, n: int, speed: float | None = None) -> Score:
+class _RlZooLoader(yaml.SafeLoader):
+    """YAML's safe loader, and the one tag RL Zoo writes (its ``OrderedDict``) as a dict."""
+
+
+def _ordered_dict(loader: yaml.SafeLoader, node: yaml.Node) -> dict:
+    (pairs,) = loader.construct_sequence(node, deep=True)
+    return dict(pairs)
+
+
+_RlZooLoader.add_constructor(
+    "tag:yaml.org,2002:python/object/apply:collections.OrderedDict", _ordered_dict
+)
+
+
+def read_rl_zoo_args(run: Path) -> tuple[str, dict] | None:
+    """The ``<env>`` folder and the arguments of an RL Zoo run folder (its
+    ``<env>/args.yml``, read without constructing any object), or None where it has none."""
+    found = sorted(run.glob("*/args.yml"))
+    if not found:
+        return None
+    try:
+        args = yaml.load(found[0].read_text(), Loader=_RlZooLoader)  # safe: no tag but the one
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        message = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise ArgumentError(f"{found[0]} is not RL Zoo's plain YAML ({message})") from None
+    if not isinstance(args, dict) or not {"algo", "env"} <= args.keys():
+        raise ArgumentError(f"{found[0]} is not an RL Zoo run's arguments (no algo and env)")
+    return found[0].parent.name, args
+
+
+def load_rl_zoo_run(run: Path, render_mode: str | None) -> tuple[Any, gym.Env]:
+    """The final model of an RL Zoo run of RevDE or CMA-ES and its environment."""
+    env_name, args = read_rl_zoo_args(run)
+    algo = args["algo"]
+    if algo not in ("revde", "cmaes"):
+        raise ArgumentError(
+            f"--run {run} is an RL Zoo run of {algo}, whose model file is a pickle: "
+            "replay it with python -m rl_zoo3.enjoy"
+        )
+    path = run / f"{env_name}.zip"
+    if not path.is_file():
+        raise ArgumentError(f"--run {run} holds no {path.name}: it is still running or was killed")
+    try:
+        env = gym.make(args["env"], render_mode=render_mode, **(args.get("env_kwargs") or {}))
+    except (gym.error.Error, TypeError, ValueError) as exc:
+        raise ArgumentError(
+            f"{run / env_name / 'args.yml'}: its env does not make ({exc})"
+        ) from None
+    try:
+        return ALGORITHMS[algo].load(path, env=env, device="cpu"), env
+    except ValueError as exc:
+        raise ArgumentError(str(exc)) from None
+
+
+def draws(
+    model, env, n: int, speed: float | None = None, episode_steps: int | None = None
+) -> Score:
     """Prints the score of ``model`` over ``n`` perturbed starts under ``env``'s physics
-    (:func:`baselines.evaluate`, one batch), beside the one episode's ``speed`` (cm/s)
-    where given; returns the score."""
+    (:func:`baselines.evaluate`, one batch, of ``episode_steps``: None for the env's time
+    limit), beside the one episode's ``speed`` (cm/s) where given; returns the score."""
     physics = env.physics
-    score = evaluate(model, env, n, episode_steps=config.max_episode_steps)
+    score = evaluate(model, env, n, episode_steps=episode_steps)
     shown = ", ".join(
         f"{v:.2f}" + (" (diverged)" if blew else "")
         for v, blew in zip(score.speeds, score.diverged)
@@ -123,7 +188,9 @@ def draws(model, config: TrainConfig, env, n: int, speed: float | None = None) -
 
 def main(argv: list[str] | None = None) -> float:
     parser = Parser(prog="python -m baselines.enjoy", description=__doc__.splitlines()[0])
-    parser.add_argument("--run", required=True, help="a run folder written by baselines.train")
+    parser.add_argument(
+        "--run", required=True, help="a run folder of baselines.train or of baselines.rl_zoo"
+    )
     parser.add_argument("--video", help="write the episode to this .gif or .mp4 file")
     parser.add_argument(
         "--draws",
@@ -136,12 +203,18 @@ def main(argv: list[str] | None = None) -> float:
         raise ArgumentError(f"--draws must be >= 2 (an interval needs two), got {args.draws}")
 
     run = Path(args.run)
-    if not (run / "config.json").is_file():
-        raise ArgumentError(f"--run {run} is not a run folder (no config.json)")
-    config = read_config(run)  # one line for a damaged file, before anything reads it
-    ran = json.loads((run / "config.json").read_text()).get("ran", {})
     if args.video and Path(args.video).suffix.lower() not in (".gif", ".mp4"):
         raise ArgumentError(f"--video must end in .gif or .mp4, got {args.video!r}")
+    render_mode = "rgb_array" if args.video else None
+    if not (run / "config.json").is_file():
+        if not run.is_dir() or read_rl_zoo_args(run) is None:
+            raise ArgumentError(
+                f"--run {run} is not a run folder (no config.json, nor RL Zoo's <env>/args.yml)"
+            )
+        model, env = load_rl_zoo_run(run, render_mode)
+        return show(model, env, run, args, env.spec.max_episode_steps)
+    config = read_config(run)  # one line for a damaged file, before anything reads it
+    ran = json.loads((run / "config.json").read_text()).get("ran", {})
     if not (run / "model.zip").exists() or not (run / "best_params.npy").exists():
         why = (
             "it was interrupted before any evaluation finished"
@@ -154,15 +227,21 @@ def main(argv: list[str] | None = None) -> float:
             f"{run} was interrupted after {ran.get('evaluations', 0)} evaluations: "
             "replaying the best so far"
         )
-    env = make_env(config, render_mode="rgb_array" if args.video else None)
+    env = make_env(config, render_mode=render_mode)
     model = load_model(config, run, env)
     model.policy.load_from_vector(read_best(config, model, run))
+    return show(model, env, run, args, config.max_episode_steps)
+
+
+def show(model, env: gym.Env, run: Path, args, episode_steps: int | None = None) -> float:
+    """Replay ``model`` for one episode on ``env`` and print its speed; then the
+    ``--draws`` and the ``--video`` where asked. Returns the speed, cm/s."""
     info, frames = replay(model, env, render=bool(args.video))
     speed = info["speed_cm_s"]
     seconds = env.unwrapped.data.time
     print(f"{run}: {speed:.3f} cm/s ({info['distance_from_origin']:.4f} m in {seconds:.0f} s)")
     if args.draws is not None:
-        draws(model, config, env.unwrapped, args.draws, speed)
+        draws(model, env.unwrapped, args.draws, speed, episode_steps)
     if args.video:
         try:
             print(f"wrote {write_video(frames, args.video, fps=env.metadata['render_fps'])}")
