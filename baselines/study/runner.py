@@ -484,22 +484,34 @@ class _LocalPool:
 
 
 class _RayPool:
-    """Ray tasks of one CPU each, on the cluster at ``address`` or on a local Ray."""
+    """Ray tasks of one CPU each, on the Ray this process runs or on one it starts.
+
+    Where ``ray.is_initialized()`` (the caller runs Ray) the tasks go to that Ray, and
+    ``address`` is not used; else Ray is started at ``address`` (None: a local Ray of
+    ``workers`` CPUs). :meth:`close` shuts down only a Ray started here. The tasks run
+    :func:`execute_run`, whose module imports :mod:`modbot_gym`, so a worker has the
+    ModBot ids registered (a task of the caller's own that calls ``gym.make`` on a bare
+    ModBot id needs ``import modbot_gym`` in it, or the ``modbot_gym:`` prefix).
+    """
 
     def __init__(self, workers: int | None, address: str | None):
         import ray
 
         self.ray = ray
-        ray.init(
-            address=address,
-            num_cpus=workers if address is None else None,
-            include_dashboard=False,
-            runtime_env={"env_vars": SINGLE_THREAD_ENV},
-            logging_level="WARNING",
-        )
+        #: Whether this pool started Ray, and so shuts it down.
+        self.started = not ray.is_initialized()
+        if self.started:
+            ray.init(
+                address=address,
+                num_cpus=workers if address is None else None,
+                include_dashboard=False,
+                logging_level="WARNING",
+            )
         self.slots = workers or int(ray.cluster_resources().get("CPU", 1))
         # No retries of Ray's own: the driver retries a failed run, and records it.
-        self.task = ray.remote(num_cpus=1, max_retries=0)(execute_run)
+        self.task = ray.remote(
+            num_cpus=1, max_retries=0, runtime_env={"env_vars": SINGLE_THREAD_ENV}
+        )(execute_run)
 
     def submit(self, spec: RunSpec) -> Any:
         return self.task.remote(spec)
@@ -512,7 +524,8 @@ class _RayPool:
         return self.ray.get(handle)
 
     def close(self) -> None:
-        self.ray.shutdown()
+        if self.started:
+            self.ray.shutdown()
 
 
 @dataclass(frozen=True)
@@ -559,7 +572,9 @@ def run_study(
         settings: the study's settings.
         workers: runs at a time; default every core (local) or every CPU of the Ray cluster.
         backend: ``"local"`` (worker processes) or ``"ray"``.
-        address: the Ray cluster (``"auto"``, ``"ray://host:10001"``); None starts a local Ray.
+        address: the Ray cluster (``"auto"``, ``"ray://host:10001"``); None starts a local
+            Ray. Where this process already runs Ray (``ray.init`` before), the runs go
+            to that Ray, ``address`` is not used, and it is left running at the end.
         progress: a tqdm bar over the runs on stderr.
         max_attempts: tries of a run whose worker fails or dies, in this call.
         lease_s: how long this driver's claim on a run lasts unless renewed, s (renewed

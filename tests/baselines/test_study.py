@@ -283,6 +283,20 @@ def test_ray_gives_the_same_fitness_as_local_worker_processes(tmp_path):
     assert query(ray, sql) == rows
 
 
+def test_a_study_joins_the_callers_ray_and_leaves_it_running(tmp_path):
+    ray = pytest.importorskip("ray")
+    ray.init(num_cpus=1, include_dashboard=False, logging_level="WARNING")
+    try:
+        db = tmp_path / "study.sqlite"
+        summary = run_study(db, ["cpg-revde"], ["gecko"], 1, TINY_SETTINGS, backend="ray",
+                            progress=False)  # fmt: skip
+        assert summary.done_now == 1 and summary.failed == 0
+        assert ray.is_initialized()
+        assert ray.get(ray.remote(lambda: 7).remote()) == 7  # the caller's Ray still works
+    finally:
+        ray.shutdown()
+
+
 def test_a_run_stores_what_it_learned_and_the_best_controller_replays_its_best(tmp_path):
     db = tmp_path / "study.sqlite"
     run_study(db, ["cpg-revde", "drl-ppo"], ["gecko"], 1, TINY_SETTINGS, workers=1,
