@@ -110,7 +110,9 @@ class CpgPolicy(BlackBoxPolicy):
     each control step.
 
     Args:
-        body: the robot's one-line spec (the couplings come from its tree).
+        body: the robot's one-line spec (the couplings come from its tree). RevDE and
+            CMA-ES pass it from a ModBot environment in their process (a
+            ``DummyVecEnv`` of one, or a :class:`~baselines.vec_env.ModBotVecEnv`).
         control_period: s advanced per call (0.2 s at 5 Hz).
         integrator, initial_state, output: see :class:`~baselines.controllers.CpgController`.
     """
@@ -121,13 +123,19 @@ class CpgPolicy(BlackBoxPolicy):
         self,
         observation_space: spaces.Space,
         action_space: spaces.Box,
-        body: str,
+        body: str | Body | None = None,
         control_period: float = CONTROL_PERIOD,
         integrator: str = "expm",
         initial_state: float = math.sqrt(2) / 2,
         output: str = "tanh",
         **kwargs,
     ):
+        if body is None:
+            raise TypeError(
+                "CpgPolicy needs body, the robot's one-line spec: pass policy_kwargs="
+                "{'body': ...}, or an environment whose body RevDE/CMAES can read (a ModBot "
+                "environment, a DummyVecEnv of them or a ModBotVecEnv)"
+            )
         super().__init__(observation_space, action_space, **kwargs)
         self.body = str(body)
         self.control_period = control_period

@@ -467,3 +467,8 @@ def test_a_budget_counts_the_same_on_a_modbot_vec_env_as_on_a_dummy_vec_env(algo
     expected = learned_on(dummy, algo, policy, **kwargs)
     assert expected[:2] == (12, 12 * 4 * kwargs.get("n_eval_episodes", 1))
     assert learned_on(ours, algo, policy, **kwargs) == expected
+
+
+def test_a_cpg_without_a_body_to_read_names_the_argument():
+    with pytest.raises(TypeError, match=r"CpgPolicy needs body.*policy_kwargs"):
+        RevDE("CpgPolicy", gym.make("Pendulum-v1"))
