@@ -25,11 +25,22 @@ from typing import Any, BinaryIO
 
 import numpy as np
 
-__all__ = ["MAX_MEMBER_BYTES", "join_arrays", "read_archive", "read_member", "split_arrays"]
+from modbot_gym.files import RefusedFileError, loads_json, open_regular, write_file
 
-#: The largest member read from a model file: CMA-ES's covariance for the ANN of the
-#: largest suite robot (about 3000 parameters) is 74 MB; a 2 GiB member is not a model.
-MAX_MEMBER_BYTES = 2 << 30
+__all__ = [
+    "MAX_MEMBER_BYTES",
+    "MAX_STATE_BYTES",
+    "join_arrays",
+    "read_archive",
+    "read_member",
+    "split_arrays",
+]
+
+#: The largest member read from a model file, and the largest model file: CMA-ES's
+#: covariance for the ANN of the largest suite robot (about 3000 parameters) is 74 MB.
+MAX_MEMBER_BYTES = 256 << 20
+#: The largest ``state.json`` read: settings and counters, arrays apart, are a few KiB.
+MAX_STATE_BYTES = 16 << 20
 
 STATE, PARAMS = "state.json", "params.npz"
 
@@ -86,6 +97,9 @@ def join_arrays(tree: Any, arrays: dict[str, np.ndarray]) -> Any:
 
 def write_archive(path: str | Path | BinaryIO, state: Any) -> None:
     """Write ``state`` (JSON and numpy arrays, nested) as a model file at ``path``."""
+    if isinstance(path, str | Path):  # whole or not at all, never through a link
+        write_file(path, lambda file: write_archive(file, state))
+        return
     tree, arrays = split_arrays(state)
     buffer = io.BytesIO()
     np.savez(buffer, **arrays)
@@ -94,27 +108,36 @@ def write_archive(path: str | Path | BinaryIO, state: Any) -> None:
         archive.writestr(PARAMS, buffer.getvalue())
 
 
-def read_member(path: str | Path | BinaryIO, name: str) -> bytes:
-    """The bytes of member ``name`` of the zip file at ``path``, at most MAX_MEMBER_BYTES.
+def read_member(path: str | Path | BinaryIO, name: str, limit: int = MAX_MEMBER_BYTES) -> bytes:
+    """The bytes of member ``name`` of the zip file at ``path``, at most ``limit``.
+
+    A path is opened only if it is a regular file of at most :data:`MAX_MEMBER_BYTES`
+    (:func:`modbot_gym.files.open_regular`: a FIFO is never opened); the member's size
+    is checked before it is decompressed.
 
     Raises:
-        ValueError: ``path`` is not a readable zip file, has no member ``name``, or the
-            member is too large; the message names the file.
+        ValueError: ``path`` is not such a zip file, has no member ``name``, or the
+            member is larger than ``limit``; the message names the file.
     """
     label = path if isinstance(path, str | Path) else "the model file"
     try:
-        with zipfile.ZipFile(path) as archive:
+        file = open_regular(path, MAX_MEMBER_BYTES) if isinstance(path, str | Path) else path
+        with file, zipfile.ZipFile(file) as archive:
             info = archive.getinfo(name)
-            if info.file_size > MAX_MEMBER_BYTES:
-                raise ValueError(f"{label}: {name} has {info.file_size} bytes, more than a model")
+            if info.file_size > limit:
+                raise ValueError(
+                    f"{label}: {name} has {info.file_size} bytes, more than a model's {limit}"
+                )
             with archive.open(info) as member:
-                data = member.read(MAX_MEMBER_BYTES + 1)
+                data = member.read(limit + 1)
     except KeyError:
         raise ValueError(f"{label}: no {name} in it (not a model file of this project)") from None
+    except RefusedFileError as exc:
+        raise ValueError(f"{exc} (not a model file)") from None
     except (OSError, zipfile.BadZipFile, EOFError, zipfile.LargeZipFile) as exc:
         raise ValueError(f"{label}: not a readable zip file ({exc})") from None
-    if len(data) > MAX_MEMBER_BYTES:
-        raise ValueError(f"{label}: {name} is larger than a model")
+    if len(data) > limit:
+        raise ValueError(f"{label}: {name} is larger than a model's {limit} bytes")
     return data
 
 
@@ -125,11 +148,7 @@ def read_archive(path: str | Path | BinaryIO) -> Any:
         ValueError: the file is not such a model file or is damaged; the message names it.
     """
     label = path if isinstance(path, str | Path) else "the model file"
-    raw = read_member(path, STATE)
-    try:
-        tree = json.loads(raw)
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ValueError(f"{label}: {STATE} is not JSON ({exc})") from None
+    tree = loads_json(read_member(path, STATE, MAX_STATE_BYTES), f"{label}: {STATE}")
     try:
         with np.load(io.BytesIO(read_member(path, PARAMS)), allow_pickle=False) as npz:
             arrays = {name: npz[name] for name in npz.files}

@@ -32,6 +32,7 @@ import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.logger import TensorBoardOutputFormat
 
+from modbot_gym.files import append_file
 from modbot_gym.task import speed_cm_s
 
 __all__ = ["CHECKPOINTS", "FitnessLogger", "checkpoint_evaluations"]
@@ -114,7 +115,7 @@ class FitnessLogger(BaseCallback):
     def _on_training_start(self) -> None:
         if self.csv_path is not None:
             new = not self.csv_path.exists()
-            self._file = open(self.csv_path, "a", newline="")  # closed in _on_training_end
+            self._file = append_file(self.csv_path)  # never through a link; closed at the end
             self._writer = csv.writer(self._file)
             if new:
                 self._writer.writerow(CSV_COLUMNS)

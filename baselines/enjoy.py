@@ -24,41 +24,68 @@ status 2).
 from __future__ import annotations
 
 import io
-import json
 import pickle
 import sys
-from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
 
 from baselines.archive import read_member
 from baselines.frameworks import ALGORITHMS
-from baselines.scoring import NOISE_RAD, Score, evaluate
-from baselines.train import TrainConfig, build_model, make_env
+from baselines.scoring import MAX_DRAWS, NOISE_RAD, Score, evaluate
+from baselines.train import TrainConfig, make_env, policy_model
 from baselines.video import replay, write_video
-from modbot_gym.cli import ArgumentError, FieldError, Parser
+from modbot_gym.cli import ArgumentError, FieldError, Parser, output_path
+from modbot_gym.files import open_regular, read_json
+
+#: What ``ran`` of a run's ``config.json`` may say of its ``status``.
+STATUSES = ("running", "complete", "interrupted")
+#: The largest ``best_params.npy`` read: the ANN of the largest body has about 3000
+#: parameters, 24 KB.
+MAX_PARAMS_BYTES = 16 << 20
 
 
 def read_config(run: Path) -> TrainConfig:
-    """The run's ``config.json`` as a :class:`TrainConfig` (which checks every field), or
-    one line naming the file."""
+    """The run's ``config.json`` as a :class:`TrainConfig` (:func:`read_run_config`)."""
+    return read_run_config(run)[0]
+
+
+def read_run_config(run: Path) -> tuple[TrainConfig, dict[str, Any]]:
+    """The run's ``config.json`` as a :class:`TrainConfig` (which checks, and bounds,
+    every field) and what ran (``ran``, checked), or one line naming the file.
+
+    The file is read as every file of a run folder is (:mod:`modbot_gym.files`): a
+    regular file only, at most 1 MiB, nested at most 32 deep.
+    """
     path = run / "config.json"
     try:
-        written = json.loads(path.read_text())["config"]
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        written = read_json(path)
+    except (OSError, ValueError) as exc:
         raise ArgumentError(f"{path} is not readable JSON ({exc})") from None
-    except (KeyError, TypeError) as exc:
-        raise ArgumentError(f"{path} is not a run's config ({type(exc).__name__}: {exc})") from None
-    if not isinstance(written, dict):
-        raise ArgumentError(f"{path} is not a run's config (its config is no JSON object)")
+    if not isinstance(written, dict) or not isinstance(written.get("config"), dict):
+        raise ArgumentError(f"{path} is not a run's config (no JSON object 'config' in it)")
     try:
-        return TrainConfig(**written)
+        config = TrainConfig(**written["config"])
     except TypeError as exc:  # a field missing, or one TrainConfig does not have
         raise ArgumentError(f"{path} is not a run's config ({exc})") from None
     except FieldError as exc:
         raise ArgumentError(f"{path}: {exc}") from None
+    return config, read_ran(path, written.get("ran", {}))
+
+
+def read_ran(path: Path, ran: Any) -> dict[str, Any]:
+    """``ran`` of a config.json: an object whose ``status`` is one of :data:`STATUSES`
+    and whose ``evaluations`` is a count; or one line naming the file."""
+    if not isinstance(ran, dict):
+        raise ArgumentError(f"{path}: 'ran' must be a JSON object, got {ran!r:.40}")
+    status, count = ran.get("status", "complete"), ran.get("evaluations", 0)
+    if status not in STATUSES:
+        raise ArgumentError(f"{path}: 'ran' status {status!r:.40} is not one of {STATUSES}")
+    if isinstance(count, bool) or not isinstance(count, int) or count < 0:
+        raise ArgumentError(f"{path}: 'ran' evaluations {count!r:.40} is no count")
+    return ran
 
 
 def load_model(config: TrainConfig, run: Path, env):
@@ -75,7 +102,10 @@ def load_model(config: TrainConfig, run: Path, env):
             return ALGORITHMS[config.algo].load(path, env=env, device="cpu")
         except ValueError as exc:
             raise ArgumentError(str(exc)) from None
-    model = build_model(replace(config, params={**config.params, "n_envs": 1, "vec_env": "dummy"}))
+    try:
+        model = policy_model(config)
+    except FieldError as exc:
+        raise ArgumentError(f"{run / 'config.json'}: {exc}") from None
     try:
         weights = torch.load(io.BytesIO(read_member(path, "policy.pth")), weights_only=True)
         model.policy.load_state_dict(weights)
@@ -89,7 +119,8 @@ def read_best(config: TrainConfig, model, run: Path) -> np.ndarray:
     """``best_params.npy``: a finite float vector of the policy's size, never unpickled."""
     path = run / "best_params.npy"
     try:
-        best = np.load(path, allow_pickle=False)
+        with open_regular(path, MAX_PARAMS_BYTES) as file:
+            best = np.load(file, allow_pickle=False)
     except (OSError, ValueError, EOFError) as exc:
         raise ArgumentError(f"{path} is not a readable array ({exc})") from None
     size = sum(p.numel() for p in model.policy.parameters())
@@ -132,16 +163,19 @@ def main(argv: list[str] | None = None) -> float:
         f"started uniformly within ±{NOISE_RAD:g} rad (20 for a score; default: none)",
     )
     args = parser.parse_args(argv)
-    if args.draws is not None and args.draws < 2:
-        raise ArgumentError(f"--draws must be >= 2 (an interval needs two), got {args.draws}")
+    if args.draws is not None and not 2 <= args.draws <= MAX_DRAWS:
+        raise ArgumentError(
+            f"--draws must be in [2, {MAX_DRAWS}] (an interval needs two), got {args.draws}"
+        )
+    if args.video is not None:
+        if Path(args.video).suffix.lower() not in (".gif", ".mp4"):
+            raise ArgumentError(f"--video must end in .gif or .mp4, got {args.video!r}")
+        output_path("--video", args.video)
 
     run = Path(args.run)
     if not (run / "config.json").is_file():
         raise ArgumentError(f"--run {run} is not a run folder (no config.json)")
-    config = read_config(run)  # one line for a damaged file, before anything reads it
-    ran = json.loads((run / "config.json").read_text()).get("ran", {})
-    if args.video and Path(args.video).suffix.lower() not in (".gif", ".mp4"):
-        raise ArgumentError(f"--video must end in .gif or .mp4, got {args.video!r}")
+    config, ran = read_run_config(run)  # one line for a damaged file, before anything reads it
     if not (run / "model.zip").exists() or not (run / "best_params.npy").exists():
         why = (
             "it was interrupted before any evaluation finished"
@@ -154,16 +188,16 @@ def main(argv: list[str] | None = None) -> float:
             f"{run} was interrupted after {ran.get('evaluations', 0)} evaluations: "
             "replaying the best so far"
         )
-    env = make_env(config, render_mode="rgb_array" if args.video else None)
+    env = make_env(config, render_mode="rgb_array" if args.video is not None else None)
     model = load_model(config, run, env)
     model.policy.load_from_vector(read_best(config, model, run))
-    info, frames = replay(model, env, render=bool(args.video))
+    info, frames = replay(model, env, render=args.video is not None)
     speed = info["speed_cm_s"]
     seconds = env.unwrapped.data.time
     print(f"{run}: {speed:.3f} cm/s ({info['distance_from_origin']:.4f} m in {seconds:.0f} s)")
     if args.draws is not None:
         draws(model, config, env.unwrapped, args.draws, speed)
-    if args.video:
+    if args.video is not None:
         try:
             print(f"wrote {write_video(frames, args.video, fps=env.metadata['render_fps'])}")
         except OSError as exc:

@@ -12,13 +12,17 @@ runs of one framework in matplotlib's colours instead, to tell them apart).
 from __future__ import annotations
 
 import csv
-import json
 from pathlib import Path
 
 import numpy as np
 
 from baselines.frameworks import Framework, find
 from modbot_gym.cli import ArgumentError, Parser, image_path
+from modbot_gym.files import read_file, read_json, save_figure
+
+#: The largest evaluations.csv read, bytes: a row is about 40, a run of a million
+#: evaluations 40 MB.
+MAX_EVALUATIONS_BYTES = 64 << 20
 
 
 def read_run(run: Path) -> tuple[Framework, str, np.ndarray]:
@@ -33,8 +37,8 @@ def read_run(run: Path) -> tuple[Framework, str, np.ndarray]:
     """
     path = run / "evaluations.csv"
     try:
-        with open(path, newline="") as f:
-            speeds = np.array([float(row["speed_cm_s"]) for row in csv.DictReader(f)])
+        text = read_file(path, MAX_EVALUATIONS_BYTES).decode()
+        speeds = np.array([float(row["speed_cm_s"]) for row in csv.DictReader(text.splitlines())])
     except (OSError, UnicodeDecodeError, csv.Error) as exc:
         raise ValueError(f"{path} cannot be read ({exc})") from None
     except (KeyError, TypeError, ValueError) as exc:
@@ -43,14 +47,15 @@ def read_run(run: Path) -> tuple[Framework, str, np.ndarray]:
         raise ValueError(f"{path} holds no evaluation yet")
     path = run / "config.json"
     try:
-        written = json.loads(path.read_text())
+        written = read_json(path)
+    except (OSError, ValueError) as exc:  # each names the file
+        raise ValueError(f"cannot read a run's config: {exc}") from None
+    try:
         config = written["config"]
         framework = find(config["algo"], config["policy"])
         robot = config["robot"] or "custom body"
         label = f"{framework.label} ({robot}, seed {config['seed']}, {run.name})"
         status = written.get("ran", {}).get("status", "complete")
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ValueError(f"{path} cannot be read as JSON ({exc})") from None
     except (KeyError, TypeError, AttributeError, ValueError) as exc:
         raise ValueError(f"{path} is not a run's config ({exc!r})") from None
     if status != "complete":
@@ -77,8 +82,7 @@ def plot_runs(runs: list[Path], out: Path) -> Path:
     ax.grid(alpha=0.3)
     ax.legend()
     fig.tight_layout()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=120)
+    save_figure(fig, out, dpi=120)
     plt.close(fig)
     return out
 

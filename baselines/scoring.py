@@ -45,6 +45,7 @@ from modbot_gym.task import MAX_EPISODE_STEPS, speed_cm_s
 __all__ = [
     "CONFIDENCE",
     "DRAWS",
+    "MAX_DRAWS",
     "NOISE_RAD",
     "SEED",
     "Score",
@@ -53,6 +54,9 @@ __all__ = [
     "start_offsets",
 ]
 
+#: The most draws scored at once: each is one simulation of one batch, so a bound on its
+#: memory (10^8 draws ran out of it in MuJoCo's allocation).
+MAX_DRAWS = 10_000
 #: The bound of every hinge's start offset, rad: each draw starts every hinge uniformly
 #: within ±NOISE_RAD of the environment's start angle (0). A hobby servo's backlash and
 #: deadband are about 0.5 to 1 degree (0.009 to 0.017 rad), far above the 1e-6 rad
@@ -291,6 +295,8 @@ def evaluate(
     """
     if not isinstance(draws, int | np.integer) or isinstance(draws, bool) or draws < 2:
         raise ValueError(f"draws must be an integer >= 2 (the interval needs two), got {draws!r}")
+    if draws > MAX_DRAWS:
+        raise ValueError(f"draws must be at most {MAX_DRAWS} (MAX_DRAWS), got {draws}")
     if not isinstance(noise, numbers.Real) or isinstance(noise, bool) or not 0 <= noise < math.inf:
         raise ValueError(f"noise must be a finite number of rad >= 0, got {noise!r}")
     if not isinstance(seed, int | np.integer) or isinstance(seed, bool) or seed < 0:

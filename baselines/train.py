@@ -48,15 +48,14 @@ import hashlib
 import json
 import math
 import os
+import re
 import signal
 import sys
-import threading
 import time
-from collections.abc import Callable, Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, BinaryIO
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -77,6 +76,7 @@ from modbot_gym.body import Body, BodySpecError
 from modbot_gym.cli import (
     ArgumentError,
     FieldError,
+    Interrupted,
     Parser,
     accepted_names,
     add_options,
@@ -87,9 +87,12 @@ from modbot_gym.cli import (
     integrator_option,
     option,
     physics_option,
+    signal_of,
+    sigterm_as_ctrl_c,
     timestep_option,
 )
 from modbot_gym.env import ModBotEnv
+from modbot_gym.files import make_folder, write_file
 
 #: PPO's ``-params vec_env:...``: its environments in one MuJoCo batch (the default; with
 #: ``nthread:K`` MuJoCo threads, 0 = every core), one after another in this process, or
@@ -113,6 +116,9 @@ ENV_FIELDS = {
     "body": "{body} or {robot}",
     "render_mode": "enjoy --video",
 }
+#: A run folder's ``--name``: one plain, printable folder name (no newline, no '/', not
+#: hidden).
+RUN_NAME = re.compile(r"[A-Za-z0-9_+-][A-Za-z0-9_.+-]{0,99}")
 #: PPO's hyperparameters that choose its environments rather than go to ``PPO``.
 PPO_ENV_PARAMS = ("n_envs", "vec_env", "nthread")
 
@@ -154,13 +160,14 @@ class TrainConfig:
         check_params(self.params, self.algo, self.policy)
         if self.algo == "ppo":
             check_ppo_budget(self.evaluations, self.max_episode_steps, self.params)
-        if self.name is not None and (
-            not isinstance(self.name, str)
-            or not self.name
-            or "/" in self.name
-            or "." == self.name[0]
+        if self.name is not None and not (
+            isinstance(self.name, str) and RUN_NAME.fullmatch(self.name)
         ):
-            raise FieldError(f"{{name}} {self.name!r} must be a plain folder name", "name")
+            raise FieldError(
+                f"{{name}} {self.name!r} must be a plain folder name: letters, digits and "
+                "'_.+-', not starting with '.', at most 100 characters",
+                "name",
+            )
 
     def _check_framework(self) -> Body:
         """The algorithm, a policy it trains, and the body (returned, parsed)."""
@@ -183,9 +190,9 @@ class TrainConfig:
 
     def _check_budget(self) -> None:
         """Whole numbers of evaluations and steps, a 32-bit seed, the timesteps they make."""
-        integer("evaluations", self.evaluations, 1)
+        integer("evaluations", self.evaluations, 1, MAX_EVALUATIONS + 1)
         integer("seed", self.seed, 0, 2**32)
-        integer("max_episode_steps", self.max_episode_steps, 1)
+        integer("max_episode_steps", self.max_episode_steps, 1, LONGEST_EPISODE + 1)
         if self.total_timesteps != self.evaluations * self.max_episode_steps:
             raise FieldError(
                 f"{{total_timesteps}} must be evaluations x max_episode_steps = "
@@ -259,20 +266,24 @@ def parse_value(raw: str) -> Any:
 
 
 #: The scalar hyperparameters checked before a model is made: (types, lowest, highest,
-#: lowest excluded). Others go to the algorithm as they are.
+#: lowest excluded); a float must also be finite. The highest of the counts bound the
+#: memory and time of a run (a population of 10^8 CPGs is 14 GB before it starts), so
+#: that a typo fails here. Others go to the algorithm as they are, which checks them
+#: when the model is made (:func:`train`).
 PARAM_CHECKS: dict[str, tuple[tuple[type, ...], float, float, bool]] = {
-    "population_size": ((int,), 3, math.inf, False),
+    "population_size": ((int,), 3, 10_000, False),
     "f": ((int, float), -math.inf, math.inf, False),
     "cr": ((int, float), 0.0, 1.0, False),
-    "popsize": ((int,), 2, math.inf, False),
+    "popsize": ((int,), 3, 10_000, False),  # pycma's least, mirrors aside
     "sigma0": ((int, float), 0.0, math.inf, True),
-    "n_eval_episodes": ((int,), 1, math.inf, False),
-    "nthread": ((int,), 0, math.inf, False),
+    "n_eval_episodes": ((int,), 1, 1_000, False),
+    "nthread": ((int,), 0, 1_024, False),
     "batched": ((bool,), 0, 1, False),
-    "n_envs": ((int,), 1, math.inf, False),
-    "n_steps": ((int,), 1, math.inf, False),
-    "batch_size": ((int,), 2, math.inf, False),
-    "n_epochs": ((int,), 1, math.inf, False),
+    "verbose": ((int,), 0, 2, False),
+    "n_envs": ((int,), 1, 1_024, False),
+    "n_steps": ((int,), 1, 1_000_000, False),
+    "batch_size": ((int,), 2, 10_000_000, False),
+    "n_epochs": ((int,), 1, 10_000, False),
     "gamma": ((int, float), 0.0, 1.0, False),
     "gae_lambda": ((int, float), 0.0, 1.0, False),
     "clip_range": ((int, float), 0.0, math.inf, True),
@@ -281,6 +292,11 @@ PARAM_CHECKS: dict[str, tuple[tuple[type, ...], float, float, bool]] = {
     "max_grad_norm": ((int, float), 0.0, math.inf, True),
     "learning_rate": ((int, float), 0.0, math.inf, True),
 }
+#: The longest episode a run takes, control steps: an hour of 0.2 s steps (the paper's
+#: is 150). A bound, so that a typo (10^14) fails here and not in a buffer's allocation.
+LONGEST_EPISODE = 18_000
+#: The largest budget a run takes, evaluations (the paper's is 1000).
+MAX_EVALUATIONS = 1_000_000
 
 
 #: The hyperparameters that are dicts of keyword arguments.
@@ -316,9 +332,10 @@ def check_params(params: dict[str, Any], algo: str, policy: str) -> None:
             raise FieldError(
                 f"{{params}} {key}:{value!r} must be a dict, e.g. {key}:{{}}", "params"
             )
-        pair = isinstance(value, tuple | list) and len(value) == 2
-        if key == "bounds" and value is not None and not pair:
-            raise FieldError(f"{{params}} bounds:{value!r} must be (low, high) or None", "params")
+        if key == "bounds" and value is not None:
+            _check_bounds(value)
+        if key == "device":
+            _check_device(value)
         if key in SCHEDULE_KEYS and isinstance(value, str):
             resolve_schedules({key: value})
             continue
@@ -328,7 +345,10 @@ def check_params(params: dict[str, Any], algo: str, policy: str) -> None:
         is_bool = isinstance(value, bool)
         if (is_bool and bool not in types) or not isinstance(value, types):
             kinds = " or ".join(t.__name__ for t in types)
-            raise FieldError(f"{{params}} {key}:{value!r} must be a {kinds}", "params")
+            article = "an" if kinds[0] in "aeiou" else "a"
+            raise FieldError(f"{{params}} {key}:{value!r} must be {article} {kinds}", "params")
+        if isinstance(value, float) and not math.isfinite(value):
+            raise FieldError(f"{{params}} {key}:{value!r} must be finite", "params")
         if not is_bool and not (low <= value <= high and not (open_low and value == low)):
             bound = f"{'>' if open_low else '>='} {low}" + (
                 f" and <= {high}" if high < math.inf else ""
@@ -347,6 +367,33 @@ def check_params(params: dict[str, Any], algo: str, policy: str) -> None:
             )
 
 
+def _check_bounds(value: Any) -> None:
+    """``bounds``: two finite numbers, the low one first."""
+    numbers = (
+        isinstance(value, tuple | list)
+        and len(value) == 2
+        and all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
+    )
+    if not numbers or not all(math.isfinite(v) for v in value) or not value[0] < value[1]:
+        raise FieldError(
+            f"{{params}} bounds:{value!r} must be (low, high), two finite numbers with "
+            "low < high, or None",
+            "params",
+        )
+
+
+def _check_device(value: Any) -> None:
+    """``device``: ``"auto"`` or a device torch knows (``"cpu"``, ``"cuda:0"``)."""
+    try:
+        if value != "auto":
+            torch.device(value)
+    except (RuntimeError, TypeError):
+        raise FieldError(
+            f"{{params}} device:{value!r} is no torch device; give 'auto', 'cpu' or 'cuda'",
+            "params",
+        ) from None
+
+
 def _check_option_names(params: dict[str, Any], policy_names: set[str] | None) -> None:
     """The names inside ``policy_kwargs`` (the policy's) and ``cma_options`` (pycma's,
     less the two that the optimiser's seeding sets)."""
@@ -358,6 +405,10 @@ def _check_option_names(params: dict[str, Any], policy_names: set[str] | None) -
 
         names = sorted(set(cma.CMAOptions()) - {"seed", "randn"})
         for name in params["cma_options"]:
+            if name in ("popsize", "bounds"):  # arguments of CMAES: checked there
+                raise FieldError(
+                    f"{{params}} cma_options {name}: set it with -params {name}:...", "params"
+                )
             choose(name, names, "cma_options name", "params", exact=True)
 
 
@@ -518,6 +569,8 @@ class TrainArgs:
                 return None, str(Body.parse(self.body))
             except (BodySpecError, TypeError) as exc:
                 raise FieldError(f"{{body}}: {exc}", "body") from None
+        if self.suite is not None and not self.suite.strip():
+            raise FieldError(f"{{suite}} {self.suite!r} names no folder", "suite")
         try:
             specs = modbot_gym.load_suite(self.suite) if self.suite else modbot_gym.SUITE_SPECS
         except (FileNotFoundError, ValueError) as exc:  # BodySpecError is a ValueError
@@ -554,8 +607,7 @@ def run_name(config: TrainConfig) -> str:
 
 def new_run_dir(log_dir: str | Path, config: TrainConfig) -> Path:
     """``<log_dir>/<algo>_<policy>/<Robot>_<N>``, N one more than any run there already."""
-    parent = Path(log_dir) / f"{config.algo}_{config.policy}"
-    parent.mkdir(parents=True, exist_ok=True)
+    parent = make_folder(Path(log_dir) / f"{config.algo}_{config.policy}")
     prefix = run_name(config) + "_"
     taken = [
         int(p.name[len(prefix) :])
@@ -582,12 +634,19 @@ def make_env(config: TrainConfig, render_mode: str | None = None) -> gym.Env:
     )
 
 
-def build_model(config: TrainConfig):
-    """The algorithm of a config (checked when it was made), on a fresh environment."""
+def build_model(config: TrainConfig, *, replay: bool = False):
+    """The algorithm of a config (checked when it was made), on a fresh environment.
+
+    With ``replay``, a model whose policy is the run's but which is only to replay a
+    learned vector (:func:`policy_model`).
+    """
     params = resolve_schedules(config.params)
     if config.algo != "ppo":
         algo = ALGORITHMS[config.algo]
         return algo(POLICIES[config.policy], make_env(config), seed=config.seed, **params)
+    if replay:  # one plain environment and the smallest rollout PPO takes (2 steps)
+        params = {k: v for k, v in params.items() if k not in PPO_ENV_PARAMS}
+        params |= {"n_envs": 1, "vec_env": "dummy", "n_steps": 2, "batch_size": 2}
     n_envs = int(params.pop("n_envs", PAPER_N_ENVS))
     vec_env = params.pop("vec_env", "batched")
     nthread = params.pop("nthread", 0)
@@ -604,6 +663,30 @@ def build_model(config: TrainConfig):
         nthread=nthread,
     )
     return make_paper_ppo(env, seed=config.seed, **params)
+
+
+def checked_model(config: TrainConfig, *, replay: bool = False):
+    """:func:`build_model`, where the algorithm's and its policy's own refusals of the
+    hyperparameters (pycma's too) are one line.
+
+    Raises:
+        FieldError: of ``params``, the algorithm's message's first line.
+    """
+    try:
+        return build_model(config, replay=replay)
+    except (ValueError, TypeError, RuntimeError, AssertionError, OverflowError) as exc:
+        message = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+        raise FieldError(
+            f"{{params}}: {ALGORITHMS[config.algo].__name__} refuses them: {message}", "params"
+        ) from None
+
+
+def policy_model(config: TrainConfig):
+    """A model of the config's algorithm whose policy is that of its runs, to replay a
+    learned vector in (``model.policy.load_from_vector``): for PPO, one plain
+    environment and a two-step rollout, whatever the run's (a run of one-step episodes
+    trained with a batch that one environment cannot fill)."""
+    return checked_model(config, replay=True)
 
 
 def hyperparameters(model: Any) -> dict[str, Any]:
@@ -669,15 +752,6 @@ def deterministic_speed(model: Any, config: TrainConfig, best: np.ndarray) -> fl
     return float(info["speed_cm_s"])
 
 
-def write_atomically(path: Path, write: Callable[[BinaryIO], None]) -> None:
-    """``write(file)`` into a file beside ``path``, then renamed over it: a reader, or a
-    run killed meanwhile, finds the whole file or none."""
-    partial = path.with_name(f".{path.name}.partial")
-    with open(partial, "wb") as file:
-        write(file)
-    os.replace(partial, path)
-
-
 def checkpoint_path(run: Path, evaluation: int) -> Path:
     """The controller of a run folder at checkpoint ``evaluation``."""
     return run / CHECKPOINT_DIR / f"evaluation_{evaluation}.npy"
@@ -685,7 +759,7 @@ def checkpoint_path(run: Path, evaluation: int) -> Path:
 
 def write_checkpoint(run: Path, evaluation: int, vector: np.ndarray) -> None:
     """``checkpoints/evaluation_<n>.npy``, atomically."""
-    write_atomically(checkpoint_path(run, evaluation), lambda file: np.save(file, vector))
+    write_file(checkpoint_path(run, evaluation), lambda file: np.save(file, vector))
 
 
 def write_population(run: Path, model: Any) -> None:
@@ -695,19 +769,15 @@ def write_population(run: Path, model: Any) -> None:
     found = model.population() if isinstance(model, BlackBoxAlgorithm) else None
     if found is not None:
         params, fitness = found
-        write_atomically(
+        write_file(
             run / POPULATION_FILE, lambda file: np.savez(file, params=params, fitness=fitness)
         )
 
 
 def write_config(run: Path, config: TrainConfig, hparams: dict[str, Any], ran: dict) -> None:
     """``config.json``: the command line, the config, the hyperparameters and what ran."""
-    (run / "config.json").write_text(
-        json.dumps(
-            {"config": asdict(config), "hyperparameters": hparams, "argv": sys.argv, "ran": ran},
-            indent=2,
-        )
-    )
+    written = {"config": asdict(config), "hyperparameters": hparams, "argv": sys.argv, "ran": ran}
+    write_file(run / "config.json", json.dumps(written, indent=2))
 
 
 def train(
@@ -721,7 +791,7 @@ def train(
     status 130 for Ctrl-C, 143 for SIGTERM, from the command line) is raised after one
     line.
     """
-    model = build_model(config)
+    model = checked_model(config)
     estimate, step = estimate_seconds(config, model)
     print(
         f"estimated wall time: {duration(estimate)} for {config.total_timesteps} control "
@@ -760,9 +830,9 @@ def train(
         with sigterm_as_ctrl_c():
             model.learn(config.total_timesteps, callback=callbacks)
     except KeyboardInterrupt as exc:
-        interrupted = signal.SIGTERM if isinstance(exc, Terminated) else signal.SIGINT
+        interrupted = signal_of(exc)
         callbacks.on_training_end()  # closes evaluations.csv and the progress bar
-    model.save(run / "model.zip")
+    write_file(run / "model.zip", model.save)  # SB3's save and ours take a binary file
     write_population(run, model)
     best, best_fitness = fitness_log.best_parameters, fitness_log.best_so_far
     ran: dict[str, Any] = {
@@ -775,9 +845,11 @@ def train(
     if best is None:  # interrupted before the first evaluation finished
         write_config(run, config, hparams, ran)
         raise Interrupted(
-            f"interrupted before any evaluation finished; {run} holds model.zip", interrupted
+            f"interrupted before any evaluation finished; {run} holds model.zip",
+            interrupted,
+            "train",
         )
-    np.save(run / "best_params.npy", best)
+    write_file(run / "best_params.npy", lambda file: np.save(file, best))
     sampled = fitness_log.speed(best_fitness)
     ran["best_speed_cm_s"] = sampled
     if interrupted is not None:
@@ -786,6 +858,7 @@ def train(
             f"interrupted after {fitness_log.count} of {config.evaluations} evaluations: "
             f"best so far {sampled:.3f} cm/s saved in {run} (config.json marks it incomplete)",
             interrupted,
+            "train",
         )
     speed = deterministic_speed(model, config, best)
     ran["deterministic_speed_cm_s"] = speed
@@ -811,42 +884,6 @@ def train(
     return run
 
 
-class Interrupted(SystemExit):
-    """Ctrl-C or SIGTERM during training: one line on stderr, the run folder kept, and
-    the shell's exit status of the signal, 128 + its number (130 for SIGINT, 143 for
-    SIGTERM)."""
-
-    def __init__(self, message: str, signum: signal.Signals):
-        print(f"train: {message}", file=sys.stderr)
-        super().__init__(128 + signum)
-
-
-class Terminated(KeyboardInterrupt):
-    """SIGTERM, raised where the main thread was, so that it ends a run as Ctrl-C does."""
-
-
-@contextmanager
-def sigterm_as_ctrl_c() -> Iterator[None]:
-    """Within it, SIGTERM raises :class:`Terminated` in the main thread.
-
-    By default SIGTERM (``kill``, a batch system's end of a job) ends Python at once,
-    with nothing saved and ``config.json`` still saying "running". Outside the main
-    thread, where Python cannot set a handler, it changes nothing.
-    """
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def terminate(signum, frame):
-        raise Terminated
-
-    previous = signal.signal(signal.SIGTERM, terminate)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-
-
 def record_best(model: Any, config: TrainConfig, run: Path, best: np.ndarray) -> Path:
     model.policy.load_from_vector(best)
     env = make_env(config, render_mode="rgb_array")
@@ -870,7 +907,10 @@ def main(argv: list[str] | None = None) -> Path:
     # one per core, whose threads also fight MuJoCo's batch for the cores
     # (python -m benchmarks.ppo_speed --torch-threads 0 against the default 1).
     torch.set_num_threads(1)
-    return train(config, args.log_dir, video=args.video, verbose=args.verbose)
+    try:
+        return train(config, args.log_dir, video=args.video, verbose=args.verbose)
+    except FieldError as error:  # the algorithm's own refusal of a hyperparameter
+        raise parser.fail(error) from None
 
 
 if __name__ == "__main__":

@@ -12,6 +12,8 @@ from typing import Any
 
 import numpy as np
 
+from modbot_gym.files import replacing, write_file
+
 __all__ = ["gif_bytes", "replay", "tensorboard_video", "write_video"]
 
 
@@ -49,18 +51,26 @@ def gif_bytes(frames: list[np.ndarray], fps: float) -> bytes:
 
 
 def write_video(frames: list[np.ndarray], path: str | Path, fps: float) -> Path:
-    """Write ``.gif`` (Pillow) or ``.mp4`` (imageio's ffmpeg) by the file's suffix."""
+    """Write ``.gif`` (Pillow) or ``.mp4`` (imageio's ffmpeg) by the file's suffix, whole
+    or not at all and never through a link (:mod:`modbot_gym.files`).
+
+    Raises:
+        ValueError: another suffix.
+        OSError: the file cannot be written (RefusedFileError: a link or a folder there).
+    """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     if path.suffix.lower() == ".gif":
-        path.write_bytes(gif_bytes(frames, fps))
+        write_file(path, gif_bytes(frames, fps))
     elif path.suffix.lower() == ".mp4":
         import imageio.v2 as imageio
 
-        # H.264 wants even sizes; macro_block_size=1 keeps the frames as they are.
-        with imageio.get_writer(path, fps=fps, codec="libx264", macro_block_size=1) as writer:
-            for frame in frames:
-                writer.append_data(frame)
+        with replacing(path) as partial:  # ffmpeg wants a file name
+            # H.264 wants even sizes; macro_block_size=1 keeps the frames as they are.
+            with imageio.get_writer(
+                partial, fps=fps, codec="libx264", macro_block_size=1
+            ) as writer:
+                for frame in frames:
+                    writer.append_data(frame)
     else:
         raise ValueError(f"video file must end in .gif or .mp4, got {path.name!r}")
     return path

@@ -19,10 +19,13 @@ import difflib
 import inspect
 import math
 import re
+import signal
 import sys
+import threading
 import types
 import typing
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -30,9 +33,11 @@ __all__ = [
     "IMAGE_SUFFIXES",
     "ArgumentError",
     "FieldError",
+    "Interrupted",
     "ListAction",
     "NamesAction",
     "Parser",
+    "Terminated",
     "accepted_names",
     "add_options",
     "add_physics",
@@ -46,8 +51,11 @@ __all__ = [
     "integrator_option",
     "key_values",
     "option",
+    "output_path",
     "parse_integration",
     "physics_option",
+    "signal_of",
+    "sigterm_as_ctrl_c",
     "split_names",
     "timestep_option",
 ]
@@ -62,6 +70,48 @@ class ArgumentError(SystemExit):
     def __init__(self, message: str, prog: str | None = None):
         print(f"{prog or _program()}: error: {message}", file=sys.stderr)
         super().__init__(2)
+
+
+class Interrupted(SystemExit):
+    """Ctrl-C or SIGTERM during a command's work: one line on stderr (``<prog>:
+    <message>``, saying what was kept) and the shell's exit status of the signal, 128 +
+    its number (130 for SIGINT, 143 for SIGTERM)."""
+
+    def __init__(self, message: str, signum: signal.Signals, prog: str | None = None):
+        print(f"{prog or _program()}: {message}", file=sys.stderr)
+        super().__init__(128 + signum)
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where the main thread was, so that it ends a command as Ctrl-C does."""
+
+
+def signal_of(interrupt: KeyboardInterrupt) -> signal.Signals:
+    """SIGTERM for a :class:`Terminated`, SIGINT for Ctrl-C's KeyboardInterrupt."""
+    return signal.SIGTERM if isinstance(interrupt, Terminated) else signal.SIGINT
+
+
+@contextmanager
+def sigterm_as_ctrl_c() -> Iterator[None]:
+    """Within it, SIGTERM raises :class:`Terminated` (a KeyboardInterrupt) in the main
+    thread, so that ``except KeyboardInterrupt`` keeps what was finished for both.
+
+    By default SIGTERM (``kill``, a batch system's or container's end of a job) ends
+    Python at once, with nothing saved. Outside the main thread, where Python cannot
+    set a handler, it changes nothing.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def terminate(signum, frame):
+        raise Terminated
+
+    previous = signal.signal(signal.SIGTERM, terminate)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _program() -> str:
@@ -238,7 +288,7 @@ def accepted_names(function: Callable) -> set[str] | None:
 
 
 def integer(name: str, value: Any, low: int, high: float = math.inf) -> int:
-    """``value`` if it is an int (not a bool) in ``[low, high)``.
+    """``value`` if it is an int (not a bool) in ``[low, high)`` (said ``[low, high - 1]``).
 
     Raises:
         FieldError: of ``name``.
@@ -246,8 +296,10 @@ def integer(name: str, value: Any, low: int, high: float = math.inf) -> int:
     if isinstance(value, bool) or not isinstance(value, int):
         raise FieldError(f"{{{name}}} must be an integer, got {value!r}", name)
     if not low <= value < high:
-        shown = "2**32" if high == 2**32 else str(high)
-        bound = f"in [{low}, {shown})" if high < math.inf else f">= {low}"
+        if high == 2**32:
+            bound = f"in [{low}, 2**32)"
+        else:
+            bound = f"in [{low}, {high - 1}]" if high < math.inf else f">= {low}"
         raise FieldError(f"{{{name}}} must be {bound}, got {value}", name)
     return value
 
@@ -448,4 +500,16 @@ def image_path(flag: str, value: str | Path) -> Path:
         raise ArgumentError(f"{flag} {value} must end in one of {shown}")
     if path.is_dir():
         raise ArgumentError(f"{flag} {value} is a folder, not an image file")
-    return path
+    return output_path(flag, path)
+
+
+def output_path(flag: str, value: str | Path) -> Path:
+    """``value`` as the path of a file to write, checked before any work is done for it
+    (:func:`modbot_gym.files.check_output`: no link or folder there, a folder it can be
+    written in), or one line naming ``flag``."""
+    from modbot_gym.files import check_output
+
+    try:
+        return check_output(value)
+    except OSError as exc:
+        raise ArgumentError(f"{flag}: {exc}") from None

@@ -9,13 +9,18 @@ from __future__ import annotations
 
 import gzip
 import importlib
+import json
+import os
 import subprocess
 import sys
+import time
+import zipfile
 
 import numpy as np
 import pytest
 
-from baselines import train
+from baselines import enjoy, train
+from baselines.archive import MAX_STATE_BYTES
 from baselines.study.database import Database
 
 TINY = ["--physics", "fast", "--max-episode-steps", "1", "--evaluations", "1"]
@@ -46,6 +51,7 @@ def places(tmp_path_factory):
         db.check_settings({"evaluations": 1})
     (root / "study.sqlite.gz").write_bytes(gzip.compress((root / "study.sqlite").read_bytes()))
     run = train.main(["--algo", "revde", "--log-dir", str(root / "logs"), *TINY])
+    train.main(["--algo", "ppo", "--log-dir", str(root / "logs"), *TINY[:-1], "10"])
     for name, damage in DAMAGED_RUNS.items():
         copy = root / name
         copy.mkdir()
@@ -56,12 +62,59 @@ def places(tmp_path_factory):
     return root
 
 
+def _edit_config(edit):
+    """A damage that rewrites config.json by ``edit(written)``."""
+
+    def damage(run):
+        written = json.loads((run / "config.json").read_text())
+        edit(written)
+        (run / "config.json").write_text(json.dumps(written))
+
+    return damage
+
+
+def _fifo(name):
+    """A damage that puts a FIFO, which blocks whoever opens it, in place of ``name``."""
+
+    def damage(run):
+        (run / name).unlink()
+        os.mkfifo(run / name)
+
+    return damage
+
+
+def _model_state(state: bytes):
+    """A damage that replaces model.zip's state.json by ``state`` (compressed)."""
+
+    def damage(run):
+        with zipfile.ZipFile(run / "model.zip") as archive:
+            params = archive.read("params.npz")
+        with zipfile.ZipFile(run / "model.zip", "w", zipfile.ZIP_DEFLATED) as archive:
+            archive.writestr("state.json", state)
+            archive.writestr("params.npz", params)
+
+    return damage
+
+
 DAMAGED_RUNS = {
     "truncated_config": lambda run: (run / "config.json").write_text('{"config": {"al'),
     "no_best_params": lambda run: (run / "best_params.npy").unlink(),
     "nan_best_params": lambda run: np.save(run / "best_params.npy", np.full(18, np.nan)),
     "no_evaluations_rows": lambda run: (run / "evaluations.csv").write_text("evaluation\n"),
+    "ran_5": _edit_config(lambda written: written.update(ran=5)),
+    "ran_status": _edit_config(lambda written: written.update(ran={"status": ["x"]})),
+    "long_episodes": _edit_config(
+        lambda written: written["config"].update(max_episode_steps=1_000_000_000)
+    ),
+    "deep_config": lambda run: (run / "config.json").write_text("[" * 100_000),
+    "deep_state": _model_state(b"[" * 100_000),
+    "huge_state": _model_state(b" " * (MAX_STATE_BYTES + 1)),
+    "fifo_config": _fifo("config.json"),
+    "fifo_model": _fifo("model.zip"),
+    "fifo_best_params": _fifo("best_params.npy"),
 }
+#: The longest a mistaken invocation may take, s: each is refused before any work.
+SECONDS = 10
 
 # (command, argv with {root} for the fixture's folder, what the line must name)
 MISTAKES = [
@@ -88,11 +141,72 @@ MISTAKES = [
     ("train", ["--algo", "revde", *TINY, "--suite", "{root}/bad_suite"], "a.txt"),
     ("train", ["--algo", "revde", *TINY, "--body", "C" + "[F:B0" * 100], "MAX_DEPTH"),
     ("train", ["--algo", "revde", "--evaluations", "1e3"], "--evaluations"),
+    ("train", ["--algo", "revde", *TINY, "-params", "f:1e999"], "f:inf must be finite"),
+    ("train", ["--algo", "revde", *TINY, "-params", "bounds:(1,-1)"], "low < high"),
+    ("train", ["--algo", "revde", *TINY, "-params", "bounds:('a','b')"], "two finite numbers"),
+    ("train", ["--algo", "revde", *TINY, "-params", "device:'bogus'"], "no torch device"),
+    ("train", ["--algo", "revde", *TINY, "-params", "verbose:'x'"], "verbose:'x' must be an int"),
+    ("train", ["--algo", "revde", *TINY, "-params", "population_size:100000000"], "<= 10000"),
+    (
+        "train",
+        [
+            "--algo",
+            "revde",
+            "--policy",
+            "ann",
+            *TINY,
+            "-params",
+            "policy_kwargs:dict(hidden_width=-1)",
+        ],
+        "RevDE refuses them: Trying to create tensor with negative dimension",
+    ),
+    (
+        "train",
+        ["--algo", "revde", *TINY, "-params", "policy_kwargs:dict(integrator='bogus')"],
+        "integrator must be 'expm' or 'rk4', got 'bogus'",
+    ),
+    (
+        "train",
+        ["--algo", "ppo", *TINY[:-1], "10", "-params", "policy_kwargs:dict(hidden_width=-1)"],
+        "PaperPPO refuses them",
+    ),
+    (
+        "train",
+        ["--algo", "cmaes", *TINY, "-params", "cma_options:dict(popsize=-3)"],
+        "cma_options popsize: set it with -params popsize:",
+    ),
+    ("train", ["--algo", "cmaes", *TINY, "-params", "popsize:2"], "popsize:2 must be >= 3"),
+    (
+        "train",
+        ["--algo", "cmaes", *TINY, "-params", "cma_options:dict(CMA_mu=-5)"],
+        "CMAES refuses them: number of weights must be >=2",
+    ),
+    (
+        "train",
+        ["--algo", "revde", *TINY, "--max-episode-steps", "100000000000000"],
+        "--max-episode-steps must be in [1, 18000]",
+    ),
+    ("train", ["--algo", "revde", "--evaluations", "10000000"], "[1, 1000000]"),
+    ("train", ["--algo", "revde", *TINY, "--suite", ""], "--suite '' names no folder"),
+    ("train", ["--algo", "revde", *TINY, "--name", "a\nb"], "--name 'a\\nb' must be a plain"),
+    ("train", ["--algo", "revde", *TINY, "--name", ".hidden"], "must be a plain folder name"),
     ("enjoy", ["--run", "{root}/truncated_config"], "config.json"),
     ("enjoy", ["--run", "{root}/no_best_params"], "best_params.npy"),
     ("enjoy", ["--run", "{root}/nan_best_params"], "best_params.npy has non-finite"),
     ("enjoy", ["--run", "{root}/folder"], "--run"),
     ("enjoy", ["--run", "{root}/no_best_params", "--video", "x.avi"], "--video"),
+    ("enjoy", ["--run", "{root}/no_best_params", "--video", ""], "--video must end in"),
+    ("enjoy", ["--run", "{root}/no_best_params", "--video", "/proc/g.gif"], "cannot write in"),
+    ("enjoy", ["--run", "{root}/no_best_params", "--draws", "100000000"], "[2, 10000]"),
+    ("enjoy", ["--run", "{root}/ran_5"], "'ran' must be a JSON object, got 5"),
+    ("enjoy", ["--run", "{root}/ran_status"], "'ran' status ['x'] is not one of"),
+    ("enjoy", ["--run", "{root}/long_episodes"], "max_episode_steps must be in [1, 18000]"),
+    ("enjoy", ["--run", "{root}/deep_config"], "nests deeper than 32 levels"),
+    ("enjoy", ["--run", "{root}/deep_state"], "state.json nests deeper than 32 levels"),
+    ("enjoy", ["--run", "{root}/huge_state"], "more than a model's 16777216"),
+    ("enjoy", ["--run", "{root}/fifo_config"], "no config.json"),
+    ("enjoy", ["--run", "{root}/fifo_model"], "model.zip is not a regular file"),
+    ("enjoy", ["--run", "{root}/fifo_best_params"], "best_params.npy is not a regular file"),
     ("plot", [], "runs"),
     ("plot", ["{root}/folder"], "evaluations.csv"),
     ("plot", ["{root}/no_evaluations_rows"], "evaluations.csv holds no evaluation"),
@@ -114,11 +228,26 @@ MISTAKES = [
     ("study", ["run", "--workers", "0"], "--workers"),
     ("study", ["run", "--suite", "{root}/bad_suite"], "a.txt"),
     ("generate", ["--out", "{root}/afile"], "--out"),
+    ("generate", ["--out", ""], "--out '' names no folder"),
+    ("generate", ["--out", "{root}/g", "--population", "100000000"], "[2, 20000]"),
+    ("generate", ["--out", "{root}/g", "--random-cpgs", "100000000"], "--random-cpgs"),
+    ("generate", ["--out", "/proc/suite"], "cannot write in /proc"),
     ("generate", ["--out", "{root}/g", "--max-modules", "1000"], "--max-modules"),
     ("generate", ["--out", "{root}/g", "--speed-seconds", "1e308"], "--speed-seconds"),
     ("draw", ["--suite", "{root}/nowhere"], "--suite"),
     ("draw", ["--suite", "{root}/bad_suite", "--out", "{root}/z.png"], "a.txt"),
     ("draw", ["--columns", "0"], "--columns"),
+    ("draw", ["--columns", "1000000"], "--columns must be in [1, 20]"),
+    ("draw", ["--out", "/proc/x.png"], "cannot write in /proc"),
+    ("draw", ["--out", ""], "--out  must end in"),
+    ("plot", ["{root}/no_best_params", "--out", "/proc/x.png"], "cannot write in /proc"),
+    ("study", ["report", "--db", "{root}/study.sqlite", "--out", ""], "names no folder"),
+    ("study", ["gaits", "--robot", "spider", "--out", "/proc/g.png"], "cannot write in /proc"),
+    (
+        "study",
+        ["gaits", "--db", "{root}/study.sqlite", "--robot", "spider", "--draws", "100000000"],
+        "--draws must be in [1, 10000]",
+    ),
     ("draw", ["--out", "{root}/z.xyz"], "--out"),
     ("descriptors", ["--suite", "{root}/bad_suite"], "--suite"),
     ("descriptors", ["--max-modules", "2"], "max_modules"),
@@ -140,12 +269,24 @@ MISTAKES = [
 )
 def test_a_mistaken_invocation_is_one_line_and_exit_status_2(places, capsys, command, argv, named):
     main = importlib.import_module(COMMANDS[command]).main
+    start = time.perf_counter()
     with pytest.raises(SystemExit) as caught:
         main([arg.replace("{root}", str(places)) for arg in argv])
+    seconds = time.perf_counter() - start
     err = capsys.readouterr().err
     lines = [line for line in err.splitlines() if line.strip()]
     assert caught.value.code == 2, err
     assert len(lines) == 1 and "error:" in lines[0] and named in lines[0], err
+    assert seconds < SECONDS, f"{seconds:.1f} s before the refusal"
+
+
+def test_a_run_of_one_step_episodes_is_replayed(places):
+    # PPO learned it with 10 environments; a replay has one, whose rollout of one step
+    # no PPO takes (its batch_size must be > 1): the replay's model has a rollout of its own.
+    run = places / "logs" / "ppo_drl" / "Spider_1"
+    assert enjoy.main(["--run", str(run)]) == pytest.approx(
+        json.loads((run / "config.json").read_text())["ran"]["deterministic_speed_cm_s"]
+    )
 
 
 def test_the_real_command_line_prints_no_traceback():
@@ -154,4 +295,23 @@ def test_the_real_command_line_prints_no_traceback():
         [sys.executable, "-m", "baselines.train", *argv], capture_output=True, text=True
     )
     assert done.returncode == 2 and "Traceback" not in done.stderr
-    assert done.stderr.strip() == "train: error: -params population_size:2 must be >= 3"
+    message = "train: error: -params population_size:2 must be >= 3 and <= 10000"
+    assert done.stderr.strip() == message
+
+
+@pytest.mark.parametrize(
+    ("module", "argv", "named"),
+    [
+        ("baselines.enjoy", ["--run", "{root}/fifo_model"], "not a regular file"),
+        ("zoo.draw", ["--columns", "1000000"], "--columns"),
+        ("zoo.generate", ["--out", ""], "names no folder"),
+    ],
+    ids=["enjoy-fifo", "draw-columns", "generate-out"],
+)
+def test_a_would_be_hang_is_one_line_from_the_real_command_line(places, module, argv, named):
+    argv = [arg.replace("{root}", str(places)) for arg in argv]
+    done = subprocess.run(
+        [sys.executable, "-m", module, *argv], capture_output=True, text=True, timeout=120
+    )
+    assert done.returncode == 2 and "Traceback" not in done.stderr, done.stderr
+    assert len(done.stderr.strip().splitlines()) == 1 and named in done.stderr

@@ -19,11 +19,14 @@ import numpy as np
 
 from modbot_gym.body import Body
 from modbot_gym.cli import ArgumentError, Parser, image_path
+from modbot_gym.files import save_figure
 from modbot_gym.model import build_spec
 from zoo import SUITE_DIR, load_suite
 
 #: Length of the bar drawn on the floor beside every robot, m.
 SCALE_BAR = 0.2
+#: The most columns of a sheet: 20 are 64 inches wide.
+MAX_COLUMNS = 20
 #: Camera distance per metre of a body's radius (the bounding sphere of its geoms).
 FRAMING = 2.4
 
@@ -109,9 +112,7 @@ def contact_sheet(specs: Mapping[str, str], out: str | Path, *, columns: int = 5
         fontsize=11,
     )
     fig.tight_layout()
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=100)
+    out = save_figure(fig, out, dpi=100)
     plt.close(fig)
     return out
 
@@ -122,8 +123,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", default="zoo.png", help="PNG file to write")
     parser.add_argument("--columns", type=int, default=5)
     args = parser.parse_args(argv)
-    if args.columns < 1:
-        parser.error(f"--columns must be >= 1, got {args.columns}")
+    if not 1 <= args.columns <= MAX_COLUMNS:
+        parser.error(f"--columns must be in [1, {MAX_COLUMNS}], got {args.columns}")
     out = image_path("--out", args.out)
     try:
         specs = load_suite(args.suite)

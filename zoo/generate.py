@@ -86,6 +86,7 @@ CPGs per body. ``benchmarks/results/notes.md`` has a measured run.
 from __future__ import annotations
 
 import csv
+import io
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -103,6 +104,7 @@ from modbot_gym.body import Body
 from modbot_gym.cli import (
     ArgumentError,
     FieldError,
+    Interrupted,
     Parser,
     add_options,
     check_physics,
@@ -110,10 +112,14 @@ from modbot_gym.cli import (
     integer,
     integrator_option,
     option,
+    output_path,
     physics_option,
+    signal_of,
+    sigterm_as_ctrl_c,
     timestep_option,
 )
 from modbot_gym.env import ModBotEnv
+from modbot_gym.files import make_folder, write_file
 from modbot_gym.model import DEFAULT_PHYSICS
 from modbot_gym.task import CONTROL_FREQUENCY, speed_cm_s
 from zoo.descriptors import DESCRIPTOR_NAMES, MAX_MODULES, descriptor_vector
@@ -143,18 +149,20 @@ class SettingsError(FieldError):
     """Settings that no run can satisfy (more distinct bodies than ``max_modules`` allow)."""
 
 
-#: The least value of each integer setting.
-AT_LEAST = {
-    "population": 2,
-    "generations": 0,
-    "select": 1,
-    "seed": 0,
-    "offspring": 1,
-    "max_modules": 2,
-    "random_cpgs": 1,
-    "neighbours": 1,
-    "archive_add": 0,
-    "archive_size": 0,
+#: The least and the largest value of each integer setting. The largest are bounds on
+#: the memory and time a run can take (a novelty of 100 000 bodies is a 100 000 x 100 000
+#: distance matrix, 80 GB), so that a typo fails here and not after hours.
+BOUNDS = {
+    "population": (2, 20_000),
+    "generations": (0, 100_000),
+    "select": (1, 20_000),
+    "seed": (0, 2**32 - 1),
+    "offspring": (1, 20_000),
+    "max_modules": (2, MAX_BODY_MODULES),  # modbot_gym's MAX_MODULES
+    "random_cpgs": (1, 1_000),
+    "neighbours": (1, 20_000),
+    "archive_add": (0, 20_000),
+    "archive_size": (0, 100_000),
 }
 
 
@@ -218,8 +226,8 @@ class GeneratorSettings:
     integrator: str | None = integrator_option()
 
     def __post_init__(self) -> None:
-        for name, least in AT_LEAST.items():
-            integer(name, getattr(self, name), least)
+        for name, (least, most) in BOUNDS.items():
+            integer(name, getattr(self, name), least, most + 1)
         for name in ("speed_seconds", "speed_limit", "viable_fraction", "crossover"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, Real) or not math.isfinite(value):
@@ -245,12 +253,6 @@ class GeneratorSettings:
                 "population",
             )
         check_physics(self.physics, self.timestep, self.integrator)
-        if self.max_modules > MAX_BODY_MODULES:
-            raise FieldError(
-                f"{{max_modules}} must be <= {MAX_BODY_MODULES} (modbot_gym's MAX_MODULES), "
-                f"got {self.max_modules}",
-                "max_modules",
-            )
         steps = self.speed_seconds * CONTROL_FREQUENCY
         if not (1 <= steps <= MAX_SPEED_STEPS and abs(steps - round(steps)) < 1e-9):
             raise FieldError(
@@ -547,32 +549,32 @@ def write_suite(
     Writes ``<name>.txt``, ``suite.csv`` and (``sheet=True``) ``suite.png`` into ``out``;
     returns name -> spec, in the order of ``chosen``.
     """
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = make_folder(out)
     specs = {
         name: str(evolved.bodies[i])
         for name, i in zip(suite_names(len(chosen)), chosen, strict=True)
     }
     for name, spec in specs.items():
-        (out / f"{name}.txt").write_text(spec + "\n")
-    with open(out / "suite.csv", "w", newline="") as f:
-        writer = csv.writer(f)
+        write_file(out / f"{name}.txt", spec + "\n")
+    table = io.StringIO(newline="")
+    writer = csv.writer(table)
+    writer.writerow(
+        ["name", "speed_cm_s", "novelty", "modules", "hinges", *DESCRIPTOR_NAMES, "spec"]
+    )
+    for name, i in zip(specs, chosen, strict=True):
+        body = evolved.bodies[i]
         writer.writerow(
-            ["name", "speed_cm_s", "novelty", "modules", "hinges", *DESCRIPTOR_NAMES, "spec"]
+            [
+                name,
+                f"{evolved.speeds[i]:.6f}",
+                f"{evolved.novelty[i]:.6f}",
+                len(body.modules),
+                body.num_hinges,
+                *(f"{v:.6f}" for v in evolved.descriptors[i]),
+                str(body),
+            ]
         )
-        for name, i in zip(specs, chosen, strict=True):
-            body = evolved.bodies[i]
-            writer.writerow(
-                [
-                    name,
-                    f"{evolved.speeds[i]:.6f}",
-                    f"{evolved.novelty[i]:.6f}",
-                    len(body.modules),
-                    body.num_hinges,
-                    *(f"{v:.6f}" for v in evolved.descriptors[i]),
-                    str(body),
-                ]
-            )
+    write_file(out / "suite.csv", table.getvalue())
     if sheet:
         from zoo.draw import contact_sheet  # renders with OpenGL: imported only when drawing
 
@@ -591,52 +593,82 @@ def build_parser() -> Parser:
     return p
 
 
-def check_out(out: Path) -> None:
-    """Exit 2 unless ``out`` is a folder to be, or one without body specs."""
+def check_out(value: str) -> Path:
+    """``--out`` as a folder to be, or one without body specs, whose outputs are no
+    links; or exit 2."""
+    if not value.strip():
+        raise ArgumentError(f"--out {value!r} names no folder")
+    out = Path(value)
+    if out.is_symlink():
+        raise ArgumentError(f"--out: {out} is a symbolic link: not written through")
     if out.exists() and not out.is_dir():
         raise ArgumentError(f"--out {out} is a file, not a folder")
     if out.is_dir() and any(out.glob("*.txt")):
         raise ArgumentError(f"--out {out} already holds *.txt body specs; choose another folder")
+    for name in OUTPUTS:
+        output_path("--out", out / name)
+    return out
+
+
+#: The files of ``--out`` other than the bodies' specs.
+OUTPUTS = ("evolution.csv", "suite.csv", "suite.png")
+#: The columns of ``evolution.csv``, one row per generation.
+EVOLUTION_COLUMNS = (
+    "generation",
+    "bodies_simulated",
+    "best_speed_cm_s",
+    "mean_speed_cm_s",
+    "mean_novelty",
+    "archive_size",
+)
+
+
+def evolution_log(path: Path) -> Callable[[dict[str, float]], None]:
+    """A ``log`` for :func:`evolve` that rewrites ``evolution.csv`` at ``path`` (whole,
+    :func:`~modbot_gym.files.write_file`) with each row: a run ended early keeps every
+    generation it finished."""
+    table = io.StringIO(newline="")
+    writer = csv.DictWriter(table, EVOLUTION_COLUMNS)
+    writer.writeheader()
+
+    def log(row: dict[str, float]) -> None:
+        writer.writerow({key: f"{v:.6f}" if isinstance(v, float) else v for key, v in row.items()})
+        write_file(path, table.getvalue())
+
+    write_file(path, table.getvalue())
+    return log
 
 
 def main(argv: list[str] | None = None) -> dict[str, str]:
-    """The command line; returns the suite (name -> spec) it wrote."""
+    """The command line; returns the suite (name -> spec) it wrote.
+
+    Ctrl-C or SIGTERM ends it with one line and exit status 130 or 143; ``evolution.csv``
+    then holds every generation finished, and no body spec is written.
+    """
     parser = build_parser()
     args = parser.parse_args(argv)
     settings = from_args(GeneratorSettings, args, parser)
-    out = Path(args.out)
-    check_out(out)
+    out = check_out(args.out)
     try:
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "evolution.csv").touch()
+        with sigterm_as_ctrl_c():
+            try:
+                log = evolution_log(make_folder(out) / "evolution.csv")
+            except OSError as exc:
+                raise ArgumentError(f"--out {out}: {exc.strerror or exc}") from None
+            evolved = evolve(settings, progress=not args.quiet, log=log)
+    except SettingsError as exc:
+        raise parser.fail(exc) from None
+    except KeyboardInterrupt as exc:
+        raise Interrupted(
+            f"interrupted: {out / 'evolution.csv'} holds the generations finished; "
+            "no suite written",
+            signal_of(exc),
+        ) from None
+    chosen = select_suite(evolved, settings.select, settings.viable)
+    try:
+        specs = write_suite(out, evolved, chosen, sheet=not args.no_sheet)
     except OSError as exc:
         raise ArgumentError(f"--out {out}: {exc.strerror or exc}") from None
-    with open(out / "evolution.csv", "w", newline="") as f:
-        writer = csv.DictWriter(
-            f,
-            [
-                "generation",
-                "bodies_simulated",
-                "best_speed_cm_s",
-                "mean_speed_cm_s",
-                "mean_novelty",
-                "archive_size",
-            ],
-        )
-        writer.writeheader()
-
-        def log(row: dict[str, float]) -> None:
-            writer.writerow(
-                {key: f"{v:.6f}" if isinstance(v, float) else v for key, v in row.items()}
-            )
-            f.flush()
-
-        try:
-            evolved = evolve(settings, progress=not args.quiet, log=log)
-        except SettingsError as exc:
-            raise parser.fail(exc) from None
-    chosen = select_suite(evolved, settings.select, settings.viable)
-    specs = write_suite(out, evolved, chosen, sheet=not args.no_sheet)
     if not args.quiet:
         print(f"wrote {len(specs)} bodies to {out}")
     return specs

@@ -133,9 +133,9 @@ class CMAESOptimiser(AskTellOptimiser):
         """Report the fitness of the candidates of the last ``ask()``.
 
         A generation cut short (its first k candidates) updates the distribution as a
-        generation of k when k is at least cma's number of parents (``popsize // 2``),
-        which cma's weights allow; a shorter one is only counted and leaves the
-        distribution as it was.
+        generation of k when k is at least cma's number of parents (``popsize // 2``)
+        and at least 3 with cma's mirrored samples, which cma's weights allow; a shorter
+        one is only counted and leaves the distribution as it was.
 
         Args:
             candidates: the array that ``ask()`` returned, or its first k rows.
@@ -149,7 +149,8 @@ class CMAESOptimiser(AskTellOptimiser):
         pending = None if self._pending is None else np.array(self._pending, dtype=float)
         fitness = validate_tell(candidates, fitness, pending)
         told = len(fitness)
-        if told >= self._es.sp.weights.mu:
+        # cma refuses fewer than its parents, and fewer than 3 with its mirrors
+        if told >= max(self._es.sp.weights.mu, 3 - self._es.sp.lam_mirr):
             cost = np.where(np.isneginf(fitness), FAILED_COST, -fitness)
             self._es.tell(self._pending[:told], cost.tolist())
         self._pending = None

@@ -24,7 +24,19 @@ from baselines.study.runner import (
     train_config,
 )
 from baselines.video import write_video
-from modbot_gym.cli import ArgumentError, FieldError, ListAction, Parser, add_options, from_args
+from modbot_gym.cli import (
+    ArgumentError,
+    FieldError,
+    Interrupted,
+    ListAction,
+    Parser,
+    add_options,
+    from_args,
+    output_path,
+    signal_of,
+    sigterm_as_ctrl_c,
+)
+from modbot_gym.files import save_figure
 
 
 def _error(message: str) -> ArgumentError:
@@ -223,8 +235,13 @@ def report(args: argparse.Namespace) -> int:
         raise _error(f"--bootstrap must be >= 1 resample, got {args.bootstrap}")
     if args.seed < 0:
         raise _error(f"--seed must be >= 0, got {args.seed}")
+    if not args.out.strip():
+        raise _error(f"--out {args.out!r} names no folder")
+    if Path(args.out).is_symlink():
+        raise _error(f"--out: {args.out} is a symbolic link: not written through")
     if Path(args.out).exists() and not Path(args.out).is_dir():
         raise _error(f"--out {args.out} is a file, not a folder")
+    output_path("--out", Path(args.out) / "report.md")
     try:
         written = write_report(args.db, args.out, n_boot=args.bootstrap, seed=args.seed)
     except (ValueError, DatabaseError) as exc:
@@ -272,14 +289,16 @@ def replay(args: argparse.Namespace) -> int:
 
 
 def gaits(args: argparse.Namespace) -> int:
-    out = Path(args.out or f"gaits_{args.robot}.png")
+    out = Path(args.out if args.out is not None else f"gaits_{args.robot}.png")
     if out.is_dir():
         raise _error(f"--out {out} is a folder, not a file")
-    if args.video and Path(args.video).suffix.lower() not in (".gif", ".mp4"):
+    if args.video is not None and Path(args.video).suffix.lower() not in (".gif", ".mp4"):
         raise _error(f"--video must end in .gif or .mp4, got {args.video!r}")
-    for flag, path in (("--out", out), ("--video", args.video and Path(args.video))):
-        if path and any(p.exists() and not p.is_dir() for p in path.parents):
+    for flag, path in (("--out", out), ("--video", args.video)):
+        if path is not None and any(p.exists() and not p.is_dir() for p in Path(path).parents):
             raise _error(f"{flag} {path}: a folder on its way is a file")
+        if path is not None:
+            output_path(flag, path)
     if not Path(args.db).is_file():
         raise _error(f"no database {args.db}")
     try:
@@ -291,11 +310,10 @@ def gaits(args: argparse.Namespace) -> int:
     except DatabaseError as exc:
         raise _error(str(exc)) from None
     try:
-        out.parent.mkdir(parents=True, exist_ok=True)  # as --video and report --out do
-        gait_figure(traced).savefig(out, dpi=120)
+        save_figure(gait_figure(traced), out, dpi=120)
     except (OSError, ValueError) as exc:
         raise _error(f"--out {out}: {getattr(exc, 'strerror', None) or exc}") from None
-    if args.video:
+    if args.video is not None:
         frames, fps = gait_video(traced, progress=not args.quiet)
         try:
             write_video(frames, args.video, fps)
@@ -339,16 +357,26 @@ def main(argv: list[str] | None = None) -> int:
         frameworks, robots = check_study(
             args.frameworks, args.robots, args.repetitions, settings, **backend
         )
-        print(estimate(frameworks, robots, args.repetitions, args.workers, settings), flush=True)
-        summary = run_study(
-            args.db,
-            frameworks,
-            robots,
-            args.repetitions,
-            settings,
-            **backend,
-            progress=not args.quiet,
-        )
+        with sigterm_as_ctrl_c():
+            print(
+                estimate(frameworks, robots, args.repetitions, args.workers, settings), flush=True
+            )
+            summary = run_study(
+                args.db,
+                frameworks,
+                robots,
+                args.repetitions,
+                settings,
+                **backend,
+                progress=not args.quiet,
+            )
+    except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM: the runs done are in the database
+        raise Interrupted(
+            f"interrupted: every run done is kept in {args.db}, those in flight are released "
+            "(`study status` says how far it got; the same command resumes)",
+            signal_of(exc),
+            "study",
+        ) from None
     except FieldError as error:
         raise run.fail(error) from None
     except (SettingsMismatch, DatabaseError) as exc:

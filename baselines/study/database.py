@@ -102,6 +102,8 @@ from typing import Any
 
 import numpy as np
 
+from modbot_gym.files import RefusedFileError, refuse_link
+
 __all__ = [
     "CHAOS_RAD",
     "SCHEMA_VERSION",
@@ -256,14 +258,25 @@ def _read_only_uri(path: Path) -> str:
     return uri if Path(f"{path}-wal").exists() else uri + "&immutable=1"
 
 
+#: The files SQLite writes beside a database ``x.sqlite``: ``x.sqlite-wal`` and so on.
+SQLITE_SIDE_FILES = ("-wal", "-shm", "-journal")
+
+
 def check_file(path: Path, *, must_hold_study: bool) -> None:
     """Refuse a file that is not a study database of this schema, reading it only.
 
-    An absent or empty file (no tables) passes unless ``must_hold_study``.
+    An absent or empty file (no tables) passes unless ``must_hold_study``; a symbolic
+    link, at the path or where SQLite writes beside it (:data:`SQLITE_SIDE_FILES`),
+    never does.
 
     Raises:
         DatabaseError: one line naming the file and what is wrong with it.
     """
+    for written in (path, *(path.with_name(path.name + end) for end in SQLITE_SIDE_FILES)):
+        try:  # SQLite writes these too, and would follow a link there
+            refuse_link(written)
+        except RefusedFileError as exc:
+            raise DatabaseError(f"{exc}; --db names an SQLite file") from None
     if path.exists() and not path.is_file():
         raise DatabaseError(f"{path} is not a file (a folder?); --db names an SQLite file")
     if not path.exists() or path.stat().st_size == 0:

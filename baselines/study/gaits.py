@@ -36,6 +36,7 @@ from tqdm.auto import tqdm
 import modbot_gym
 from baselines import train
 from baselines.frameworks import FRAMEWORKS
+from baselines.scoring import MAX_DRAWS
 from baselines.study.database import Database, DatabaseError
 from baselines.study.replay import (
     NOISE_RAD,
@@ -136,7 +137,7 @@ def trace_gaits(
         DatabaseError: the study has no such robot, or no done run of it at
             ``repetition`` with a controller.
     """
-    integer("draws", draws, 1)
+    integer("draws", draws, 1, MAX_DRAWS + 1)
     integer("repetition", repetition, 0)
     with Database(db_path, readonly=True) as db:
         integration = integration or own_integration(db.settings())

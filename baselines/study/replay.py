@@ -53,7 +53,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Iterator
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -61,7 +61,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from baselines import train
-from baselines.scoring import DRAWS, NOISE_RAD, SEED, rollout, start_offsets
+from baselines.scoring import DRAWS, MAX_DRAWS, NOISE_RAD, SEED, rollout, start_offsets
 from baselines.study.database import CHAOS_RAD, Database, DatabaseError
 from baselines.study.runner import RunSpec, execute_run, single_threaded
 from modbot_gym.cli import FieldError, check_physics, integer, parse_integration
@@ -135,11 +135,8 @@ def run_config(db: Database, key: tuple[str, str, int]) -> train.TrainConfig:
 
 def policy_model(config: train.TrainConfig):
     """A model of the run's algorithm and policy whose policy takes the learned vector
-    (PPO on one plain environment: only its policy is used)."""
-    if config.algo == "ppo":
-        params = {k: v for k, v in config.params.items() if k != "nthread"}
-        config = replace(config, params={**params, "n_envs": 1, "vec_env": "dummy"})
-    return train.build_model(config)
+    (:func:`baselines.train.policy_model`)."""
+    return train.policy_model(config)
 
 
 def learned_model(db: Database, key: tuple[str, str, int]) -> tuple[train.TrainConfig, Any]:
@@ -408,7 +405,7 @@ def replay_study(
         FieldError: a bad ``against``, ``draws``, ``threads``, ``noise`` or ``seed``, named.
         DatabaseError: the database is no study, or a relearned run differs.
     """
-    integer("draws", draws, 2)
+    integer("draws", draws, 2, MAX_DRAWS + 1)
     integer("threads", threads, 1)
     integer("seed", seed, 0)
     if not isinstance(noise, int | float) or isinstance(noise, bool) or not 0 <= noise < np.inf:

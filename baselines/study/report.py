@@ -57,6 +57,7 @@ every framework has a done run. Methods: :mod:`baselines.study.stats`.
 from __future__ import annotations
 
 import csv
+import io
 import itertools
 import math
 from collections.abc import Sequence
@@ -81,6 +82,7 @@ from baselines.study.data import (
 from baselines.study.database import Database
 from baselines.study.replay import own_integration
 from modbot_gym import speed_cm_s
+from modbot_gym.files import make_folder, save_figure, write_file
 
 __all__ = ["StudyData", "checkpoints", "load", "write_report"]
 
@@ -117,7 +119,7 @@ class _Writer:
     def __init__(self, out: Path):
         self.out = out
         self.sections: list[str] = []
-        out.mkdir(parents=True, exist_ok=True)
+        make_folder(out)
 
     def table(
         self,
@@ -128,18 +130,19 @@ class _Writer:
         md_rows: Sequence[Sequence[Any]] | None = None,
     ) -> str:
         """``name.csv`` (raw values) and ``name.md`` (formatted); returns the Markdown."""
-        with open(self.out / f"{name}.csv", "w", newline="") as f:
-            writer = csv.writer(f)
-            writer.writerow(header)
-            writer.writerows(["" if cell is None else cell for cell in row] for row in rows)
+        table = io.StringIO(newline="")
+        writer = csv.writer(table)
+        writer.writerow(header)
+        writer.writerows(["" if cell is None else cell for cell in row] for row in rows)
+        write_file(self.out / f"{name}.csv", table.getvalue())
         if md_rows is None:
             md_rows = [[_fmt(cell) for cell in row] for row in rows]
         text = _markdown(md_header or header, md_rows)
-        (self.out / f"{name}.md").write_text(text)
+        write_file(self.out / f"{name}.md", text)
         return text + f"\n([{name}.csv]({name}.csv))\n"
 
     def figure(self, name: str, figure: Figure) -> str:
-        figure.savefig(self.out / f"{name}.png", dpi=120, bbox_inches="tight")
+        save_figure(figure, self.out / f"{name}.png", dpi=120, bbox_inches="tight")
         return f"![{name}]({name}.png)\n"
 
     def section(self, title: str, *parts: str) -> None:
@@ -853,5 +856,5 @@ def write_report(
         + ".\n",
     ]
     report = w.out / "report.md"
-    report.write_text("\n".join(header) + "\n" + "\n\n".join(w.sections))
+    write_file(report, "\n".join(header) + "\n" + "\n\n".join(w.sections))
     return report

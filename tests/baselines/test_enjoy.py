@@ -154,5 +154,5 @@ def test_draws_below_two_are_refused_in_one_line(runs, capsys, draws):
     with pytest.raises(SystemExit) as caught:
         enjoy.main(["--run", str(runs["revde"]), "--draws", draws])
     assert caught.value.code == 2
-    message = f"--draws must be >= 2 (an interval needs two), got {draws}"
+    message = f"--draws must be in [2, 10000] (an interval needs two), got {draws}"
     assert capsys.readouterr().err.strip().endswith(message)

@@ -16,6 +16,7 @@ import baselines
 from baselines import ModBotVecEnv, enjoy, train
 from baselines.frameworks import FRAMEWORKS
 from modbot_gym import speed_cm_s
+from modbot_gym.files import write_file
 
 TINY = ["--physics", "fast", "--max-episode-steps", "8"]
 FILES = ["config.json", "model.zip", "best_params.npy", "evaluations.csv", "progress.csv"]
@@ -220,7 +221,7 @@ def test_hparams_reach_tensorboard_as_config_json_has_them(tmp_path, algo, extra
             ["--algo", "revde", "--physics", "warp"],
             "unknown --physics 'warp'; choose one of fast",
         ),
-        (["--algo", "revde", "--evaluations", "0"], "--evaluations must be >= 1"),
+        (["--algo", "revde", "--evaluations", "0"], "--evaluations must be in [1, 1000000]"),
         (["--algo", "revde", "--integrator", "verlet"], "unknown --integrator 'verlet'"),
         (["--algo", "revde", "--timestep", "-1"], "timestep must be in"),
         (["--algo", "revde", "-params", "population_size"], "-params wants key:value"),
@@ -360,7 +361,7 @@ def test_plot_draws_the_learning_curves_of_runs(tmp_path):
 
 
 def test_a_config_is_checked_by_the_library_naming_the_field():
-    with pytest.raises(ValueError, match=r"^evaluations must be >= 1, got 0$"):
+    with pytest.raises(ValueError, match=r"^evaluations must be in \[1, 1000000\], got 0$"):
         train.TrainArgs(algo="revde", evaluations=0).config()
     with pytest.raises(ValueError, match="unknown RevDE hyperparameter 'popsize'"):
         train.TrainArgs(algo="revde", params={"popsize": 3}).config()
@@ -448,12 +449,13 @@ def test_a_cma_es_run_keeps_its_mean_as_its_population(tmp_path):
 
 def test_checkpoints_are_written_whole_or_not_at_all(tmp_path, monkeypatch):
     path = tmp_path / "evaluation_1.npy"
-    train.write_atomically(path, lambda file: np.save(file, np.arange(3.0)))
+    write_file(path, lambda file: np.save(file, np.arange(3.0)))
 
     def dies_halfway(file):
         file.write(b"\x93NUMPY")
         raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        train.write_atomically(path, dies_halfway)
+        write_file(path, dies_halfway)
     np.testing.assert_array_equal(np.load(path), np.arange(3.0))  # the whole old file
+    assert [p.name for p in tmp_path.iterdir()] == ["evaluation_1.npy"]  # no partial left

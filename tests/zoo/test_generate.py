@@ -86,7 +86,7 @@ def test_small_run_writes_distinct_valid_bodies_and_repeats_for_the_same_seed(tm
         (["--population", "4", "--select", "5"], "--select 5 is larger than --population 4"),
         (["--physics", "fast-ish"], "unknown --physics 'fast-ish'"),
         (["--speed-seconds", "0.3"], "--speed-seconds must be a positive multiple of 0.2 s"),
-        (["--population", "1"], "--population must be >= 2"),
+        (["--population", "1"], "--population must be in [2, 20000]"),
         (["--population", "10", "--select", "6"], "more than the 5 fastest bodies"),
         (["--population", "20", "--max-modules", "2", "--select", "2"], "could not draw 20"),
         (["--crossover", "2"], "--crossover must be in [0, 1]"),
