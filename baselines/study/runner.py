@@ -439,10 +439,12 @@ class _LocalPool:
         process = self.context.Process(
             target=_work, args=(spec, send, os.getpid()), name="/".join(map(str, spec.key))
         )
+        worker = _Worker(process, receive)
+        # Listed before it starts: a Ctrl-C or SIGTERM within start() still has close()
+        # kill it, where the driver would otherwise wait for it at exit.
+        self.workers.append(worker)
         process.start()
         send.close()  # the worker's end: EOF here once the worker is gone
-        worker = _Worker(process, receive)
-        self.workers.append(worker)
         return worker
 
     def wait(self, handles: Iterable[_Worker], timeout: float) -> list[_Worker]:
@@ -477,8 +479,9 @@ class _LocalPool:
 
     def close(self) -> None:
         for worker in self.workers:
-            worker.process.kill()
-            worker.process.join()
+            if worker.process.pid is not None:  # started
+                worker.process.kill()
+                worker.process.join()
             worker.conn.close()
         self.workers.clear()
 
