@@ -210,7 +210,8 @@ JSON_VALUES = st.recursive(
     lambda inner: st.lists(inner, max_size=3) | st.dictionaries(KEYS, inner, max_size=4),
     max_leaves=40,
 )
-FUZZ = settings(max_examples=200, deadline=None, derandomize=True)
+#: The profile's examples (tests/conftest.py: 200, or 10 000 with HYPOTHESIS_PROFILE=nightly).
+FUZZ = settings(settings.default)
 
 
 def parses_or_is_a_body_spec_error(data) -> None:
