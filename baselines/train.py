@@ -37,8 +37,10 @@ file                   what it holds
 ``best_gait.gif``      with ``--video``: the best controller's episode
 =====================  =====================================================
 
-``python -m baselines.enjoy --run <folder>`` replays the best controller. The ``.npy``
-and ``.npz`` files are written whole or not at all (a file beside, renamed over it).
+``python -m baselines.enjoy --run <folder>`` replays the best controller. Every file but
+SB3's logger's is written whole or not at all (a file beside, renamed over it) and never
+through a link (:mod:`modbot_gym.files`); the run folder itself is new, made by
+``mkdir``, so nothing can be planted in it beforehand.
 """
 
 from __future__ import annotations
