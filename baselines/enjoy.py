@@ -173,7 +173,7 @@ def main(argv: list[str] | None = None) -> float:
         output_path("--video", args.video)
 
     run = Path(args.run)
-    if not (run / "config.json").is_file():
+    if not (run / "config.json").exists():  # read_run_config refuses all but a file
         raise ArgumentError(f"--run {run} is not a run folder (no config.json)")
     config, ran = read_run_config(run)  # one line for a damaged file, before anything reads it
     if not (run / "model.zip").exists() or not (run / "best_params.npy").exists():

@@ -204,7 +204,7 @@ MISTAKES = [
     ("enjoy", ["--run", "{root}/deep_config"], "nests deeper than 32 levels"),
     ("enjoy", ["--run", "{root}/deep_state"], "state.json nests deeper than 32 levels"),
     ("enjoy", ["--run", "{root}/huge_state"], "more than a model's 16777216"),
-    ("enjoy", ["--run", "{root}/fifo_config"], "no config.json"),
+    ("enjoy", ["--run", "{root}/fifo_config"], "config.json is not a regular file"),
     ("enjoy", ["--run", "{root}/fifo_model"], "model.zip is not a regular file"),
     ("enjoy", ["--run", "{root}/fifo_best_params"], "best_params.npy is not a regular file"),
     ("plot", [], "runs"),
