@@ -15,8 +15,8 @@ capped before a byte is read, and JSON is refused beyond a nesting depth.
 
 Each refusal is a :class:`RefusedFileError` whose message is one line naming the path::
 
-    >>> write_file("out/report.md", "text")          # out/report.md -> ../victim
-    RefusedFileError: out/report.md is a symbolic link: not written through
+    write_file("out/report.md", "text")   # out/report.md -> ../victim: victim untouched
+    # RefusedFileError: out/report.md is a symbolic link: not written through
 """
 
 from __future__ import annotations
@@ -107,7 +107,9 @@ def check_output(path: str | Path) -> Path:
 
 
 def make_folder(path: str | Path) -> Path:
-    """Create the folder ``path`` (and those above it) unless it exists.
+    """Create the folder ``path`` (and those above it) unless it exists: for a folder the
+    project names inside one given to it (``<log-dir>/revde_cpg``), where a link planted
+    in its place would send every file written into it elsewhere.
 
     Raises:
         RefusedFileError: ``path`` is a symbolic link, or not a folder.
@@ -135,7 +137,7 @@ def replacing(path: str | Path) -> Iterator[Path]:
     refuse_link(path)
     if path.is_dir():
         raise RefusedFileError(f"{path} is a folder, not a file")
-    make_folder(path.parent)
+    path.parent.mkdir(parents=True, exist_ok=True)  # a folder the caller chose, or made
     while True:  # O_EXCL | O_NOFOLLOW: a name of our own, never an existing file or link
         partial = path.with_name(f".{secrets.token_hex(4)}.{path.name}")
         try:
@@ -223,13 +225,12 @@ def open_regular(path: str | Path, limit: int) -> BinaryIO:
     # O_NONBLOCK: should it turn into a FIFO after the check, opening does not hang.
     file = os.fdopen(os.open(path, os.O_RDONLY | _NONBLOCK), "rb")
     info = os.fstat(file.fileno())
-    if not stat.S_ISREG(info.st_mode) or info.st_size > limit:
+    if not stat.S_ISREG(info.st_mode):
         file.close()
-        what = "not a regular file" if not stat.S_ISREG(info.st_mode) else "too large"
-        raise RefusedFileError(
-            f"{path} is {what}"
-            + (f" ({info.st_size} bytes, more than {limit})" if what == "too large" else "")
-        )
+        raise RefusedFileError(f"{path} is not a regular file")
+    if info.st_size > limit:
+        file.close()
+        raise RefusedFileError(f"{path} is too large ({info.st_size} bytes, more than {limit})")
     return file
 
 

@@ -131,3 +131,14 @@ def test_json_within_its_depth_reads():
 
     value = {"a": [1, {"b": [2, 3]}], "c": None}
     assert loads_json(json.dumps(value), "x") == value and json_depth(value) == 4
+
+
+def test_a_file_goes_into_a_linked_folder_the_caller_gave(tmp_path):
+    # A link to a folder (logs -> /big/disk/logs) is the caller's choice; only the file
+    # itself, or a folder make_folder names inside it, is refused as a link.
+    (tmp_path / "disk").mkdir()
+    (tmp_path / "logs").symlink_to(tmp_path / "disk")
+    write_file(tmp_path / "logs" / "a.txt", "a")
+    assert (tmp_path / "disk" / "a.txt").read_text() == "a"
+    with pytest.raises(RefusedFileError, match="logs is a symbolic link"):
+        make_folder(tmp_path / "logs")
