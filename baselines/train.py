@@ -764,6 +764,11 @@ def write_checkpoint(run: Path, evaluation: int, vector: np.ndarray) -> None:
     write_file(checkpoint_path(run, evaluation), lambda file: np.save(file, vector))
 
 
+def write_best_params(run: Path, vector: np.ndarray) -> None:
+    """``best_params.npy``, atomically."""
+    write_file(run / "best_params.npy", lambda file: np.save(file, vector))
+
+
 def write_population(run: Path, model: Any) -> None:
     """``population.npz`` of a black-box search (:meth:`BlackBoxAlgorithm.population
     <baselines.black_box.BlackBoxAlgorithm.population>`), atomically; nothing for PPO or
@@ -851,7 +856,7 @@ def train(
             interrupted,
             "train",
         )
-    write_file(run / "best_params.npy", lambda file: np.save(file, best))
+    write_best_params(run, best)
     sampled = fitness_log.speed(best_fitness)
     ran["best_speed_cm_s"] = sampled
     if interrupted is not None:

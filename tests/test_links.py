@@ -101,6 +101,7 @@ def _logger(path):
 WRITERS = {
     "config.json": lambda run, model: train.write_config(run, model.config, {}, {}),
     "model.zip": lambda run, model: model.save(run / "model.zip"),
+    "best_params.npy": lambda run, model: train.write_best_params(run, np.zeros(18)),
     "population.npz": lambda run, model: train.write_population(run, model),
     "checkpoints/evaluation_1.npy": lambda run, model: train.write_checkpoint(run, 1, np.zeros(18)),
     "evaluations.csv": lambda run, model: _logger(run / "evaluations.csv"),
