@@ -18,7 +18,10 @@ exactly where it learned (``baselines.study replay`` scores a study's runs so).
 
 Nothing in the run folder is unpickled, so a run folder from anyone is safe to replay:
 a file that is not what it should be ends the command with one line naming it (exit
-status 2).
+status 2). Only regular files are opened (a FIFO would block), each size-capped before
+it is read, JSON at most 32 deep (:mod:`modbot_gym.files`), and every value of
+``config.json`` is bounded before use (``max_episode_steps`` at most
+:data:`~baselines.train.LONGEST_EPISODE`): a doctored folder fails within a second.
 """
 
 from __future__ import annotations
