@@ -172,7 +172,7 @@ def test_a_report_without_replays_has_no_replay_section(study, tmp_path):
 @pytest.mark.parametrize(
     ("flags", "message"),
     [
-        (["--draws", "1"], "--draws must be >= 2, got 1"),
+        (["--draws", "1"], "--draws must be in [2, 10000], got 1"),
         (["--against", "rk4"], "--against: 'rk4': write integrator:timestep"),
         (["--against", "verlet:0.001"], "--against 'verlet:0.001': unknown integrator"),
         (["--threads", "0"], "--threads must be >= 1, got 0"),
@@ -248,7 +248,7 @@ def test_the_gaits_command_draws_the_figure(study, tmp_path, capsys):
         (["--robot", "spider"], "has no robot 'spider'; it has gecko"),
         (["--robot", "gecko", "--repetition", "5"], "no done run of gecko at repetition 5"),
         (["--robot", "gecko", "--repetition", "-1"], "--repetition must be >= 0, got -1"),
-        (["--robot", "gecko", "--draws", "0"], "--draws must be >= 1, got 0"),
+        (["--robot", "gecko", "--draws", "0"], "--draws must be in [1, 10000], got 0"),
         (["--robot", "gecko", "--integration", "rk4"], "--integration: 'rk4': write"),
         (["--robot", "gecko", "--out", "."], "--out . is a folder, not a file"),
     ],
