@@ -100,6 +100,10 @@ LEASE_RENEW_S = 20.0
 POLL_S = 2.0
 #: Tries of one run within one ``run_study``: a worker's death or error is retried.
 MAX_ATTEMPTS = 3
+#: The most repetitions of a study (the paper's 20), and workers at a time: bounds on
+#: the plan made up front (10^8 repetitions would be a plan of billions of runs).
+MAX_REPETITIONS = 1_000
+MAX_WORKERS = 4_096
 #: The packages whose versions each run records.
 VERSIONED = ("modbot-gym", "mujoco", "stable-baselines3", "torch", "numpy", "gymnasium")
 
@@ -144,8 +148,8 @@ class StudySettings:
     integrator: str | None = integrator_option()
 
     def __post_init__(self) -> None:
-        integer("evaluations", self.evaluations, 1)
-        integer("max_episode_steps", self.max_episode_steps, 1)
+        integer("evaluations", self.evaluations, 1, train.MAX_EVALUATIONS + 1)
+        integer("max_episode_steps", self.max_episode_steps, 1, train.LONGEST_EPISODE + 1)
         check_physics(self.physics, self.timestep, self.integrator)
         if isinstance(self.env_kwargs, str):
             raise FieldError("{env_kwargs} must be a tuple of key:value strings", "env_kwargs")
@@ -252,9 +256,9 @@ def check_study(
     """
     frameworks = choose_all(frameworks, list(FRAMEWORKS), "framework", "frameworks")
     robots = choose_all(robots, settings.robots(), "robot", "robots")
-    integer("repetitions", repetitions, 1)
+    integer("repetitions", repetitions, 1, MAX_REPETITIONS + 1)
     if workers is not None:
-        integer("workers", workers, 1)
+        integer("workers", workers, 1, MAX_WORKERS + 1)
     if backend not in ("local", "ray"):
         raise FieldError(f"unknown {{backend}} {backend!r}; choose local or ray", "backend")
     if address and backend != "ray":

@@ -544,12 +544,12 @@ def test_run_study_refuses_bad_arguments_with_a_value_error_not_an_exit(tmp_path
     for args, message in (
         ((["cpg-revde"], ["spidr"], 1, TINY_SETTINGS), "did you mean 'spider'"),
         ((["cpg-revd"], ["spider"], 1, TINY_SETTINGS), "unknown framework 'cpg-revd'"),
-        ((["cpg-revde"], "spider", 0, TINY_SETTINGS), "repetitions must be >= 1"),
+        ((["cpg-revde"], "spider", 0, TINY_SETTINGS), r"repetitions must be in \[1, 1000\]"),
     ):
         with pytest.raises(ValueError, match=message):
             run_study(db, *args, progress=False)
     assert not db.exists()  # refused before the database is opened
-    with pytest.raises(ValueError, match=r"^evaluations must be >= 1"):
+    with pytest.raises(ValueError, match=r"^evaluations must be in \[1, 1000000\]"):
         StudySettings(evaluations=0)
     with pytest.raises(ValueError, match=r"^unknown integrator 'verlet'"):
         StudySettings(integrator="verlet")
