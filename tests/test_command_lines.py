@@ -213,6 +213,12 @@ MISTAKES = [
     ("plot", ["{root}/truncated_config", "--out", "{root}/curve.png"], "config.json"),
     ("plot", ["{root}/no_best_params", "--out", "{root}/curve.xyz"], "--out"),
     ("study", ["report", "--db", "{root}/study.sqlite", "--bootstrap", "0"], "--bootstrap"),
+    (
+        "study",
+        ["report", "--db", "{root}/study.sqlite", "--bootstrap", "1000000000"],
+        "--bootstrap must be in [1, 1000000]",
+    ),
+    ("study", ["replay", "--db", "{root}/study.sqlite", "--threads", "100000000"], "[1, 1024]"),
     ("study", ["report", "--db", "{root}/study.sqlite", "--out", "{root}/afile"], "--out"),
     ("study", ["report", "--db", "{root}/study.sqlite"], "no done runs"),
     ("study", ["report", "--db", "{root}/afile"], "afile is not an SQLite database"),

@@ -38,6 +38,9 @@ from modbot_gym.cli import (
 )
 from modbot_gym.files import save_figure
 
+#: The most bootstrap resamples of a report (the default is 2000): a bound on its time.
+MAX_BOOTSTRAP = 1_000_000
+
 
 def _error(message: str) -> ArgumentError:
     return ArgumentError(message, "study")
@@ -231,8 +234,8 @@ def progress(db_path: str | Path, workers: int) -> str:
 def report(args: argparse.Namespace) -> int:
     if not Path(args.db).is_file():
         raise _error(f"no database {args.db}")
-    if args.bootstrap < 1:
-        raise _error(f"--bootstrap must be >= 1 resample, got {args.bootstrap}")
+    if not 1 <= args.bootstrap <= MAX_BOOTSTRAP:
+        raise _error(f"--bootstrap must be in [1, {MAX_BOOTSTRAP}] resamples, got {args.bootstrap}")
     if args.seed < 0:
         raise _error(f"--seed must be >= 0, got {args.seed}")
     if not args.out.strip():

@@ -406,7 +406,7 @@ def replay_study(
         DatabaseError: the database is no study, or a relearned run differs.
     """
     integer("draws", draws, 2, MAX_DRAWS + 1)
-    integer("threads", threads, 1)
+    integer("threads", threads, 1, 1025)  # MuJoCo's thread pool, one per core at most
     integer("seed", seed, 0)
     if not isinstance(noise, int | float) or isinstance(noise, bool) or not 0 <= noise < np.inf:
         raise FieldError(f"{{noise}} must be a finite number of rad >= 0, got {noise!r}", "noise")
