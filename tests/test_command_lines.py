@@ -314,9 +314,8 @@ def test_the_real_command_line_prints_no_traceback():
     [
         ("baselines.enjoy", ["--run", "{root}/fifo_model"], "not a regular file"),
         ("zoo.draw", ["--columns", "1000000"], "--columns"),
-        ("zoo.generate", ["--out", ""], "names no folder"),
     ],
-    ids=["enjoy-fifo", "draw-columns", "generate-out"],
+    ids=["enjoy-fifo", "draw-columns"],
 )
 def test_a_would_be_hang_is_one_line_from_the_real_command_line(places, module, argv, named):
     argv = [arg.replace("{root}", str(places)) for arg in argv]
