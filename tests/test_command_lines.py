@@ -1,8 +1,10 @@
 """Every command line: a mistaken invocation is one line naming the flag or file, exit 2.
 
 The table runs each command's ``main(argv)`` in this process and catches its
-``SystemExit``; one case runs a real ``python -m`` subprocess, to see that no traceback
-reaches the terminal.
+``SystemExit``, within :data:`SECONDS` (nothing is refused after the work has begun);
+its doctored run folders are FIFOs, oversized or deeply nested files, and config values
+out of bounds. Three cases run a real ``python -m`` subprocess, to see that no
+traceback reaches the terminal and that a would-be hang is not one.
 """
 
 from __future__ import annotations
