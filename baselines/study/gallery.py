@@ -44,6 +44,7 @@ from baselines.study.replay import check_integration, own_integration
 from baselines.video import write_video
 from modbot_gym.cli import integer
 from modbot_gym.env import ModBotEnv
+from modbot_gym.files import make_folder, write_file
 
 __all__ = ["Pick", "best_runs", "gait_clip", "gallery_page", "write_gallery"]
 
@@ -274,7 +275,7 @@ def write_gallery(
                 f"{db.path} has no run replayed under {integration} from starts within "
                 f"±{NOISE_RAD:g} rad: run `python -m baselines.study replay` first"
             )
-        folder.mkdir(parents=True, exist_ok=True)
+        make_folder(folder)
         clips = []
         for pick in tqdm(picks, desc="gallery", unit="clip", disable=not progress):
             gait = trace_gait(db, pick.key, integration, draws=1)
@@ -285,5 +286,5 @@ def write_gallery(
         words = ["python", "-m", "baselines.study", "gaits", "--db", str(db_path)]
         words += ["--gallery", str(folder)] + (["--robots", *robots] if robots else [])
         command = shlex.join(words)
-    page.write_text(gallery_page(clips, integration, command, every, fps))
+    write_file(page, gallery_page(clips, integration, command, every, fps))
     return page

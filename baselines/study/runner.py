@@ -97,6 +97,10 @@ LEASE_RENEW_S = 20.0
 POLL_S = 2.0
 #: Tries of one run within one ``run_study``: a worker's death or error is retried.
 MAX_ATTEMPTS = 3
+#: The most repetitions of a study (the paper's 20), and workers at a time: bounds on
+#: the plan made up front (10^8 repetitions would be a plan of billions of runs).
+MAX_REPETITIONS = 1_000
+MAX_WORKERS = 4_096
 #: The packages whose versions each run records.
 VERSIONED = ("modbot-gym", "mujoco", "stable-baselines3", "torch", "numpy", "gymnasium")
 
@@ -141,8 +145,8 @@ class StudySettings:
     integrator: str | None = integrator_option()
 
     def __post_init__(self) -> None:
-        integer("evaluations", self.evaluations, 1)
-        integer("max_episode_steps", self.max_episode_steps, 1)
+        integer("evaluations", self.evaluations, 1, train.MAX_EVALUATIONS + 1)
+        integer("max_episode_steps", self.max_episode_steps, 1, train.LONGEST_EPISODE + 1)
         check_physics(self.physics, self.timestep, self.integrator)
         if isinstance(self.env_kwargs, str):
             raise FieldError("{env_kwargs} must be a tuple of key:value strings", "env_kwargs")
@@ -249,9 +253,9 @@ def check_study(
     """
     frameworks = choose_all(frameworks, list(FRAMEWORKS), "framework", "frameworks")
     robots = choose_all(robots, settings.robots(), "robot", "robots")
-    integer("repetitions", repetitions, 1)
+    integer("repetitions", repetitions, 1, MAX_REPETITIONS + 1)
     if workers is not None:
-        integer("workers", workers, 1)
+        integer("workers", workers, 1, MAX_WORKERS + 1)
     if backend not in ("local", "ray"):
         raise FieldError(f"unknown {{backend}} {backend!r}; choose local or ray", "backend")
     if address and backend != "ray":
@@ -447,10 +451,12 @@ class _LocalPool:
         process = self.context.Process(
             target=_work, args=(spec, send, os.getpid()), name="/".join(map(str, spec.key))
         )
+        worker = _Worker(process, receive)
+        # Listed before it starts: a Ctrl-C or SIGTERM within start() still has close()
+        # kill it, where the driver would otherwise wait for it at exit.
+        self.workers.append(worker)
         process.start()
         send.close()  # the worker's end: EOF here once the worker is gone
-        worker = _Worker(process, receive)
-        self.workers.append(worker)
         return worker
 
     def wait(self, handles: Iterable[_Worker], timeout: float) -> list[_Worker]:
@@ -485,29 +491,42 @@ class _LocalPool:
 
     def close(self) -> None:
         for worker in self.workers:
-            worker.process.kill()
-            worker.process.join()
+            if worker.process.pid is not None:  # started
+                worker.process.kill()
+                worker.process.join()
             worker.conn.close()
         self.workers.clear()
 
 
 class _RayPool:
-    """Ray tasks of one CPU each, on the cluster at ``address`` or on a local Ray."""
+    """Ray tasks of one CPU each, on the Ray this process runs or on one it starts.
+
+    Where ``ray.is_initialized()`` (the caller runs Ray) the tasks go to that Ray, and
+    ``address`` is not used; else Ray is started at ``address`` (None: a local Ray of
+    ``workers`` CPUs). :meth:`close` shuts down only a Ray started here. The tasks run
+    :func:`execute_run`, whose module imports :mod:`modbot_gym`, so a worker has the
+    ModBot ids registered (a task of the caller's own that calls ``gym.make`` on a bare
+    ModBot id needs ``import modbot_gym`` in it, or the ``modbot_gym:`` prefix).
+    """
 
     def __init__(self, workers: int | None, address: str | None):
         import ray
 
         self.ray = ray
-        ray.init(
-            address=address,
-            num_cpus=workers if address is None else None,
-            include_dashboard=False,
-            runtime_env={"env_vars": SINGLE_THREAD_ENV},
-            logging_level="WARNING",
-        )
+        #: Whether this pool started Ray, and so shuts it down.
+        self.started = not ray.is_initialized()
+        if self.started:
+            ray.init(
+                address=address,
+                num_cpus=workers if address is None else None,
+                include_dashboard=False,
+                logging_level="WARNING",
+            )
         self.slots = workers or int(ray.cluster_resources().get("CPU", 1))
         # No retries of Ray's own: the driver retries a failed run, and records it.
-        self.task = ray.remote(num_cpus=1, max_retries=0)(execute_run)
+        self.task = ray.remote(
+            num_cpus=1, max_retries=0, runtime_env={"env_vars": SINGLE_THREAD_ENV}
+        )(execute_run)
 
     def submit(self, spec: RunSpec) -> Any:
         return self.task.remote(spec)
@@ -520,7 +539,8 @@ class _RayPool:
         return self.ray.get(handle)
 
     def close(self) -> None:
-        self.ray.shutdown()
+        if self.started:
+            self.ray.shutdown()
 
 
 @dataclass(frozen=True)
@@ -567,7 +587,9 @@ def run_study(
         settings: the study's settings.
         workers: runs at a time; default every core (local) or every CPU of the Ray cluster.
         backend: ``"local"`` (worker processes) or ``"ray"``.
-        address: the Ray cluster (``"auto"``, ``"ray://host:10001"``); None starts a local Ray.
+        address: the Ray cluster (``"auto"``, ``"ray://host:10001"``); None starts a local
+            Ray. Where this process already runs Ray (``ray.init`` before), the runs go
+            to that Ray, ``address`` is not used, and it is left running at the end.
         progress: a tqdm bar over the runs on stderr.
         max_attempts: tries of a run whose worker fails or dies, in this call.
         lease_s: how long this driver's claim on a run lasts unless renewed, s (renewed
