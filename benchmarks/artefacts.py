@@ -26,6 +26,7 @@ from baselines.evaluation import BatchEvaluator
 from benchmarks.screen import CONDITIONS, setting
 from modbot_gym import SUITE, SUITE_SPECS, ModBotEnv
 from modbot_gym.cli import Parser, add_robots, image_path, parse_integration
+from modbot_gym.files import save_figure
 from modbot_gym.model import AS_RUN_STIFFNESS
 
 GRAVITY = 9.81
@@ -106,7 +107,7 @@ def main(argv: list[str] | None = None) -> dict[str, np.ndarray]:
         print(line)
     fig = figure(args.robot, tracks, ModBotEnv(SUITE_SPECS[args.robot]).control_period)
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
+    save_figure(fig, out, dpi=110)
     print(f"wrote {out}")
     return tracks
 

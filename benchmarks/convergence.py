@@ -64,6 +64,7 @@ from baselines.evaluation import BatchEvaluator
 from baselines.scoring import NOISE_RAD, start_offsets
 from modbot_gym import PHYSICS_PRESETS, SUITE, SUITE_SPECS, ModBotEnv
 from modbot_gym.cli import Parser, add_robots, parse_integration
+from modbot_gym.files import check_output, read_json, write_file
 
 CANDIDATES = [
     "implicitfast:0.002",
@@ -323,11 +324,26 @@ def summarise(
 
 
 def save(out: Path, results: dict) -> None:
-    """Write the results whole, replacing the file only once written (a kill loses none)."""
+    """Write the results whole, replacing the file only once written (a kill loses none),
+    never through a link (:func:`modbot_gym.files.write_file`)."""
     out.parent.mkdir(parents=True, exist_ok=True)
-    partial = out.with_suffix(".partial")
-    partial.write_text(json.dumps(results))
-    partial.replace(out)
+    write_file(out, json.dumps(results))
+
+
+#: The largest results file a benchmark resumes from (the convergence of all 20 robots
+#: with every candidate is a few MB).
+MAX_RESULTS_BYTES = 256 << 20
+
+
+def stored_results(out: Path, parser: Parser) -> dict:
+    """The results a benchmark stored in ``out`` to resume from (``{}`` where there are
+    none), ``out`` checked as an output first: a link, a folder, a damaged file or one that
+    cannot be written is one line (exit 2) before any work."""
+    try:
+        check_output(out)
+        return read_json(out, MAX_RESULTS_BYTES) if out.exists() else {}
+    except (OSError, ValueError) as error:
+        parser.error(f"--out: {error}")
 
 
 def load_results(
@@ -335,9 +351,9 @@ def load_results(
 ) -> dict:
     """The stored results of ``out`` to resume, or new ones; another model's, count's or
     reference's file is refused (exit 2). A file without a reference has the default's."""
-    if not out.exists():
+    results = stored_results(out, parser)
+    if not results:
         return {"model": model, "controllers": controllers, "reference": reference, "robots": {}}
-    results = json.loads(out.read_text())
     stored = (results["model"], results["controllers"], results.get("reference", REFERENCE))
     if stored != (model, controllers, reference):
         parser.error(

@@ -27,6 +27,7 @@ from baselines.controllers import CpgController
 from baselines.evaluation import BatchEvaluator
 from modbot_gym import EPISODE_SECONDS, PHYSICS_PRESETS, SUITE, SUITE_SPECS, ModBotEnv, speed_cm_s
 from modbot_gym.cli import Parser, add_robots
+from modbot_gym.files import write_file
 
 
 def displacements(name: str, physics: str, count: int) -> np.ndarray:
@@ -76,8 +77,8 @@ def main(argv: list[str] | None = None) -> dict:
         f"median ratio range {min(ratio):.2f}-{max(ratio):.2f}"
     )
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(
-        json.dumps({"preset": args.preset, "baseline": args.baseline, "robots": rows})
+    write_file(
+        args.out, json.dumps({"preset": args.preset, "baseline": args.baseline, "robots": rows})
     )
     return rows
 

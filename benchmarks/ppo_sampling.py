@@ -21,7 +21,6 @@ Cost: ``2 x --draws`` 30 s episodes per run, batched (100 runs of the paper's st
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -31,7 +30,7 @@ from tqdm.auto import tqdm
 from baselines.scoring import evaluate
 from baselines.study.database import Database
 from baselines.study.replay import learned_model, own_integration, replay_env
-from benchmarks.convergence import save
+from benchmarks.convergence import save, stored_results
 from modbot_gym import speed_cm_s
 from modbot_gym.cli import Parser
 
@@ -101,7 +100,7 @@ def main(argv: list[str] | None = None) -> dict:
         integration = own_integration(db.settings())
         seconds = float(db.settings()["episode_seconds"])
         done = [r for r in db.done_runs() if r.framework == FRAMEWORK]
-        results = json.loads(out.read_text()) if out.exists() else {}
+        results = stored_results(out, parser)
         wanted = {"draws": args.draws, "integration": integration}
         if results and {k: results[k] for k in wanted} != wanted:
             parser.error(f"{out} holds another setting ({results['draws']} draws, "

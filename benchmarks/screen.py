@@ -41,7 +41,6 @@ condition and framework (17 x 50 per robot at the defaults).
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 from typing import Any
@@ -52,7 +51,7 @@ import torch
 from baselines.controllers import AnnController, CpgController
 from baselines.controllers.cpg import AS_RUN as AS_RUN_CPG
 from baselines.evaluation import BatchEvaluator
-from benchmarks.convergence import save
+from benchmarks.convergence import save, stored_results
 from modbot_gym import SUITE, SUITE_SPECS, ModBotEnv, speed_cm_s
 from modbot_gym.cli import Parser, add_robots, parse_integration
 from modbot_gym.model import AS_RUN_CPG_DAMPING, AS_RUN_DENSITY, AS_RUN_STIFFNESS
@@ -279,7 +278,7 @@ def main(argv: list[str] | None = None) -> dict:
     except ValueError as error:
         parser.error(f"--integration: {error}")
     out = Path(args.out)
-    results = json.loads(out.read_text()) if out.exists() else {}
+    results = stored_results(out, parser)
     wanted = {
         "controllers": args.controllers,
         "integration": args.integration,

@@ -72,3 +72,16 @@ def test_a_candidate_with_options_gets_its_own_chaos_floor(tmp_path):
     runs = convergence.main(argv)["robots"]["gecko"]["cpg"]
     assert convergence.with_option(candidate, convergence.CHAOS) in runs
     assert len(runs[candidate]["fitness"]) == 2
+
+
+def test_a_link_as_the_results_file_is_refused_and_its_target_untouched(tmp_path):
+    victim = tmp_path / "victim"
+    victim.write_text("keep")
+    (tmp_path / "out.json").symlink_to(victim)
+    argv = ["--model", "fast", "--robots", "gecko", "--controllers", "2", "--kinds", "cpg",
+            "--candidates", "implicitfast:0.004", "--out", str(tmp_path / "out.json")]  # fmt: skip
+    with pytest.raises(SystemExit):
+        convergence.main(argv)
+    with pytest.raises(OSError, match="link"):
+        convergence.save(tmp_path / "out.json", {"robots": {}})
+    assert victim.read_text() == "keep"
