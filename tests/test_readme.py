@@ -34,10 +34,13 @@ def small_budgets(code: str) -> str:
         r'gym.make("\1", max_episode_steps=3, integrator="euler", timestep=0.002',
         code,
     )
-    code = re.sub(
-        r"make_vec_env\(([^()]*)\)",
-        r'make_vec_env(\1, env_kwargs=dict(max_episode_steps=3, integrator="euler", '
-        r"timestep=0.002))",
+    small = '"max_episode_steps": 3, "integrator": "euler", "timestep": 0.002'
+    code = re.sub(  # a call with env_kwargs={...} gets the small budget in its dict
+        r"(make_vec_env\([^()]*env_kwargs=\{)", rf"\1{small}, ", code
+    )
+    code = re.sub(  # and one without gets its own
+        r"make_vec_env\(((?:(?!env_kwargs)[^()])*)\)",
+        rf"make_vec_env(\1, env_kwargs={{{small}}})",
         code,
     )
     return re.sub(r"\.learn\(([^(),]*)([^()]*)\)", r".learn(min(\1, 30)\2)", code)

@@ -175,7 +175,7 @@ def test_a_report_without_replays_has_no_replay_section(study, tmp_path):
         (["--draws", "1"], "--draws must be in [2, 10000], got 1"),
         (["--against", "rk4"], "--against: 'rk4': write integrator:timestep"),
         (["--against", "verlet:0.001"], "--against 'verlet:0.001': unknown integrator"),
-        (["--threads", "0"], "--threads must be >= 1, got 0"),
+        (["--threads", "0"], "--threads must be in [1, 1024], got 0"),
     ],
 )
 def test_bad_replay_flags_end_in_one_line_with_status_2(study, flags, message, capsys):
