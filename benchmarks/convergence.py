@@ -35,7 +35,10 @@ difference |d - d_ref| / max(d_ref, 1 cm), for each family separately (the ANN's
 loop and the periodic gaits' jumps are where a coarse step shows first). A candidate
 passes a robot when, for every family, no evaluation diverges, the displacements are not
 distinguishable from the reference's as a distribution (two-sided Mann-Whitney U,
-p >= 0.05), and the gaits agree one by one: rho >= 0.9 with a median difference <= 10%,
+Holm-adjusted p >= 0.05 over the candidate's robots and families: a family of 20
+robots and 3 families is 60 tests, and chaotic gaits, whose distributions a 1e-6 change
+of one mass leaves alone, still fall under an unadjusted 0.05 in one test of 20), and
+the gaits agree one by one: rho >= 0.9 with a median difference <= 10%,
 or at least as close to the reference (rho no lower, median difference no higher) as the
 paper step is. Where neither
 floor reaches rho 0.9 (the paper step against the reference, and the candidate against
@@ -62,6 +65,7 @@ from scipy.stats import mannwhitneyu, spearmanr
 from baselines.controllers import AnnController, CpgController, PeriodicController
 from baselines.evaluation import BatchEvaluator
 from baselines.scoring import NOISE_RAD, start_offsets
+from baselines.study.stats import holm
 from modbot_gym import PHYSICS_PRESETS, SUITE, SUITE_SPECS, ModBotEnv
 from modbot_gym.cli import Parser, add_robots, parse_integration
 from modbot_gym.files import check_output, read_json, write_file
@@ -196,6 +200,35 @@ def passes(candidate: dict, paper: dict, chaos: dict) -> bool:
     return good or as_close_as_paper or chaotic
 
 
+def judge(setting: str, names: list[str], kinds: Sequence[str], score) -> list[str]:
+    """The robots of ``names`` that the candidate ``setting`` fails, each with its
+    agreement per family (rho / median difference / Holm-adjusted Mann-Whitney p);
+    ``score(name, kind, setting, against=None)`` gives an agreement (:func:`agreement`).
+    """
+    agreements = {(n, k): score(n, k, setting) for n in names for k in kinds}
+    adjusted = holm([a["mann_whitney_p"] for a in agreements.values()])
+    for a, p in zip(agreements.values(), adjusted):
+        a["mann_whitney_p"] = float(p)
+    failed = []
+    for name in names:
+        ok = all(
+            passes(
+                agreements[name, k],
+                score(name, k, PAPER),
+                score(name, k, with_option(setting, CHAOS), against=setting),
+            )
+            for k in kinds
+        )
+        if not ok:
+            detail = ",".join(
+                f"{w['spearman']:.2f}/{100 * w['median_relative_difference']:.0f}%"
+                f"/p{w['mann_whitney_p']:.2f}" + (f"/{w['diverged']}div" if w["diverged"] else "")
+                for w in (agreements[name, k] for k in kinds)
+            )
+            failed.append(f"{name}({detail})")
+    return failed
+
+
 def run_robot(name: str, index: int, args, row: dict, save) -> dict:
     """Fill ``row`` (the stored results of one robot) with what is missing."""
     spec = SUITE_SPECS[name]
@@ -295,25 +328,7 @@ def summarise(
         needs = (setting, with_option(setting, CHAOS))
         if not all(s in robots[n][k] for n in robots for k in kinds for s in needs):
             continue
-        failed = []
-        for name in robots:
-            ok = all(
-                passes(
-                    score(name, k, setting),
-                    score(name, k, PAPER),
-                    score(name, k, with_option(setting, CHAOS), against=setting),
-                )
-                for k in kinds
-            )
-            if not ok:
-                worst = [score(name, k, setting) for k in kinds]
-                detail = ",".join(
-                    f"{w['spearman']:.2f}/{100 * w['median_relative_difference']:.0f}%"
-                    f"/p{w['mann_whitney_p']:.2f}"
-                    + (f"/{w['diverged']}div" if w["diverged"] else "")
-                    for w in worst
-                )
-                failed.append(f"{name}({detail})")
+        failed = judge(setting, list(robots), kinds, score)
         speedup = cost(PAPER) / cost(setting)
         lines.append(
             f"{setting:<40}{cost(setting):8.3f}{speedup:9.1f}x"

@@ -85,3 +85,16 @@ def test_a_link_as_the_results_file_is_refused_and_its_target_untouched(tmp_path
     with pytest.raises(OSError, match="link"):
         convergence.save(tmp_path / "out.json", {"robots": {}})
     assert victim.read_text() == "keep"
+
+
+def test_the_distribution_test_is_holm_adjusted_over_the_robots_and_families():
+    # 20 robots of one chaotic family: one p of 0.01 is what chance gives among 20 tests
+    names = [f"r{i}" for i in range(20)]
+    chaotic = _agreement(spearman=0.3, median_relative_difference=0.5)
+
+    def score(name, kind, setting, against=None):
+        p = 0.01 if (name, setting) == ("r0", "candidate") else 0.6
+        return {**chaotic, "mann_whitney_p": p}
+
+    assert convergence.judge("candidate", names, ["ann"], score) == []
+    assert convergence.judge("candidate", names[:1], ["ann"], score)  # alone it fails
