@@ -724,19 +724,9 @@ class Database:
     ) -> None:
         """Store a done run's replays under one integration, draw 0 first, replacing any;
         ``noise`` and ``seed`` are how its perturbed starts were drawn."""
-        with self.transaction():
-            run_id = self._done_id(key)
-            self.conn.execute(
-                "DELETE FROM replays WHERE run_id = ? AND integration = ?", (run_id, integration)
-            )
-            self.conn.executemany(
-                "INSERT INTO replays (run_id, integration, draw, fitness, diverged, noise, seed) "
-                "VALUES (?, ?, ?, ?, ?, ?, ?)",
-                [
-                    (run_id, integration, draw, float(value), int(bool(blew)), noise, seed)
-                    for draw, (value, blew) in enumerate(zip(fitness, diverged))
-                ],
-            )
+        self._replace_draws(
+            "replays", key, {"integration": integration}, fitness, diverged, noise, seed
+        )
 
     def record_checkpoint_replays(
         self,
@@ -750,27 +740,32 @@ class Database:
         seed: int,
     ) -> None:
         """Store the replays of a done run's checkpoint, as :meth:`record_replays` does."""
+        scope = {"evaluation": evaluation, "integration": integration}
+        self._replace_draws("checkpoint_replays", key, scope, fitness, diverged, noise, seed)
+
+    def _replace_draws(
+        self,
+        table: str,
+        key: tuple[str, str, int],
+        scope: dict[str, Any],
+        fitness: np.ndarray,
+        diverged: np.ndarray,
+        noise: float,
+        seed: int,
+    ) -> None:
+        """Replace the draws of a done run in ``table`` (``replays`` or
+        ``checkpoint_replays``) where its columns equal ``scope``: one row a draw, draw 0
+        first, with the ``noise`` and ``seed`` of the perturbed starts."""
         with self.transaction():
-            run_id = self._done_id(key)
-            self.conn.execute(
-                "DELETE FROM checkpoint_replays WHERE run_id = ? AND evaluation = ? "
-                "AND integration = ?",
-                (run_id, evaluation, integration),
-            )
+            fixed = {"run_id": self._done_id(key), **scope}
+            where = " AND ".join(f"{column} = ?" for column in fixed)
+            self.conn.execute(f"DELETE FROM {table} WHERE {where}", tuple(fixed.values()))
+            columns = [*fixed, "draw", "fitness", "diverged", "noise", "seed"]
             self.conn.executemany(
-                "INSERT INTO checkpoint_replays (run_id, evaluation, integration, draw, "
-                "fitness, diverged, noise, seed) VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+                f"INSERT INTO {table} ({', '.join(columns)}) "
+                f"VALUES ({', '.join('?' * len(columns))})",
                 [
-                    (
-                        run_id,
-                        evaluation,
-                        integration,
-                        draw,
-                        float(value),
-                        int(bool(blew)),
-                        noise,
-                        seed,
-                    )
+                    (*fixed.values(), draw, float(value), int(bool(blew)), noise, seed)
                     for draw, (value, blew) in enumerate(zip(fitness, diverged))
                 ],
             )
