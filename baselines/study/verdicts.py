@@ -4,9 +4,10 @@ Every claim gets a measurement with a 95% interval or a test, and one of three v
 
 - **holds**: the measurement says what the paper says, beyond its uncertainty;
 - **does not hold**: it says otherwise, beyond its uncertainty;
-- **cannot tell**: its uncertainty covers both; **cannot tell (budget)**
-  (:data:`CANNOT_TELL_BUDGET`) where the study's runs stop before the evaluations the
-  claim is about.
+- **cannot tell**: its uncertainty covers both; **cannot tell (budget)** where the
+  study's runs stop before the evaluations the claim is about.
+
+:func:`judge` returns them as :class:`Verdict` records, the verdict an :class:`Outcome`.
 
 The rules, fixed when 10 of the study's 300 runs were done (one repetition of four
 robots, too few to decide any verdict):
@@ -57,8 +58,8 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
+from enum import Enum
 from itertools import combinations
-from typing import NamedTuple
 
 import numpy as np
 from scipy import stats as scipy_stats
@@ -74,28 +75,42 @@ from baselines.study.data import (
 )
 
 __all__ = [
-    "CANNOT_TELL",
-    "CANNOT_TELL_BUDGET",
     "DIVERGED_LIMIT",
-    "DOES_NOT_HOLD",
     "FINAL_CLAIMS",
     "FINAL_PARTS",
-    "HOLDS",
+    "Outcome",
     "Verdict",
     "judge",
     "preliminary",
     "without_diverging",
 ]
 
-HOLDS, DOES_NOT_HOLD, CANNOT_TELL = "holds", "does not hold", "cannot tell"
-#: The verdict on a claim about more evaluations than the study's runs learned for.
-CANNOT_TELL_BUDGET = f"{CANNOT_TELL} (budget)"
 ABOUT = 0.25  # "about x" is x ± 25%
 PAPER_BUDGET, PAPER_ROBOTS = 1000, 20
 CPG, ANN, PPO = "cpg-revde", "ann-revde", "drl-ppo"
 #: A robot on which more than this share of some framework's evaluations diverged (and
 #: scored 0) is left out of the verdicts' second reading (:func:`without_diverging`).
 DIVERGED_LIMIT = 0.01
+
+
+class Outcome(str, Enum):
+    """A verdict on a claim (module docstring); its value is the verdict as written."""
+
+    HOLDS = "holds"
+    DOES_NOT_HOLD = "does not hold"
+    CANNOT_TELL = "cannot tell"
+    #: a claim about more evaluations than the study's runs learned for
+    CANNOT_TELL_BUDGET = "cannot tell (budget)"
+
+    def __str__(self) -> str:
+        return self.value
+
+    def __format__(self, spec: str) -> str:
+        return format(self.value, spec)
+
+
+#: shorthand for the rules below
+HOLDS, DOES_NOT_HOLD, CANNOT_TELL = Outcome.HOLDS, Outcome.DOES_NOT_HOLD, Outcome.CANNOT_TELL
 
 
 @dataclass(frozen=True)
@@ -107,7 +122,7 @@ class Verdict:
         claim: what the paper states, in short.
         where: where the paper states it.
         measured: what this study measured, with its intervals or tests.
-        verdict: :data:`HOLDS`, :data:`DOES_NOT_HOLD` or :data:`CANNOT_TELL`.
+        verdict: where the measurement puts the claim.
         why: the rule that decided it, on these figures.
     """
 
@@ -115,7 +130,16 @@ class Verdict:
     claim: str
     where: str
     measured: str
-    verdict: str
+    verdict: Outcome
+    why: str
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """What a claim's judge found: the ``measured`` text, the ``verdict`` and ``why``."""
+
+    measured: str
+    verdict: Outcome
     why: str
 
 
@@ -123,18 +147,18 @@ def _label(name: str) -> str:
     return FRAMEWORKS[name].label
 
 
-def _combine(parts: Sequence[str]) -> str:
+def _combine(parts: Sequence[Outcome]) -> Outcome:
     if DOES_NOT_HOLD in parts:
         return DOES_NOT_HOLD
     return HOLDS if all(p == HOLDS for p in parts) else CANNOT_TELL
 
 
-def _ahead(low: float, high: float) -> str:
+def _ahead(low: float, high: float) -> Outcome:
     """The verdict on "ahead" from the interval of a difference."""
     return HOLDS if low > 0 else DOES_NOT_HOLD if high < 0 else CANNOT_TELL
 
 
-def _about(low: float, high: float, x: float) -> str:
+def _about(low: float, high: float, x: float) -> Outcome:
     """The verdict on "about x" from an interval."""
     lo, hi = (1 - ABOUT) * x, (1 + ABOUT) * x
     if lo <= low and high <= hi:
@@ -224,7 +248,7 @@ def _ratios(
     return readings, ratio
 
 
-def _twice(verdict: str, low: float) -> str:
+def _twice(verdict: Outcome, low: float) -> str:
     """Where the interval of a ratio, from ``low``, lies for its ``verdict`` on "about
     twice"."""
     band = f"{(1 - ABOUT) * 2:g}–{(1 + ABOUT) * 2:g} (twice ± 25%)"
@@ -237,7 +261,7 @@ def _twice(verdict: str, low: float) -> str:
     return f"reaches across an end of {band}."
 
 
-def _claim_1(data: StudyData, c: _Curves) -> tuple[str, str, str]:
+def _claim_1(data: StudyData, c: _Curves) -> Measurement:
     found, per_robot = _ratios(data, c)
     readings = []
     for name, point, boot in found:
@@ -277,10 +301,10 @@ def _claim_1(data: StudyData, c: _Curves) -> tuple[str, str, str]:
                 else "; the readings disagree, so the verdict rests on how the robots are weighed."
             )
         )
-    return measured, verdict, why
+    return Measurement(measured, verdict, why)
 
 
-def _claim_2(data: StudyData, c: _Curves) -> tuple[str, str, str]:
+def _claim_2(data: StudyData, c: _Curves) -> Measurement:
     first, latest = 100, (1 + ABOUT) * 200
     low, high = _interval(c.boot[ANN] - c.boot[PPO])
     above = low > 0
@@ -303,10 +327,10 @@ def _claim_2(data: StudyData, c: _Curves) -> tuple[str, str, str]:
         f"clearly higher after about 200 (the interval above 0 from "
         f"evaluation {latest:.0f} or earlier to the end): {later}."
     )
-    return measured, _combine([at_first, later]), why
+    return Measurement(measured, _combine([at_first, later]), why)
 
 
-def _claim_3(data: StudyData, c: _Curves) -> tuple[str, str, str]:
+def _claim_3(data: StudyData, c: _Curves) -> Measurement:
     early, middle, end = checkpoints(data.budget)
     parts, shown = [], []
     for mark, leader in ((early, PPO), (middle, ANN), (end, ANN)):
@@ -322,19 +346,19 @@ def _claim_3(data: StudyData, c: _Curves) -> tuple[str, str, str]:
         shown.append(f"at {mark}: {order}; " + ", ".join(diffs))
     measured = "Mean best speed over robots (cm/s), " + "; ".join(shown) + "."
     why = f"Each difference must lie above 0: {', '.join(parts)} (in the order shown)."
-    return measured, _combine(parts), why
+    return Measurement(measured, _combine(parts), why)
 
 
-def _claim_4(data: StudyData, c: _Curves) -> tuple[str, str, str]:
-    parts, shown = [], []
+def _claim_4(data: StudyData, c: _Curves) -> Measurement:
+    parts, said, shown = [], [], []
     for other, target in ((CPG, 370), (PPO, 730)):
         point = _reach(c.point[ANN], np.array([c.point[other][-1]]), data.budget)[0]
         boot = _reach(c.boot[ANN], c.boot[other][:, -1], data.budget)
         low, high = np.percentile(boot, [2.5, 97.5], method="inverted_cdf")
         part = DOES_NOT_HOLD if point > data.budget else _about(low, high, target)
-        if part == DOES_NOT_HOLD:
-            part += " (sooner)" if high < target else " (later)"
         parts.append(part)
+        sooner = "sooner" if high < target else "later"
+        said.append(f"{part} ({sooner})" if part == DOES_NOT_HOLD else str(part))
         shown.append(
             f"{_label(other)}'s final level ({c.point[other][-1]:.2f} cm/s) after "
             f"{_evaluations(point, data.budget)} evaluations [95% "
@@ -344,8 +368,8 @@ def _claim_4(data: StudyData, c: _Curves) -> tuple[str, str, str]:
     measured = (
         f"{_label(ANN)}'s mean best-so-far curve over robots reaches " + "; ".join(shown) + "."
     )
-    why = f"Each count's interval must lie within ± 25% of the paper's: {parts[0]} and {parts[1]}."
-    return measured, _combine([p.split(" (")[0] for p in parts]), why
+    why = f"Each count's interval must lie within ± 25% of the paper's: {said[0]} and {said[1]}."
+    return Measurement(measured, _combine(parts), why)
 
 
 def _wins(data: StudyData) -> tuple[dict[str, int], dict[str, int], dict[str, list[str]]]:
@@ -391,7 +415,7 @@ def _win_intervals(
 
 def _count_part(
     interval: tuple[int, int], at_least: int, at_most: int, in_means: int, behind: bool
-) -> str:
+) -> Outcome:
     """The verdict on "significantly best on at_least to at_most robots" from the count's
     interval: holds inside, does not hold above; below, does not hold only where more
     repetitions could not lift it (best in the means on fewer robots than at_least, or
@@ -404,9 +428,7 @@ def _count_part(
     return CANNOT_TELL
 
 
-def _claim_5(
-    data: StudyData, c: _Curves, n_boot: int, rng: np.random.Generator
-) -> tuple[str, str, str]:
+def _claim_5(data: StudyData, c: _Curves, n_boot: int, rng: np.random.Generator) -> Measurement:
     n = len(data.robots)
     significant, in_means, which = _wins(data)
     interval = _win_intervals(data, n_boot, rng)
@@ -438,7 +460,7 @@ def _claim_5(
         "elsewhere more repetitions could lift it (cannot tell); the paper had 20 "
         "repetitions per robot."
     ) + _out_of_reach(data, "this verdict rests on the best in the means until")
-    return measured, _combine([ann, ppo]), why
+    return Measurement(measured, _combine([ann, ppo]), why)
 
 
 def _out_of_reach(data: StudyData, then: str) -> str:
@@ -521,7 +543,7 @@ def _lowest(spread: dict[str, np.ndarray]) -> tuple[list[float], list[str], int]
     return list(pvalues), parts, narrowest
 
 
-def _scale_effect(sd: str, cv: str) -> str:
+def _scale_effect(sd: Outcome, cv: Outcome) -> str:
     """Whether the SD's verdict on claim 6 is a scale effect, from it and the CV's."""
     if sd == HOLDS and cv == HOLDS:
         return (
@@ -545,7 +567,7 @@ def _scale_effect(sd: str, cv: str) -> str:
     return f"On the CV it {word}{' either' if cv == sd else ''}."
 
 
-def _claim_6(data: StudyData, c: _Curves) -> tuple[str, str, str]:
+def _claim_6(data: StudyData, c: _Curves) -> Measurement:
     others = [f for f in data.frameworks if f != CPG]
     shown, found = [], {}
     for measure, spread in _spreads(data).items():
@@ -573,10 +595,10 @@ def _claim_6(data: StudyData, c: _Curves) -> tuple[str, str, str]:
         "decides, as the paper's claim and its bands are absolute (± 1.96 SE, equal "
         "repetitions, so proportional to the SD). " + _scale_effect(found["SD"], found["CV"])
     )
-    return measured, found["SD"], why
+    return Measurement(measured, found["SD"], why)
 
 
-def _claim_7(data: StudyData, c: _Curves) -> tuple[str, str, str]:
+def _claim_7(data: StudyData, c: _Curves) -> Measurement:
     parts, shown = [], []
     for f, sign in ((ANN, -1), (PPO, -1), (CPG, +1)):
         x = np.array([data.num_params[f, r] for r in data.robots], float)
@@ -601,31 +623,32 @@ def _claim_7(data: StudyData, c: _Curves) -> tuple[str, str, str]:
         f"{', '.join(parts)}. The parameter count grows with the hinge count, so a slope "
         "here is also a slope in body size."
     )
-    return measured, _combine(parts), why
+    return Measurement(measured, _combine(parts), why)
 
 
-def _claim_8(
-    data: StudyData, c: _Curves, n_boot: int, rng: np.random.Generator
-) -> tuple[str, str, str]:
-    others = [f for f in data.frameworks if f != ANN]
-    final = {f: [data.final(f, r) for r in data.robots] for f in data.frameworks}
-    efficacy, shown = [], []
+def _reaches_within(
+    data: StudyData, c: _Curves, others: Sequence[str]
+) -> tuple[list[Outcome], list[str]]:
+    """Claim 8's efficiency: whether ANN+RevDE's curve reaches each of ``others``' final
+    level within the budget in 97.5% of resamples; the verdicts, and what was found."""
+    parts, shown = [], []
     for f in others:
-        point, low, high = stats.probability_of_improvement(final[ANN], final[f], n_boot, rng)
-        efficacy.append(_ahead(low - 0.5, high - 0.5))
-        shown.append(f"P({_label(ANN)} > {_label(f)}) {_ci(point, low, high)}")
-    efficiency = []
-    for f in others if data.learning else ():
         point = _reach(c.point[ANN], np.array([c.point[f][-1]]), data.budget)[0]
         boot = _reach(c.boot[ANN], c.boot[f][:, -1], data.budget)
         high = np.percentile(boot, 97.5, method="inverted_cdf")
-        efficiency.append(
+        parts.append(
             DOES_NOT_HOLD if point > data.budget else HOLDS if high <= data.budget else CANNOT_TELL
         )
         shown.append(
             f"reaches {_label(f)}'s final level after {_evaluations(point, data.budget)} "
             f"(95% up to {_evaluations(high, data.budget)})"
         )
+    return parts, shown
+
+
+def _robust_across_bodies(data: StudyData, others: Sequence[str]) -> tuple[Outcome, str]:
+    """Claim 8's robustness: whether ANN+RevDE is significantly best on more robots than
+    any of ``others``, and what was found (with the CV of efficacy, shown only)."""
     significant, _, _ = _wins(data)
     rivals = max(significant[f] for f in others)
     if significant[ANN] > rivals:
@@ -638,12 +661,26 @@ def _claim_8(
     for f in data.frameworks:
         values = np.array([data.efficacy(f, r) for r in data.robots])
         cv[f] = np.std(values, ddof=1) / values.mean() if len(values) > 1 else float("nan")
-    shown.append(
+    shown = (
         "significantly best on "
         + ", ".join(f"{_label(f)} {significant[f]}" for f in data.frameworks)
         + " robots; CV of efficacy across robots "
         + ", ".join(f"{_label(f)} {cv[f]:.2f}" for f in data.frameworks)
     )
+    return robust, shown
+
+
+def _claim_8(data: StudyData, c: _Curves, n_boot: int, rng: np.random.Generator) -> Measurement:
+    others = [f for f in data.frameworks if f != ANN]
+    final = {f: [data.final(f, r) for r in data.robots] for f in data.frameworks}
+    efficacy, shown = [], []
+    for f in others:
+        point, low, high = stats.probability_of_improvement(final[ANN], final[f], n_boot, rng)
+        efficacy.append(_ahead(low - 0.5, high - 0.5))
+        shown.append(f"P({_label(ANN)} > {_label(f)}) {_ci(point, low, high)}")
+    efficiency, reached = _reaches_within(data, c, others) if data.learning else ([], [])
+    robust, robust_shown = _robust_across_bodies(data, others)
+    shown += [*reached, robust_shown]
     measured = "; ".join(shown) + "."
     parts = [_combine(efficacy)]
     rules = [f"Efficacy (every P({_label(ANN)} > other) interval above 0.5): {parts[-1]}"]
@@ -669,18 +706,22 @@ def _claim_8(
             "and robustness parts only."
         )
     )
-    return measured, _combine(parts), why
+    return Measurement(measured, _combine(parts), why)
 
 
-class _Claim(NamedTuple):
+@dataclass(frozen=True)
+class _Claim:
     """A claim of the paper: what it states and where, the frameworks it needs, the
-    evaluations it is about (the final results are the paper's 1000) and its judge."""
+    evaluations it is about (the final results are the paper's 1000) and its judge,
+    ``measure(data, curves, *extra)``; ``spread``: whether it is about the spread across
+    repetitions (which needs two or more)."""
 
     claim: str
     where: str
     needed: tuple[str, ...]
     evaluations: tuple[int, ...]
-    measure: Callable[..., tuple[str, str, str]]
+    measure: Callable[..., Measurement]
+    spread: bool = False
 
 
 _CLAIMS = [
@@ -728,6 +769,7 @@ _CLAIMS = [
         (CPG, ANN, PPO),
         (1000,),
         _claim_6,
+        spread=True,
     ),
     _Claim(
         "Fitness falls with the number of controller parameters for ANN+RevDE and "
@@ -781,6 +823,20 @@ def _at_paper_budget(data: StudyData) -> StudyData:
     )
 
 
+def _cannot_judge(data: StudyData, number: int, claim: _Claim, single: bool) -> Verdict | None:
+    """The verdict on a claim this study cannot measure, and why; None where it can."""
+    missing, verdict = _missing(data, claim.needed), CANNOT_TELL
+    if missing is None and single and claim.spread:
+        missing = "the SD across runs needs two or more repetitions per robot"
+    if missing is None and not data.learning and number not in FINAL_CLAIMS:
+        missing = "it rests on the learning curves, which a replay does not give"
+    if missing is None and _short(data, claim):
+        missing, verdict = _short(data, claim), Outcome.CANNOT_TELL_BUDGET
+    if missing is None:
+        return None
+    return Verdict(number, claim.claim, claim.where, "—", verdict, missing + ".")
+
+
 def judge(
     data: StudyData, *, n_boot: int = 2000, seed: int = 0, claims: Sequence[int] | None = None
 ) -> list[Verdict]:
@@ -793,25 +849,20 @@ def judge(
     for number, claim in enumerate(_CLAIMS, start=1):
         if claims is not None and number not in claims:
             continue
-        missing, verdict = _missing(data, claim.needed), CANNOT_TELL
-        if missing is None and single and claim.measure is _claim_6:
-            missing = "the SD across runs needs two or more repetitions per robot"
-        if missing is None and not data.learning and number not in FINAL_CLAIMS:
-            missing = "it rests on the learning curves, which a replay does not give"
-        if missing is None and _short(data, claim):
-            missing, verdict = _short(data, claim), CANNOT_TELL_BUDGET
-        if missing is not None:
-            out.append(Verdict(number, claim.claim, claim.where, "—", verdict, missing + "."))
+        unjudged = _cannot_judge(data, number, claim, single)
+        if unjudged is not None:
+            out.append(unjudged)
             continue
         extra = {
             _claim_5: (n_boot, np.random.default_rng((seed, 5))),  # the others' stay as they were
             _claim_8: (n_boot, rng),
         }.get(claim.measure, ())
-        measured, verdict, why = claim.measure(data, curves, *extra)
+        found = claim.measure(data, curves, *extra)
+        verdict, why = found.verdict, found.why
         if single:  # every interval would be a point
             verdict = CANNOT_TELL
             why += " But one repetition per robot gives no interval, so it cannot be told yet."
-        out.append(Verdict(number, claim.claim, claim.where, measured, verdict, why))
+        out.append(Verdict(number, claim.claim, claim.where, found.measured, verdict, why))
     return out
 
 

@@ -8,7 +8,10 @@ import pytest
 
 from baselines.study import verdicts
 from baselines.study.data import StudyData, robot_tests
-from baselines.study.verdicts import CANNOT_TELL, CANNOT_TELL_BUDGET, DOES_NOT_HOLD, HOLDS
+from baselines.study.verdicts import Outcome
+
+HOLDS, DOES_NOT_HOLD, CANNOT_TELL = Outcome.HOLDS, Outcome.DOES_NOT_HOLD, Outcome.CANNOT_TELL
+CANNOT_TELL_BUDGET = Outcome.CANNOT_TELL_BUDGET
 
 CPG, ANN, PPO = "cpg-revde", "ann-revde", "drl-ppo"
 
@@ -264,6 +267,15 @@ def test_the_verdicts_are_the_same_for_the_same_seed():
     first = verdicts.judge(data, n_boot=100, seed=3)
     assert first == verdicts.judge(data, n_boot=100, seed=3)
     assert [v.number for v in first] == list(range(1, 9))
+    assert all(isinstance(v.verdict, Outcome) for v in first)
+
+
+def test_an_outcome_reads_as_the_verdict_written():
+    assert [str(o) for o in Outcome] == [
+        "holds", "does not hold", "cannot tell", "cannot tell (budget)"
+    ]  # fmt: skip
+    assert f"**{Outcome.CANNOT_TELL_BUDGET}**" == "**cannot tell (budget)**"
+    assert Outcome("does not hold") is Outcome.DOES_NOT_HOLD
 
 
 @pytest.mark.parametrize("repetitions", [5, 10])
