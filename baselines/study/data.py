@@ -11,13 +11,17 @@ repetition counts: with 5 repetitions a side the smallest two-sided U-test p is
 2 / C(10, 5) = 0.0079, which no Holm step over 60 tests brings under 0.05.
 
 :func:`load_checkpoint_scores` reads the honest scores of the runs' checkpoints (``study
-replay``) into :class:`CheckpointScores`, and :func:`checkpoint_table` makes the report's
-table of them.
+replay``) into :class:`CheckpointScores`; :func:`load_replayed_runs` each run's replays
+beside its best in learning, :func:`replayed_integrations` the integrations replayed and
+:func:`done_intervals` when the done runs ran. Every read of a study database that the
+report and the verdicts make is here, opened read-only, with the records it returns: the
+reason this module is over 400 lines.
 """
 
 from __future__ import annotations
 
 import itertools
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -34,13 +38,17 @@ from baselines.study.replay import own_integration
 __all__ = [
     "ALPHA",
     "CheckpointScores",
+    "ReplayScore",
+    "ReplayedRun",
     "RobotTest",
     "StudyData",
-    "checkpoint_table",
     "checkpoints",
+    "done_intervals",
     "load",
     "load_checkpoint_scores",
+    "load_replayed_runs",
     "load_replays",
+    "replayed_integrations",
     "robot_tests",
     "significantly_best",
 ]
@@ -225,6 +233,66 @@ def load_replays(db_path: str | Path, integration: str) -> StudyData | None:
     )
 
 
+def replayed_integrations(db_path: str | Path) -> list[str]:
+    """The integrations some done run was replayed under (``study replay``), sorted."""
+    with Database(db_path, readonly=True) as db:
+        return list(db.replay_counts()[0])
+
+
+def done_intervals(db_path: str | Path) -> list[tuple[float, float]]:
+    """Each done run's (start, finish) on its worker's clock, where recorded."""
+    with Database(db_path, readonly=True) as db:
+        return db.done_intervals()
+
+
+@dataclass(frozen=True)
+class ReplayScore:
+    """A run's replays under one integration (cm/s): draw 0 from the start state, the mean
+    of the perturbed draws (draw 1 and on), how many of those diverged, and how many."""
+
+    draw0_cm_s: float
+    replayed_cm_s: float
+    diverged: int
+    draws: int
+
+
+@dataclass(frozen=True)
+class ReplayedRun:
+    """A done run replayed: its best speed within ``budget`` in learning (cm/s) and its
+    replays by integration."""
+
+    framework: str
+    robot: str
+    repetition: int
+    best_cm_s: float
+    under: dict[str, ReplayScore]
+
+
+def load_replayed_runs(
+    db_path: str | Path, integrations: Sequence[str], budget: int
+) -> list[ReplayedRun]:
+    """The done runs replayed under every one of ``integrations``, in key order."""
+    with Database(db_path, readonly=True) as db:
+        to_speed = modbot_gym.speed_cm_s(1.0, float(db.settings()["episode_seconds"]))
+        found = {i: db.replays(i) for i in integrations}
+        best = {(r.framework, r.robot, r.repetition): r.fitness[:budget].max()
+                for r in db.done_runs()}  # fmt: skip
+    keys = sorted(set.intersection(*(set(found[i]) for i in integrations)))
+    runs = []
+    for key in keys:
+        under = {}
+        for i in integrations:
+            fitness, diverged = found[i][key]
+            under[i] = ReplayScore(
+                fitness[0] * to_speed,
+                float(np.mean(fitness[1:])) * to_speed,
+                int(np.count_nonzero(diverged[1:])),
+                len(fitness) - 1,
+            )
+        runs.append(ReplayedRun(*key, best[key] * to_speed, under))
+    return runs
+
+
 @dataclass(frozen=True)
 class CheckpointScores:
     """The runs' checkpoints scored honestly (``study replay``): learning curves that rest
@@ -309,43 +377,6 @@ def load_checkpoint_scores(
         learned={key: np.array(rows) for key, rows in learned.items()},
         diverged=diverged,
     )
-
-
-def checkpoint_table(
-    db_path: str | Path,
-) -> tuple[list[str], list[list[Any]], list[str], list[list[str]]] | None:
-    """The report's table of the checkpoints' honest scores, or None before any replay:
-    ``(header, rows, md_header, md_rows)``, as the report's ``w.table(name, ...)`` takes
-    them. One row per checkpoint and framework, over every run of every robot: the mean
-    best speed so far in learning beside the mean, SD and quartiles of the honest scores
-    (cm/s), and the diverged draws.
-    """
-    scores = load_checkpoint_scores(db_path)
-    if scores is None:
-        return None
-    frameworks = [f for f in FRAMEWORKS if any(key[0] == f for key in scores.honest)]
-    header = ["evaluation", "framework", "runs", "learned_cm_s", "honest_cm_s", "honest_sd",
-              "honest_median", "honest_q1", "honest_q3", "diverged", "draws"]  # fmt: skip
-    md_header = ["evaluations", "framework", "runs", "best in learning",
-                 f"honest score ({scores.draws} starts ±{scores.noise:g} rad)", "SD", "median",
-                 "q1", "q3", "diverged draws"]  # fmt: skip
-    rows, md_rows = [], []
-    for k, evaluation in enumerate(scores.evaluations):
-        for f in frameworks:
-            keys = [key for key in scores.honest if key[0] == f]
-            honest = np.concatenate([scores.honest[key][:, k] for key in keys])
-            learned = np.concatenate([scores.learned[key][:, k] for key in keys])
-            blew = int(sum(scores.diverged[key][k] for key in keys))
-            sd = float(honest.std(ddof=1)) if len(honest) > 1 else 0.0
-            q1, median, q3 = np.percentile(honest, [25, 50, 75])
-            draws = len(honest) * scores.draws
-            row = [evaluation, f, len(honest), float(learned.mean()), float(honest.mean()), sd,
-                   float(median), float(q1), float(q3), blew, draws]  # fmt: skip
-            rows.append(row)
-            cells = [f"{v:.2f}" for v in row[3:9]]
-            md_rows.append([str(evaluation), FRAMEWORKS[f].label, str(len(honest)), *cells,
-                            f"{blew} of {draws}"])  # fmt: skip
-    return header, rows, md_header, md_rows
 
 
 def checkpoints(budget: int) -> tuple[int, int, int]:

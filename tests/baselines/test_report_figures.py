@@ -7,23 +7,12 @@ from matplotlib.colors import to_rgb
 from matplotlib.patches import PathPatch
 
 from baselines.frameworks import FRAMEWORKS
-from baselines.study import report, stats
+from baselines.study import stats
 from baselines.study.data import StudyData
+from baselines.study.report import figures, numbers
 
 NAMES = ["cpg-revde", "ann-revde", "drl-ppo"]
 ROBOTS = ["gecko", "snake", "spider"]
-
-
-class Capture(report._Writer):
-    """The report's writer, keeping each figure for a look."""
-
-    def __init__(self, out):
-        super().__init__(out)
-        self.figures = {}
-
-    def figure(self, name, figure):
-        self.figures[name] = figure
-        return super().figure(name, figure)
 
 
 @pytest.fixture
@@ -41,10 +30,8 @@ def data():
     return StudyData(NAMES, ROBOTS, [], 20, curves, params, {"episode_seconds": 30.0}, [])
 
 
-def test_the_boxplots_are_in_each_frameworks_colour_with_level_labels(data, tmp_path):
-    w = Capture(tmp_path)
-    report._checkpoint_section(w, data)
-    for ax in w.figures["boxplots"].axes:
+def test_the_boxplots_are_in_each_frameworks_colour_with_level_labels(data):
+    for ax in figures.boxplots(numbers.at_checkpoints(data)).axes:
         boxes = [p for p in ax.patches if isinstance(p, PathPatch)]
         assert [to_rgb(b.get_facecolor()) for b in boxes] == [
             to_rgb(FRAMEWORKS[f].colour) for f in NAMES
@@ -54,10 +41,8 @@ def test_the_boxplots_are_in_each_frameworks_colour_with_level_labels(data, tmp_
         assert all(t.get_rotation() == 0 and t.get_fontsize() >= 10 for t in labels)
 
 
-def test_points_at_0_and_1_are_drawn_whole(data, tmp_path):
-    w = Capture(tmp_path)
-    report._aggregate_section(w, data, n_boot=50, seed=0)
-    iqm, poi = w.figures["aggregate"].axes
+def test_points_at_0_and_1_are_drawn_whole(data):
+    iqm, poi = figures.aggregate(*numbers.aggregate(data, n_boot=50, seed=0)).axes
     for ax in (iqm, poi):
         low, high = ax.get_xlim()
         assert low < 0 and high > 1
@@ -65,18 +50,14 @@ def test_points_at_0_and_1_are_drawn_whole(data, tmp_path):
     assert 0.0 in ends and 1.0 in ends  # the CPG behind every other on every robot
 
 
-def test_the_reaches_marks_are_explained_in_the_legend(data, tmp_path):
-    w = Capture(tmp_path)
-    report._curves_section(w, data, report._aggregate_curves(data))
-    (ax,) = w.figures["best_so_far"].axes
+def test_the_reaches_marks_are_explained_in_the_legend(data):
+    (ax,) = figures.best_so_far(data, numbers.aggregate_curves(data)).axes
     texts = [t.get_text() for t in ax.get_legend().get_texts()]
     assert texts[:3] == [FRAMEWORKS[f].label for f in NAMES]
     assert texts[3].startswith("evaluations DRL+PPO needs to reach") and len(texts) == 4
 
 
-def test_the_regressions_points_are_named_and_its_fit_given(data, tmp_path):
-    w = Capture(tmp_path)
-    report._parameters_section(w, data)
-    for ax, f in zip(w.figures["params_vs_fitness"].axes, NAMES):
+def test_the_regressions_points_are_named_and_its_fit_given(data):
+    for ax, f in zip(figures.params_vs_fitness(data, numbers.fits(data)).axes, NAMES):
         assert sorted(t.get_text() for t in ax.texts) == sorted(ROBOTS)
         assert ax.get_title().startswith(f"{FRAMEWORKS[f].label}\nred line: r = ")

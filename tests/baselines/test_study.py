@@ -21,6 +21,7 @@ from baselines.study import __main__ as cli
 from baselines.study import report as report_module
 from baselines.study import stats
 from baselines.study.database import Database, driver_id
+from baselines.study.report.numbers import busy_seconds
 from baselines.study.runner import (
     StudySettings,
     plan_runs,
@@ -235,9 +236,9 @@ def test_status_tells_the_runs_whose_driver_is_gone(tmp_path, capsys):
 
 
 def test_the_wall_time_is_the_union_of_the_runs_spans():
-    assert report_module._busy_seconds([(5.0, 6.0), (0.0, 2.0), (1.0, 3.0)]) == 4.0
-    assert report_module._busy_seconds([(0.0, 10.0), (1.0, 2.0)]) == 10.0
-    assert report_module._busy_seconds([]) == 0.0
+    assert busy_seconds([(5.0, 6.0), (0.0, 2.0), (1.0, 3.0)]) == 4.0
+    assert busy_seconds([(0.0, 10.0), (1.0, 2.0)]) == 10.0
+    assert busy_seconds([]) == 0.0
 
 
 def test_statistics_agree_with_their_textbook_definitions():

@@ -13,7 +13,7 @@ import pytest
 from baselines import evaluate
 from baselines.frameworks import DEFAULT_FRAMEWORKS
 from baselines.study import __main__ as cli
-from baselines.study.data import checkpoint_table, load, load_checkpoint_scores, load_replays
+from baselines.study.data import load, load_checkpoint_scores, load_replays
 from baselines.study.database import Database
 from baselines.study.replay import (
     learned_model,
@@ -24,7 +24,9 @@ from baselines.study.replay import (
     replay_study,
     run_config,
 )
-from baselines.study.report import _Writer, write_report
+from baselines.study.report import write_report
+from baselines.study.report.numbers import honest_scores
+from baselines.study.report.tables import Folder, honest_table
 from baselines.study.runner import StudySettings, run_study
 from modbot_gym import speed_cm_s
 
@@ -135,9 +137,9 @@ def test_the_report_reads_the_honest_scores_at_the_checkpoints(replayed, study, 
     np.testing.assert_allclose(honest[0], expected, rtol=1e-12)
     learned = [speed_cm_s(fitness[:100].max(), SECONDS), speed_cm_s(fitness.max(), SECONDS)]
     np.testing.assert_allclose(scores.learned["cpg-revde", ROBOT][0], learned, rtol=1e-12)
-    assert checkpoint_table(study) is None  # not replayed yet
-    table = checkpoint_table(replayed)
-    header, rows, _, md_rows = table
+    assert load_checkpoint_scores(study) is None  # not replayed yet
+    table = honest_table(honest_scores(scores), scores.draws, scores.noise)
+    header, rows, md_rows = table.header, table.rows, table.md_rows
     assert [row[:3] for row in rows] == [
         [e, f, 1] for e in (100, 120) for f in ("cpg-revde", "drl-ppo")
     ]
@@ -147,7 +149,7 @@ def test_the_report_reads_the_honest_scores_at_the_checkpoints(replayed, study, 
     assert "## Honest scores at the checkpoints" in report
     assert (tmp_path / "report" / "checkpoint_scores.csv").exists()
     # what the report calls, in one line
-    text = _Writer(tmp_path).table("checkpoint_scores", *table)
+    text = Folder(tmp_path).table(table)
     assert "| honest score (3 starts ±0.01 rad) |" in text
     assert (tmp_path / "checkpoint_scores.csv").read_text().startswith("evaluation,framework")
 
@@ -197,7 +199,7 @@ def test_the_committed_study_opens_reports_and_resumes(committed, tmp_path, caps
         assert db.checkpoints(key) == {} and db.population(key) is None
         todo = plan(db, ["euler:0.001", "rk4:0.0005"], 20)
         assert len(todo.missing) == 6 and todo.checkpoints == []  # old replays: redone
-    assert load(committed).budget == 1000 and checkpoint_table(committed) is None
+    assert load(committed).budget == 1000 and load_checkpoint_scores(committed) is None
     report = write_report(committed, tmp_path / "report", n_boot=20).read_text()
     assert "## Learned controllers replayed" in report
     assert cli.main(["status", "--db", str(committed), "--workers", "2"]) == 0
