@@ -99,8 +99,10 @@ __all__ = [
 class _Claim:
     """A claim of the paper: what it states and where, the frameworks it needs, the
     evaluations it is about (the final results are the paper's 1000) and its judge,
-    ``measure(data, curves, *extra)``; ``spread``: whether it is about the spread across
-    repetitions (which needs two or more)."""
+    ``measure(data, curves)``; ``spread``: whether it is about the spread across
+    repetitions (which needs two or more); ``stream``: for a judge that resamples the runs
+    itself, ``measure(data, curves, n_boot, rng)``, its random stream: 0 the curves'
+    (continued), k the stream of ``(seed, k)``."""
 
     claim: str
     where: str
@@ -108,6 +110,7 @@ class _Claim:
     evaluations: tuple[int, ...]
     measure: Callable[..., Measurement]
     spread: bool = False
+    stream: int | None = None
 
 
 _CLAIMS = [
@@ -148,6 +151,7 @@ _CLAIMS = [
         (ANN, PPO, CPG),
         (1000,),
         claim_5,
+        stream=5,  # its own: the other claims' intervals stay as they were
     ),
     _Claim(
         "CPG+RevDE is the most stable: the narrowest bands and the lowest SD across runs.",
@@ -171,6 +175,7 @@ _CLAIMS = [
         (ANN, PPO, CPG),
         (1000,),
         claim_8,
+        stream=0,
     ),
 ]
 
@@ -239,11 +244,11 @@ def judge(
         if unjudged is not None:
             out.append(unjudged)
             continue
-        extra = {
-            claim_5: (n_boot, np.random.default_rng((seed, 5))),  # the others' stay as they were
-            claim_8: (n_boot, rng),
-        }.get(claim.measure, ())
-        found = claim.measure(data, curves, *extra)
+        if claim.stream is None:
+            found = claim.measure(data, curves)
+        else:
+            own = rng if claim.stream == 0 else np.random.default_rng((seed, claim.stream))
+            found = claim.measure(data, curves, n_boot, own)
         verdict, why = found.verdict, found.why
         if single:  # every interval would be a point
             verdict = CANNOT_TELL

@@ -199,7 +199,7 @@ def _spreads(data: StudyData) -> dict[str, dict[str, np.ndarray]]:
     return {"SD": sd, "CV": {f: sd[f] / means[f] for f in data.frameworks}}
 
 
-def _lowest(spread: dict[str, np.ndarray]) -> tuple[list[float], list[str], int]:
+def _lowest(spread: dict[str, np.ndarray]) -> tuple[list[float], list[Outcome], int]:
     """Whether CPG+RevDE's spread is lower than each other framework's over robots: the
     signed-rank p of each (Holm over the two), each's verdict, and on how many robots
     CPG+RevDE's is the lowest."""
