@@ -108,6 +108,11 @@ class StudyData:
         return float(self.final(framework, robot).mean())
 
 
+def _to_speed(settings: dict[str, Any]) -> float:
+    """cm/s per m of fitness (a run's distance in its episode) in a study of ``settings``."""
+    return modbot_gym.speed_cm_s(1.0, float(settings["episode_seconds"]))
+
+
 def _order(grouped: dict[tuple[str, str], Any]) -> tuple[list[str], list[str], list[str]]:
     """The frameworks (in FRAMEWORKS order), the robots with all of them and the robots
     with some only (suite order) of (framework, robot) keys."""
@@ -127,8 +132,7 @@ def load(db_path: str | Path) -> StudyData:
     if not runs:
         raise ValueError(f"{db_path} holds no done runs")
     budget = min([int(settings["evaluations"]), *(len(run.fitness) for run in runs)])
-    # cm/s per m of fitness
-    to_speed = modbot_gym.speed_cm_s(1.0, float(settings["episode_seconds"]))
+    to_speed = _to_speed(settings)
     grouped: dict[tuple[str, str], list] = {}
     for run in runs:
         grouped.setdefault((run.framework, run.robot), []).append(run)
@@ -197,7 +201,7 @@ def load_replays(db_path: str | Path, integration: str) -> StudyData | None:
     if not replays:
         return None
     draws = min(len(fitness) for fitness, _ in replays.values())
-    to_speed = modbot_gym.speed_cm_s(1.0, float(settings["episode_seconds"]))
+    to_speed = _to_speed(settings)
     # (framework, robot) -> each run's (replayed speed, diverged draws, parameters)
     grouped: dict[tuple[str, str], list[tuple[float, int, int]]] = {}
     for key in sorted(replays):
@@ -273,7 +277,7 @@ def load_replayed_runs(
 ) -> list[ReplayedRun]:
     """The done runs replayed under every one of ``integrations``, in key order."""
     with Database(db_path, readonly=True) as db:
-        to_speed = modbot_gym.speed_cm_s(1.0, float(db.settings()["episode_seconds"]))
+        to_speed = _to_speed(db.settings())
         found = {i: db.replays(i) for i in integrations}
         best = {(r.framework, r.robot, r.repetition): r.fitness[:budget].max()
                 for r in db.done_runs()}  # fmt: skip
@@ -354,7 +358,7 @@ def load_checkpoint_scores(
     if not runs:
         return None
     draws = min(len(replays[(*run, e)][0]) - 1 for run in runs for e in evaluations)
-    to_speed = modbot_gym.speed_cm_s(1.0, float(settings["episode_seconds"]))
+    to_speed = _to_speed(settings)
     honest: dict[tuple[str, str], list[list[float]]] = {}
     learned: dict[tuple[str, str], list[list[float]]] = {}
     diverged: dict[tuple[str, str], np.ndarray] = {}
