@@ -32,6 +32,7 @@ __all__ = [
     "observation_size",
     "observation_structure",
     "split_observation",
+    "step_info",
 ]
 
 #: MuJoCo warnings that mean the simulation blew up.
@@ -95,6 +96,45 @@ def observation(history: np.ndarray, quaternion: np.ndarray) -> np.ndarray:
     """
     flat = np.clip(history.reshape(*history.shape[:-2], -1), -np.pi, np.pi)
     return np.concatenate([flat, np.clip(quaternion, -1.0, 1.0)], axis=-1)
+
+
+def step_info(
+    xy: np.ndarray, velocity: np.ndarray, distance: Any, time: Any, diverged: Any
+) -> dict[str, Any]:
+    """The info of :class:`ModBotEnv`'s ``reset`` and ``step``, for one environment or a batch.
+
+    The one place the info is written: the environment, the vector environment and the
+    black-box algorithms' replay of a batched generation for SB3's callbacks all build
+    it here.
+
+    Args:
+        xy: (..., 2) the core's xy position, m.
+        velocity: (..., 2) the core's xy velocity over the last control step, m/s.
+        distance: (...) the core's xy distance from its start point, m (0 once diverged).
+        time: (...) simulated seconds since the reset; ``speed_cm_s`` is 0 at 0 s.
+        diverged: (...) whether the simulation blew up during the last control step.
+
+    Returns:
+        ``x_position``, ``y_position``, ``x_velocity``, ``y_velocity``,
+        ``distance_from_origin``, ``speed_cm_s`` (:func:`~modbot_gym.task.speed_cm_s`)
+        and ``diverged``: Python floats and a bool for one environment, else new arrays.
+    """
+    xy, velocity = np.asarray(xy, dtype=np.float64), np.asarray(velocity, dtype=np.float64)
+    distance, time = np.asarray(distance, dtype=np.float64), np.asarray(time, dtype=np.float64)
+    started = time > 0
+    speed = np.where(started, speed_cm_s(distance, np.where(started, time, 1.0)), 0.0)
+    info = {
+        "x_position": xy[..., 0],
+        "y_position": xy[..., 1],
+        "x_velocity": velocity[..., 0],
+        "y_velocity": velocity[..., 1],
+        "distance_from_origin": distance,
+        "speed_cm_s": speed,
+        "diverged": np.asarray(diverged, dtype=bool),
+    }
+    if distance.ndim == 0:
+        return {key: value.item() for key, value in info.items()}
+    return {key: value.copy() for key, value in info.items()}
 
 
 class ModBotEnv(gym.Env):
@@ -224,9 +264,10 @@ class ModBotEnv(gym.Env):
 
     ## Info
 
-    ``x_position``, ``y_position`` (core, m), ``x_velocity``, ``y_velocity`` (over the
-    last control step, m/s), ``distance_from_origin`` (xy distance from the start
-    point, m), ``speed_cm_s`` (100 · distance / elapsed simulated s), ``diverged``.
+    Written by :func:`step_info`: ``x_position``, ``y_position`` (core, m),
+    ``x_velocity``, ``y_velocity`` (over the last control step, m/s),
+    ``distance_from_origin`` (xy distance from the start point, m), ``speed_cm_s`` (100 ·
+    distance / elapsed simulated s), ``diverged``.
     """
 
     metadata = {
@@ -416,16 +457,7 @@ class ModBotEnv(gym.Env):
         return observation(self._history, self.data.qpos[CORE_QUATERNION])
 
     def _info(self, velocity: np.ndarray, *, diverged: bool) -> dict[str, Any]:
-        elapsed = self.data.time
-        return {
-            "x_position": float(self._xy[0]),
-            "y_position": float(self._xy[1]),
-            "x_velocity": float(velocity[0]),
-            "y_velocity": float(velocity[1]),
-            "distance_from_origin": self._distance,
-            "speed_cm_s": speed_cm_s(self._distance, elapsed) if elapsed > 0 else 0.0,
-            "diverged": diverged,
-        }
+        return step_info(self._xy, velocity, self._distance, self.data.time, diverged)
 
     # --------------------------------------------------------------- rendering
     @property

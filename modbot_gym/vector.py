@@ -21,8 +21,8 @@ from gymnasium.vector.utils import batch_space
 
 from modbot_gym.batch import BatchStep, ModBotBatch
 from modbot_gym.body import Body
-from modbot_gym.env import ModBotEnv
-from modbot_gym.task import CONTROL_FREQUENCY, speed_cm_s
+from modbot_gym.env import ModBotEnv, step_info
+from modbot_gym.task import CONTROL_FREQUENCY
 
 __all__ = ["ModBotVectorEnv"]
 
@@ -190,18 +190,7 @@ class ModBotVectorEnv(VectorEnv):
 
     def _infos(self, velocity: np.ndarray, diverged: np.ndarray) -> dict[str, np.ndarray]:
         core = self.core
-        time = core.time
-        elapsed = np.where(time > 0, time, 1.0)
-        speed = np.where(time > 0, speed_cm_s(core.distance, elapsed), 0.0)
-        values = {
-            "x_position": core.xy[:, 0].copy(),
-            "y_position": core.xy[:, 1].copy(),
-            "x_velocity": velocity[:, 0].copy(),
-            "y_velocity": velocity[:, 1].copy(),
-            "distance_from_origin": core.distance.copy(),
-            "speed_cm_s": speed,
-            "diverged": diverged.copy(),
-        }
+        values = step_info(core.xy, velocity, core.distance, core.time, diverged)
         infos: dict[str, np.ndarray] = {}
         for key, value in values.items():
             infos[key] = value
