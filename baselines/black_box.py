@@ -56,7 +56,7 @@ from baselines.evaluation import BatchEvaluator, Evaluation
 from baselines.optimisers import Optimiser
 from baselines.policies.blackbox import AnnPolicy, BlackBoxPolicy, CpgPolicy, MlpPolicy
 from baselines.vec_env import ModBotVecEnv
-from modbot_gym.env import ModBotEnv
+from modbot_gym.env import ModBotEnv, step_info
 from modbot_gym.task import MAX_EPISODE_STEPS, speed_cm_s
 
 __all__ = ["BlackBoxAlgorithm"]
@@ -400,38 +400,34 @@ class BlackBoxAlgorithm(BaseAlgorithm):
 
         MuJoCo steps the whole population at once; SB3's callbacks expect one
         environment stepped at a time. So, after the batch, what it returned at each
-        control step (its :class:`~baselines.evaluation.StepRecord`) is replayed
+        control step (its :class:`~modbot_gym.rollout.Rollout` record) is replayed
         candidate by candidate and, within a candidate, step by step: one ``on_step``
         per step, ``num_timesteps`` one more each time, and ``locals`` holding what a
         1-environment VecEnv would have returned
         (``new_obs``, ``actions``, ``rewards``, ``dones``, ``infos``: the observation,
-        reward and info of :class:`~modbot_gym.ModBotEnv`; at an episode's last step the
+        reward and info of :class:`~modbot_gym.ModBotEnv`, the info written by
+        :func:`~modbot_gym.env.step_info` as there; at an episode's last step the
         reset observation, with ``terminal_observation`` and Monitor's ``episode`` in the
         info), and ``candidate_fitness``, the candidate's fitness at its last step and
         None before. A callback that returns False stops the replay there: the
         candidates whose last step was replayed count as evaluated, the rest do not.
         Returns how many do.
         """
-        period = self._modbot_env().control_period
         record = evaluation.record
         for index, candidate in enumerate(candidates):
             steps = int(evaluation.steps[index])
-            obs = record.observations[index]
+            obs = record.observation[index]
             diverged = bool(evaluation.diverged[index])
             fitness = float(evaluation.fitness[index])
             for t in range(steps):
                 last = t == steps - 1
-                xy, velocity = record.xy[index, t], record.velocity[index, t]
-                distance = float(record.distance[index, t])
-                info = {
-                    "x_position": float(xy[0]),
-                    "y_position": float(xy[1]),
-                    "x_velocity": float(velocity[0]),
-                    "y_velocity": float(velocity[1]),
-                    "distance_from_origin": distance,
-                    "speed_cm_s": speed_cm_s(distance, (t + 1) * period),
-                    "diverged": diverged and last,
-                }
+                info = step_info(
+                    record.xy[index, t + 1],
+                    record.velocity[index, t],
+                    record.distance_from_origin[index, t + 1],
+                    record.time[index, t + 1],
+                    diverged and last,
+                )
                 if last:
                     info["episode"] = {"r": fitness, "l": steps, "t": 0.0}
                     info["TimeLimit.truncated"] = not diverged
@@ -443,7 +439,7 @@ class BlackBoxAlgorithm(BaseAlgorithm):
                     # as a VecEnv: at the end the next episode's first observation
                     new_obs=obs[0 if last else t + 1][None],
                     actions=record.ctrl[index, t][None].astype(np.float32),
-                    rewards=np.array([record.rewards[index, t]], dtype=np.float32),
+                    rewards=np.array([record.reward[index, t]], dtype=np.float32),
                     dones=np.array([last]),
                     infos=[info],
                     candidates=candidates,

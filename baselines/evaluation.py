@@ -2,7 +2,8 @@
 
 :class:`BatchEvaluator` runs one 30 s episode per candidate, every candidate a
 simulation of one :class:`mujoco.batch.Batch` stepped on all cores, through
-:class:`modbot_gym.batch.ModBotBatch`, the stepping core the vector environments share.
+:func:`modbot_gym.rollout.rollout` on :class:`modbot_gym.batch.ModBotBatch`, the stepping
+core the vector environments share.
 Per control step it costs one ``Batch.step`` call of ``frame_skip`` MuJoCo steps per
 simulation (400 at the paper's physics) and, for a closed-loop controller, one batched
 numpy forward pass of the whole population; Python runs 150 times per generation, MuJoCo
@@ -24,14 +25,14 @@ is 0, and stops being stepped.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Literal, Protocol, TypeAlias
 
 import numpy as np
 
-from modbot_gym.batch import BatchStep, ModBotBatch
+from modbot_gym.batch import ModBotBatch
 from modbot_gym.env import ModBotEnv
+from modbot_gym.rollout import Control, Rollout, rollout
 from modbot_gym.task import MAX_EPISODE_STEPS
 
 __all__ = [
@@ -40,8 +41,7 @@ __all__ = [
     "ClosedLoopController",
     "Evaluation",
     "OpenLoopController",
-    "StepRecord",
-    "batch_policy",
+    "batch_control",
 ]
 
 
@@ -85,58 +85,6 @@ BatchController: TypeAlias = OpenLoopController | ClosedLoopController
 
 
 @dataclass(frozen=True)
-class StepRecord:
-    """Every control step of a population's episodes, as the batch stepped them.
-
-    What :class:`~modbot_gym.ModBotEnv` returns at each step, one row per candidate:
-    after a divergence the observation and position are the last finite ones and the
-    distance and velocity 0, as in the environment. Entries past a candidate's ``steps``
-    are unspecified.
-
-    Attributes:
-        observations: (B, T + 1, 3N + 4) at the start and after each step.
-        ctrl: (B, T, N) the targets of each step, rad.
-        rewards: (B, T) the reward of each step, m.
-        xy: (B, T, 2) the core's position after each step, m.
-        velocity: (B, T, 2) the core's velocity over each step, m/s.
-        distance: (B, T) the core's distance from its start point after each step, m.
-    """
-
-    observations: np.ndarray
-    ctrl: np.ndarray
-    rewards: np.ndarray
-    xy: np.ndarray
-    velocity: np.ndarray
-    distance: np.ndarray
-
-    @classmethod
-    def start(cls, core: ModBotBatch, steps: int) -> StepRecord:
-        """A record of ``steps`` control steps of every simulation of ``core``, just reset."""
-        size = core.num_sims
-        first = core.observations()
-        record = cls(
-            observations=np.zeros((size, steps + 1, first.shape[1])),
-            ctrl=np.zeros((size, steps, core.num_hinges)),
-            rewards=np.zeros((size, steps)),
-            xy=np.zeros((size, steps, 2)),
-            velocity=np.zeros((size, steps, 2)),
-            distance=np.zeros((size, steps)),
-        )
-        record.observations[:, 0] = first
-        return record
-
-    def write(self, t: int, core: ModBotBatch, step: BatchStep) -> None:
-        """What control step ``t`` (from 0) returned for the simulations it stepped."""
-        ids = step.ids
-        self.observations[ids, t + 1] = core.observations(ids)
-        self.ctrl[ids, t] = core.ctrl[ids]
-        self.rewards[ids, t] = step.reward
-        self.xy[ids, t] = core.xy[ids]
-        self.velocity[ids, t] = step.velocity
-        self.distance[ids, t] = core.distance[ids]
-
-
-@dataclass(frozen=True)
 class Evaluation:
     """The outcome of evaluating a population.
 
@@ -144,13 +92,14 @@ class Evaluation:
         fitness: (B,) episode returns: xy displacement after the episode, m (0 if diverged).
         steps: (B,) control steps each episode ran (its length, or up to divergence).
         diverged: (B,) whether the simulation blew up.
-        record: with ``record=True``, every control step (:class:`StepRecord`); else None.
+        record: with ``record=True``, every control step (the
+            :class:`~modbot_gym.rollout.Rollout` of the episodes); else None.
     """
 
     fitness: np.ndarray
     steps: np.ndarray
     diverged: np.ndarray
-    record: StepRecord | None = None
+    record: Rollout | None = None
 
 
 class BatchEvaluator:
@@ -197,9 +146,10 @@ class BatchEvaluator:
         """One episode for each row of ``params`` (B, P) under ``controller``.
 
         ``record`` keeps what every control step returned (observations, targets,
-        rewards, positions, velocities, distances) in the result's :class:`StepRecord`.
+        rewards, positions, velocities, distances, states) in the result's ``record``.
         ``hinge_offsets`` (B, N), rad, start candidate ``b``'s hinges that far from 0
         (:meth:`~modbot_gym.batch.ModBotBatch.reset`); None starts every one at rest.
+        The episodes run in :func:`modbot_gym.rollout.rollout`.
         """
         params = np.atleast_2d(np.asarray(params, dtype=np.float64))
         if controller.num_hinges != self.num_hinges:
@@ -207,37 +157,28 @@ class BatchEvaluator:
                 f"the controller drives {controller.num_hinges} hinges, the body has "
                 f"{self.num_hinges}"
             )
-        size, steps = len(params), self.episode_steps
-        core = self._core_for(size)
-        core.reset(hinge_offsets=hinge_offsets)
-        log = StepRecord.start(core, steps) if record else None
-        act = batch_policy(controller, params, steps, core)
-        alive = np.ones(size, dtype=bool)
-        ran = np.zeros(size, dtype=np.int64)
-        for t in range(steps):
-            ids = np.flatnonzero(alive)
-            result = core.step(act(t, ids), ids)
-            ran[ids] += 1
-            if log is not None:
-                log.write(t, core, result)
-            alive[ids[result.diverged]] = False
-            if not alive.any():
-                break
-        return Evaluation(core.distance.copy(), ran, ~alive, log)
+        control = batch_control(controller, params, self.episode_steps)
+        episodes = rollout(
+            self._core_for(len(params)),
+            control,
+            hinge_offsets,
+            episode_steps=self.episode_steps,
+            record=record,
+        )
+        return Evaluation(
+            episodes.distance, episodes.steps, episodes.diverged, episodes if record else None
+        )
 
 
-def batch_policy(
-    controller: BatchController, params: np.ndarray, steps: int, core: ModBotBatch
-) -> Callable[[int, np.ndarray], np.ndarray]:
-    """``act(t, ids)``: the targets of simulations ``ids`` at control step ``t``, rad.
+def batch_control(controller: BatchController, params: np.ndarray, steps: int) -> Control:
+    """The :data:`~modbot_gym.rollout.Control` of ``controller`` for each row of ``params``.
 
-    Simulation ``b`` of ``core`` runs the controller of row ``b`` of ``params`` (B, P): an
-    open loop's ``steps`` targets computed at once, a closed loop fed the observations
-    of every simulation at each step. Also the path of
-    :func:`baselines.scoring.evaluate` for the CPG and the ANN.
+    Row ``b`` of ``params`` (B, P) drives simulation ``b``: an open loop's (B, ``steps``,
+    N) targets computed at once, or a closed loop as the function of the observations
+    of every simulation (B, 3N + 4) that a :func:`~modbot_gym.rollout.rollout` calls at
+    each step. Also the path of :func:`baselines.scoring.evaluate` for the CPG and the ANN.
     """
     if controller.open_loop:
-        targets = controller.targets(params, steps)
-        return lambda t, ids: targets[ids, t]
+        return controller.targets(params, steps)
     weights = controller.unpack(params)
-    return lambda t, ids: controller.forward(weights, core.observations())[ids]
+    return lambda obs: controller.forward(weights, obs)

@@ -15,10 +15,11 @@ longer rests on one start. A draw that diverges scores 0, as its episode's retur
 
 All draws run at once, one simulation each of one :class:`~modbot_gym.batch.ModBotBatch`
 (MuJoCo's batched stepping, in C): one ``Batch.step`` call and one batched forward pass
-of the policy per control step (:func:`rollout`). The CPG and the ANN of the black-box
-algorithms run through their batched controllers
-(:func:`baselines.evaluation.batch_policy`, the path they learned on; the CPG's targets
-are computed up front); any other model through its ``predict``, all draws in one call.
+of the policy per control step (:func:`rollout_model`, through
+:func:`modbot_gym.rollout.rollout`). The CPG and the ANN of the black-box algorithms run
+through their batched controllers (:func:`baselines.evaluation.batch_control`, the path
+they learned on; the CPG's targets are computed up front); any other model through its
+``predict``, all draws in one call.
 
 ``baselines.enjoy --draws N`` and ``baselines.study replay`` score with this module.
 """
@@ -27,7 +28,7 @@ from __future__ import annotations
 
 import math
 import numbers
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -35,9 +36,10 @@ from typing import TYPE_CHECKING, Any
 import gymnasium as gym
 import numpy as np
 
-from baselines.evaluation import batch_policy
+from baselines.evaluation import batch_control
 from modbot_gym.batch import ModBotBatch
 from modbot_gym.env import ModBotEnv
+from modbot_gym.rollout import Control, Rollout, rollout
 from modbot_gym.task import MAX_EPISODE_STEPS, speed_cm_s
 
 if TYPE_CHECKING:
@@ -51,7 +53,7 @@ __all__ = [
     "SEED",
     "Score",
     "evaluate",
-    "rollout",
+    "rollout_model",
     "start_offsets",
 ]
 
@@ -174,31 +176,27 @@ def _torch_seeded(seed: int, device: torch.device) -> Iterator[None]:
         yield
 
 
-def _actions(
-    model: Any, core: ModBotBatch, steps: int, deterministic: bool
-) -> Callable[[int, np.ndarray], np.ndarray]:
-    """``act(t, ids)``: the targets of simulations ``ids`` at control step ``t``."""
+def _control(model: Any, num_sims: int, steps: int, deterministic: bool) -> Control:
+    """The :data:`~modbot_gym.rollout.Control` of ``model`` in every one of ``num_sims``."""
     policy = getattr(model, "policy", model)
     controller = getattr(policy, "batch_controller", None)
     if controller is not None:  # the CPG or the ANN: the path they learned on
         vector = np.asarray(policy.parameters_to_vector(), dtype=np.float64)
-        return batch_policy(controller, np.tile(vector, (core.num_sims, 1)), steps, core)
-    state, start = None, np.ones(core.num_sims, dtype=bool)
+        return batch_control(controller, np.tile(vector, (num_sims, 1)), steps)
+    state, start = None, np.ones(num_sims, dtype=bool)
 
-    def act(t: int, ids: np.ndarray) -> np.ndarray:
+    def act(obs: np.ndarray) -> np.ndarray:
         nonlocal state, start
-        # every simulation's observation (a diverged one's last finite), so that a
-        # recurrent state stays aligned with its simulation
         action, state = model.predict(
-            core.observations(), state=state, episode_start=start, deterministic=deterministic
+            obs, state=state, episode_start=start, deterministic=deterministic
         )
-        start = np.zeros(core.num_sims, dtype=bool)
-        return np.asarray(action).reshape(core.num_sims, -1)[ids]
+        start = np.zeros(num_sims, dtype=bool)
+        return action
 
     return act
 
 
-def rollout(
+def rollout_model(
     model: Any,
     env: Any,
     offsets: np.ndarray,
@@ -207,9 +205,13 @@ def rollout(
     deterministic: bool = True,
     seed: int = SEED,
     nthread: int = 0,
-    observe: Callable[[ModBotBatch, np.ndarray], None] | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
+    record: bool = False,
+) -> Rollout:
     """One episode of ``model`` per row of ``offsets``, all in one batch.
+
+    :func:`modbot_gym.rollout.rollout` with an SB3 model's controller: its batched
+    controller where it has one (the CPG, the ANN), else its ``predict``, every
+    simulation in one call per control step.
 
     Args:
         model: an SB3 model (or policy) of the body's observation and action spaces.
@@ -219,12 +221,11 @@ def rollout(
         deterministic: the policy's mean action, or else sampled ones.
         seed: seeds torch's sampling (restored afterwards) where the actions are sampled.
         nthread: MuJoCo threads; 0 uses every core.
-        observe: called as ``observe(core, alive)`` after the reset and after every control
-            step: the batch (its public state) and which simulations have not diverged.
+        record: keep every control step (:class:`~modbot_gym.rollout.Rollout`).
 
     Returns:
-        each simulation's xy displacement after the episode (m, 0 where it diverged), and
-        whether it diverged.
+        the episodes: each simulation's xy displacement after it (m, 0 where it
+        diverged), whether it diverged, its length, and with ``record`` its steps.
     """
     core_env, limit, made = _modbot_env(env)
     try:
@@ -239,25 +240,12 @@ def rollout(
                 f"simulation, got {offsets.shape}"
             )
         core = ModBotBatch(core_env, len(offsets), nthread=nthread)
-        core.reset(hinge_offsets=offsets)
-        alive = np.ones(core.num_sims, dtype=bool)
-        if observe is not None:
-            observe(core, alive)
-        policy = getattr(model, "policy", model)
         import torch
 
-        device = getattr(policy, "device", torch.device("cpu"))
+        device = getattr(getattr(model, "policy", model), "device", torch.device("cpu"))
         with _torch_seeded(seed, torch.device(device)):
-            act = _actions(model, core, steps, deterministic)
-            for t in range(steps):
-                ids = np.flatnonzero(alive)
-                if not ids.size:
-                    break
-                result = core.step(act(t, ids), ids)
-                alive[ids[result.diverged]] = False
-                if observe is not None:
-                    observe(core, alive)
-        return core.distance.copy(), ~alive
+            control = _control(model, len(offsets), steps, deterministic)
+            return rollout(core, control, offsets, episode_steps=steps, record=record)
     finally:
         if made:
             core_env.close()
@@ -310,7 +298,7 @@ def evaluate(
     try:
         steps = episode_steps if episode_steps is not None else (limit or MAX_EPISODE_STEPS)
         offsets = start_offsets(draws, core_env.num_hinges, noise, seed)
-        distance, diverged = rollout(
+        episodes = rollout_model(
             model,
             core_env,
             offsets,
@@ -319,6 +307,7 @@ def evaluate(
             seed=seed,
             nthread=nthread,
         )
+        distance, diverged = episodes.distance, episodes.diverged
         seconds = steps * core_env.control_period
     finally:
         if made:

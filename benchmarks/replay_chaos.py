@@ -10,7 +10,7 @@ gaits are chaotic, any perturbation, however small, ends on the same spread of s
 after enough of 30 s, and that mean does not depend on the scale; if they are not, a
 smaller scale leaves the replays at the learned speed. For every run named and every
 scale this replays the run's controller ``--draws`` times (draw 0 unperturbed, the
-others k × scale rad off, batched by :func:`baselines.scoring.rollout`) under the
+others k × scale rad off, batched by :func:`baselines.scoring.rollout_model`) under the
 study's own integration, and prints the mean ± SD of the perturbed draws' speeds beside
 draw 0's. Reads the database only.
 """
@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from baselines.scoring import rollout
+from baselines.scoring import rollout_model
 from baselines.study.database import Database, DatabaseError
 from baselines.study.replay import learned_model, own_integration, replay_env
 from modbot_gym import speed_cm_s
@@ -72,9 +72,9 @@ def main(argv: list[str] | None = None) -> dict:
             env = replay_env(config, integration)
             ladder = np.repeat(np.arange(args.draws, dtype=float)[:, None], env.num_hinges, 1)
             for scale in args.scales:
-                fitness, _ = rollout(
+                fitness = rollout_model(
                     model, env, scale * ladder, episode_steps=config.max_episode_steps, nthread=1
-                )
+                ).distance
                 speeds = speed_cm_s(fitness, seconds)
                 row[scale] = speeds.tolist()
                 cells.append(f"{speeds[1:].mean():.1f} ± {speeds[1:].std(ddof=1):.1f}")

@@ -8,9 +8,10 @@ for every stepped simulation at once in numpy, what :meth:`ModBotEnv.step
 or an instability warning), the hinge-angle history, the core's xy distance from its
 start point and the reward. Observations come from :func:`modbot_gym.env.observation`.
 
-Three things are built on it: :class:`baselines.evaluation.BatchEvaluator` (a
-population of controllers, one episode each), :class:`modbot_gym.vector.ModBotVectorEnv`
-(Gymnasium's vector API) and :class:`baselines.vec_env.ModBotVecEnv` (SB3's). MuJoCo's
+Three things are built on it: :func:`modbot_gym.rollout.rollout` (a batch of whole
+episodes, the one episode loop of the evaluator of a population, the scores and the
+study's replays), :class:`modbot_gym.vector.ModBotVectorEnv` (Gymnasium's vector API) and
+:class:`baselines.vec_env.ModBotVecEnv` (SB3's). MuJoCo's
 batch is bit-identical to one ``MjData`` per simulation, so each simulation follows the
 very trajectory a :class:`~modbot_gym.env.ModBotEnv` given the same actions follows.
 """

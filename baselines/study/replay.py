@@ -12,7 +12,7 @@ is replayed here, deterministic episodes of the run's body and physics:
 
 - ``draws`` perturbed starts and draw 0 at once in one
   :class:`~modbot_gym.batch.ModBotBatch` (MuJoCo's batched stepping, in C, through
-  :func:`baselines.scoring.rollout`): draw 0 from the environment's start state, draws
+  :func:`baselines.scoring.rollout_model`): draw 0 from the environment's start state, draws
   1 to ``draws`` from the honest score's starts, every hinge offset uniformly within
   ±:data:`~baselines.scoring.NOISE_RAD` rad (:func:`~baselines.scoring.start_offsets`,
   seeded). The mean speed of draws 1 and on is the controller's score, as
@@ -61,12 +61,13 @@ import numpy as np
 from tqdm.auto import tqdm
 
 from baselines import train
-from baselines.scoring import DRAWS, MAX_DRAWS, NOISE_RAD, SEED, rollout, start_offsets
+from baselines.scoring import DRAWS, MAX_DRAWS, NOISE_RAD, SEED, rollout_model, start_offsets
 from baselines.study.database import CHAOS_RAD, Database, DatabaseError
 from baselines.study.runner import RunSpec, execute_run, single_threaded
 from modbot_gym.cli import FieldError, check_physics, integer, parse_integration
 from modbot_gym.env import ModBotEnv
 from modbot_gym.model import DEFAULT_PHYSICS
+from modbot_gym.rollout import Rollout
 
 __all__ = [
     "AGAINST",
@@ -190,15 +191,33 @@ def replay_controller(
         each draw's xy displacement after the episode (m, 0 where it diverged), draw 0
         first, and whether it diverged.
     """
+    episodes, _ = _replay(model, config, integration, draws, threads, noise, seed)
+    return episodes.distance, episodes.diverged
+
+
+def _replay(
+    model,
+    config: train.TrainConfig,
+    integration: str,
+    draws: int,
+    threads: int,
+    noise: float,
+    seed: int,
+    record: bool = False,
+) -> tuple[Rollout, float]:
+    """The episodes of :func:`replay_controller` (:func:`baselines.scoring.rollout_model`)
+    and their control period, s."""
     env = replay_env(config, integration)
     try:
-        return rollout(
+        episodes = rollout_model(
             model,
             env,
             _starts(draws, env.num_hinges, noise, seed),
             episode_steps=config.max_episode_steps,
             nthread=threads,
+            record=record,
         )
+        return episodes, env.control_period
     finally:
         env.close()
 
@@ -229,6 +248,20 @@ class Trace:
         """(draws,) whether each draw diverged."""
         return ~self.alive[-1]
 
+    @classmethod
+    def of(cls, episodes: Rollout, control_period: float) -> Trace:
+        """The trace of recorded episodes, up to the last control step any of them ran."""
+        rows = int(episodes.steps.max()) + 1
+        alive = ~episodes.diverged[:, None] | (np.arange(rows) < episodes.steps[:, None])
+        per_draw = {
+            "xy": episodes.xy - episodes.xy[:, :1],
+            "distance": episodes.distance_from_origin,
+            "alive": alive,
+            "qpos": episodes.qpos,
+        }
+        arrays = {k: np.ascontiguousarray(v[:, :rows].swapaxes(0, 1)) for k, v in per_draw.items()}
+        return cls(**arrays, control_period=control_period)
+
 
 def trace_controller(
     model,
@@ -240,28 +273,7 @@ def trace_controller(
     seed: int = SEED,
 ) -> Trace:
     """The episodes of :func:`replay_controller` (the same arguments), step by step."""
-    env = replay_env(config, integration)
-    rows: dict[str, list[np.ndarray]] = {"xy": [], "distance": [], "alive": [], "qpos": []}
-
-    def observe(core, alive: np.ndarray) -> None:
-        rows["xy"].append(core.xy - core.start_xy)
-        rows["distance"].append(core.distance.copy())
-        rows["alive"].append(alive.copy())
-        rows["qpos"].append(core.qpos.copy())
-
-    try:
-        rollout(
-            model,
-            env,
-            _starts(draws, env.num_hinges, noise, seed),
-            episode_steps=config.max_episode_steps,
-            nthread=threads,
-            observe=observe,
-        )
-    finally:
-        env.close()
-    arrays = {name: np.array(found) for name, found in rows.items()}
-    return Trace(**arrays, control_period=env.control_period)
+    return Trace.of(*_replay(model, config, integration, draws, threads, noise, seed, True))
 
 
 @dataclass(frozen=True)

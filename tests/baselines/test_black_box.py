@@ -357,8 +357,10 @@ def test_batched_steps_replay_what_the_environment_returns():
     for fast, slow in zip(batched.steps, sequential.steps):
         for a, b in zip(fast[:4], slow[:4]):
             np.testing.assert_allclose(a, b, rtol=0, atol=1e-6)
-        for key in ("x_position", "distance_from_origin", "speed_cm_s", "diverged"):
-            assert fast[4][key] == pytest.approx(slow[4][key], abs=1e-6), key
+        # the same info, bit for bit: one function writes it (modbot_gym.env.step_info)
+        info = ("x_position", "y_position", "x_velocity", "y_velocity")
+        for key in (*info, "distance_from_origin", "speed_cm_s", "diverged"):
+            assert fast[4][key] == slow[4][key], key
         if fast[3][0]:
             np.testing.assert_allclose(
                 fast[4]["terminal_observation"], slow[4]["terminal_observation"], atol=1e-6
