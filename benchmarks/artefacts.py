@@ -60,7 +60,7 @@ def paths(robot: str, gaits: int, integration: str) -> tuple[dict[str, np.ndarra
     out = {}
     for condition in CONDITIONS:
         record = run(condition, best)[0].record
-        out[condition] = record.xy[0]  # the core starts at the origin
+        out[condition] = record.xy[0, 1:]  # after each step; the core starts at the origin
     weight = float(env.model.body_mass.sum()) * GRAVITY
     return out, weight
 
