@@ -251,6 +251,18 @@ def rollout_model(
             core_env.close()
 
 
+def _check_starts(draws: Any, noise: Any, seed: Any) -> None:
+    """Raises ValueError, naming it, for a bad ``draws``, ``noise`` or ``seed``."""
+    if not isinstance(draws, int | np.integer) or isinstance(draws, bool) or draws < 2:
+        raise ValueError(f"draws must be an integer >= 2 (the interval needs two), got {draws!r}")
+    if draws > MAX_DRAWS:
+        raise ValueError(f"draws must be at most {MAX_DRAWS} (MAX_DRAWS), got {draws}")
+    if not isinstance(noise, numbers.Real) or isinstance(noise, bool) or not 0 <= noise < math.inf:
+        raise ValueError(f"noise must be a finite number of rad >= 0, got {noise!r}")
+    if not isinstance(seed, int | np.integer) or isinstance(seed, bool) or seed < 0:
+        raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
+
+
 def evaluate(
     model: Any,
     env: Any,
@@ -286,14 +298,7 @@ def evaluate(
         ValueError: a bad ``draws``, ``noise``, ``seed`` or ``episode_steps``, or a model
             of another body; the message names it.
     """
-    if not isinstance(draws, int | np.integer) or isinstance(draws, bool) or draws < 2:
-        raise ValueError(f"draws must be an integer >= 2 (the interval needs two), got {draws!r}")
-    if draws > MAX_DRAWS:
-        raise ValueError(f"draws must be at most {MAX_DRAWS} (MAX_DRAWS), got {draws}")
-    if not isinstance(noise, numbers.Real) or isinstance(noise, bool) or not 0 <= noise < math.inf:
-        raise ValueError(f"noise must be a finite number of rad >= 0, got {noise!r}")
-    if not isinstance(seed, int | np.integer) or isinstance(seed, bool) or seed < 0:
-        raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
+    _check_starts(draws, noise, seed)
     core_env, limit, made = _modbot_env(env)
     try:
         steps = episode_steps if episode_steps is not None else (limit or MAX_EPISODE_STEPS)
