@@ -47,6 +47,7 @@ __all__ = [  # noqa: F822  (ALGORITHMS: made by __getattr__ when first asked for
     "algorithm",
     "as_run",
     "find",
+    "label",
 ]
 
 #: ``--algo`` name -> the module and name of the algorithm's class.
@@ -135,6 +136,11 @@ def find(algo: str, policy: str) -> Framework:
         raise ValueError(f"unknown algo {algo!r}; choose one of {', '.join(ALGORITHM_NAMES)}")
     choices = ", ".join(VALID_POLICIES[algo])
     raise ValueError(f"algo {algo!r} cannot train policy {policy!r}; choose one of {choices}")
+
+
+def label(name: str) -> str:
+    """A framework's name as figures and tables show it (``"cpg-revde"``: ``"CPG+RevDE"``)."""
+    return FRAMEWORKS[name].label
 
 
 def as_run(policy: str, physics: str, params: dict[str, Any]) -> tuple[str, dict[str, Any]]:

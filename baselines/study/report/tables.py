@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from baselines.frameworks import FRAMEWORKS
+from baselines.frameworks import label
 from baselines.study.data import ReplayedRun, RobotTest, StudyData
 from baselines.study.report import numbers
 from modbot_gym.files import make_folder, save_figure, write_file
@@ -42,11 +42,6 @@ def fmt(value: Any, digits: int = 2) -> str:
 def fmt_p(p: float) -> str:
     """A p-value: two significant digits, or in exponent form below 0.001."""
     return "—" if math.isnan(p) else (f"{p:.2g}" if p >= 1e-3 else f"{p:.1e}")
-
-
-def label(name: str) -> str:
-    """A framework's name as the report shows it."""
-    return FRAMEWORKS[name].label
 
 
 def values(record: Any) -> list[Any]:

@@ -12,7 +12,7 @@ from enum import Enum
 
 import numpy as np
 
-from baselines.frameworks import FRAMEWORKS
+from baselines.frameworks import label
 from baselines.study.data import (
     StudyData,
 )
@@ -73,10 +73,6 @@ class Measurement:
     measured: str
     verdict: Outcome
     why: str
-
-
-def label(name: str) -> str:
-    return FRAMEWORKS[name].label
 
 
 def combine(parts: Sequence[Outcome]) -> Outcome:
