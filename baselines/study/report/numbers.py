@@ -6,6 +6,9 @@ named record a row of a table, and what the figures draw. No file, no text: the 
 
 Spreads across repetitions are the SD with ``ddof=1`` (0 for a single value) and the
 standard error SD / √n; a 95% interval of a mean is ± 1.96 SE (:data:`Z95`).
+
+The module is a little over 400 lines because it holds a record and its computation for
+each of the report's dozen tables; split, the conventions above would be stated twice.
 """
 
 from __future__ import annotations
