@@ -15,6 +15,7 @@ import time
 
 import numpy as np
 
+from benchmarks.machine import machine_line
 from modbot_gym import MAX_EPISODE_STEPS, PHYSICS_PRESETS, SUITE_SPECS, ModBotEnv
 from modbot_gym.cli import NamesAction, Parser, add_robots
 from modbot_gym.task import CONTROL_PERIOD
@@ -61,6 +62,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args(argv)
 
+    print(machine_line(), flush=True)
     header = f"{'robot':<11}{'physics':<10}{'min s':>8}{'median s':>10}{'max s':>8}{'steps/s':>10}"
     print(header)
     print("-" * len(header))
@@ -104,6 +106,7 @@ def main(argv: list[str] | None = None) -> None:
         for other in others:
             ratio = np.mean(medians[other]) / np.mean(medians[first])
             print(f"{other} costs {ratio:.1f}x {first} (means over the robots each ran)")
+    print(machine_line("at the end"))
 
 
 if __name__ == "__main__":

@@ -20,6 +20,7 @@ import mujoco
 import numpy as np
 
 from benchmarks.cost_table import sine_gait, time_episode
+from benchmarks.machine import machine_line
 from modbot_gym import env_id
 from modbot_gym.cli import FieldError, Parser, add_physics, add_robots, check_physics
 
@@ -46,6 +47,7 @@ def main(argv: list[str] | None = None) -> None:
     except FieldError as error:
         raise parser.fail(error) from None
 
+    print(machine_line(), flush=True)
     wrapped = gym.make(env_id(args.robot), **physics)
     env = wrapped.unwrapped
     actions = sine_gait(env.num_hinges).astype(np.float32)
@@ -65,6 +67,7 @@ def main(argv: list[str] | None = None) -> None:
         v = np.array(values)
         over = 100 * (np.median(v) / base - 1)
         print(f"{label:<16}{v.min():8.3f}{np.median(v):10.3f}{v.max():8.3f}{over:9.1f}%")
+    print(machine_line("at the end"))
 
 
 if __name__ == "__main__":

@@ -18,7 +18,6 @@ which never did, 0.5 to 0.65 s).
 
 from __future__ import annotations
 
-import os
 import re
 import resource
 import statistics
@@ -26,6 +25,7 @@ import subprocess
 import sys
 import time
 
+from benchmarks.machine import machine_line
 from modbot_gym.cli import Parser
 
 #: The commands whose help is timed.
@@ -65,7 +65,7 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     if args.repeats < 1:
         parser.error(f"--repeats must be >= 1, got {args.repeats}")
-    print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    print(machine_line(), flush=True)
     print(f"{'command':<18} {'wall (s)':>9} {'CPU (s)':>8}  heavy imports")
     for command in args.commands:
         runs = [time_help(command) for _ in range(args.repeats)]
@@ -73,6 +73,7 @@ def main(argv: list[str] | None = None) -> None:
         cpu = statistics.median(r[1] for r in runs)
         heavy = sorted({name for r in runs for name in r[2]})
         print(f"{command:<18} {wall:>9.2f} {cpu:>8.2f}  {', '.join(heavy) or 'none'}", flush=True)
+    print(machine_line("at the end"))
 
 
 if __name__ == "__main__":

@@ -25,6 +25,7 @@ import numpy as np
 
 import modbot_gym  # noqa: F401
 from baselines import RevDE
+from benchmarks.machine import machine_line
 from modbot_gym import MAX_EPISODE_STEPS, env_id
 from modbot_gym.cli import FieldError, NamesAction, Parser, add_physics, add_robots, check_physics
 
@@ -78,6 +79,7 @@ def main(argv: list[str] | None = None) -> None:
         raise parser.fail(error) from None
     cores = os.cpu_count() or 1
 
+    print(machine_line(), flush=True)
     print(f"{args.robot}, physics={args.physics}, {POPULATION} candidates, {cores} cores")
     print(f"{'path':<34}{'min s':>8}{'median s':>9}{'max s':>8}{'evals/s':>10}")
     for policy in args.policies:
@@ -103,6 +105,7 @@ def main(argv: list[str] | None = None) -> None:
             efficiency = np.median(bare) / np.median(fast) / cores
             line += f"; parallel efficiency {100 * efficiency:.0f}% of {cores} cores"
         print(line)
+    print(machine_line("at the end"))
 
 
 if __name__ == "__main__":

@@ -32,6 +32,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 from baselines.ppo import make_paper_ppo, make_vec_env_for
 from baselines.vec_env import ModBotVecEnv
 from benchmarks.cost_table import sine_gait
+from benchmarks.machine import machine_line
 from benchmarks.vector_speed import bare_batch, physics_kwargs
 from modbot_gym import MAX_EPISODE_STEPS, SUITE_SPECS, ModBotEnv
 from modbot_gym.cli import Parser, add_physics, add_robots
@@ -75,6 +76,7 @@ def main(argv: list[str] | None = None) -> None:
     steps = args.updates * MAX_EPISODE_STEPS * args.n_envs
     env = ModBotEnv(SUITE_SPECS[args.robot], **kwargs)
 
+    print(machine_line(), flush=True)
     for vec in args.vec:
         bare = bare_seconds(env, vec, args.n_envs, steps)
         venv = make_vec_env_for(args.robot, n_envs=args.n_envs, seed=0,
@@ -98,6 +100,7 @@ def main(argv: list[str] | None = None) -> None:
         for label, seconds in ((reference, bare), ("VecEnv.step", stepping), ("PPO.learn", ppo)):
             print(f"{label:<14}{seconds:8.1f} s{steps / seconds:10.1f} steps/s")
         print(f"PPO spends {100 * (1 - bare / ppo):.0f}% of its wall time outside the simulator\n")
+    print(machine_line("at the end"))
 
 
 if __name__ == "__main__":

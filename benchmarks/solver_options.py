@@ -28,6 +28,7 @@ import numpy as np
 from baselines.controllers import PeriodicController
 from baselines.evaluation import BatchEvaluator
 from benchmarks.convergence import SELF_COLLISION, apply_options, with_option
+from benchmarks.machine import machine_line
 from modbot_gym import SUITE_SPECS, ModBotEnv
 from modbot_gym.cli import Parser, add_robots, parse_integration
 from modbot_gym.task import CONTROL_PERIOD
@@ -98,6 +99,7 @@ def main(argv: list[str] | None = None) -> dict:
         f"model {args.model!r}, {args.controllers} periodic gaits x {args.seconds:g} s, "
         f"one thread, fastest of {args.rounds} rounds, the settings interleaved"
     )
+    print(machine_line(), flush=True)
     print(f"{'robot':<10}{'setting':<38}{'s/eval':>8}{'vs base':>9}")
     results = {}
     for name in args.robots:
@@ -105,6 +107,7 @@ def main(argv: list[str] | None = None) -> dict:
         for setting, cell in row.items():
             ratio = cell["seconds"] / row[args.base]["seconds"]
             print(f"{name:<10}{setting:<38}{cell['seconds']:8.3f}{ratio:8.2f}x", flush=True)
+    print(machine_line("at the end"))
     return results
 
 

@@ -34,7 +34,6 @@ overrides, ``name:key=value,...``.
 from __future__ import annotations
 
 import ast
-import os
 import time
 from collections.abc import Callable
 
@@ -46,6 +45,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
 from baselines import make_vec_env
 from baselines.ppo import make_vec_env_for
+from benchmarks.machine import machine_line
 from modbot_gym import MAX_EPISODE_STEPS, PHYSICS_PRESETS, SUITE_SPECS, ModBotEnv, env_id
 from modbot_gym.cli import ArgumentError, Parser, add_robots, key_values
 
@@ -157,10 +157,7 @@ def main(argv: list[str] | None = None) -> None:
         raise ArgumentError(f"--num-envs must be >= 1, got {min(args.num_envs)}")
     settings = {text: physics_kwargs(text) for text in args.physics}
 
-    print(
-        f"{args.robot}, {os.cpu_count()} cores, load average {os.getloadavg()[0]:.2f} at start; "
-        f"env steps/s, median of {args.repeats}"
-    )
+    print(f"{machine_line()}\n{args.robot}: env steps/s, median of {args.repeats}")
     for text, kwargs in settings.items():
         env = ModBotEnv(SUITE_SPECS[args.robot], **kwargs)
         print(f"\nphysics {text}: {kwargs}, {env.frame_skip} MuJoCo steps per control step")
@@ -189,8 +186,8 @@ def main(argv: list[str] | None = None) -> None:
             row = "".join(f"{median[p]:16.1f}" if p in median else f"{'-':>16}" for p in args.paths)
             row += "".join(f"{median[p] / median['bare batch']:16.2f}" for p in ratios)
             print(f"{n:>4}  {row}", flush=True)
-    print(f"\nload average {os.getloadavg()[0]:.2f} at the end", end="")
-    print(f"; '-': a process per environment, not run above {args.max_processes}")
+    print(f"\n'-': a process per environment, not run above {args.max_processes}")
+    print(machine_line("at the end"))
 
 
 if __name__ == "__main__":
