@@ -18,6 +18,7 @@ def test_the_heavy_libraries_are_read_off_importtime():
 
 def test_a_run_prints_a_row_per_command_without_heavy_imports(capsys):
     main(["--repeats", "1", "zoo.draw"])
-    load, header, row = capsys.readouterr().out.splitlines()
-    assert load.startswith("load average ") and header.split()[:1] == ["command"]
+    load, header, row, end = capsys.readouterr().out.splitlines()
+    assert " UTC, " in load and "load average " in load and load.endswith("at the start")
+    assert header.split()[:1] == ["command"] and end.endswith("at the end")
     assert row.split()[0] == "zoo.draw" and row.endswith("  none")
