@@ -15,7 +15,7 @@ import time
 
 import numpy as np
 
-from benchmarks.machine import machine_line
+from benchmarks._machine import machine_line
 from modbot_gym import MAX_EPISODE_STEPS, PHYSICS_PRESETS, SUITE_SPECS, ModBotEnv
 from modbot_gym.cli import NamesAction, Parser, add_robots
 from modbot_gym.task import CONTROL_PERIOD

@@ -19,8 +19,8 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 
+from benchmarks._machine import machine_line
 from benchmarks.cost_table import sine_gait, time_episode
-from benchmarks.machine import machine_line
 from modbot_gym import env_id
 from modbot_gym.cli import FieldError, Parser, add_physics, add_robots, check_physics
 

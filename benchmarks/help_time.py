@@ -25,7 +25,7 @@ import subprocess
 import sys
 import time
 
-from benchmarks.machine import machine_line
+from benchmarks._machine import machine_line
 from modbot_gym.cli import Parser
 
 #: The commands whose help is timed.

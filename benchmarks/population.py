@@ -25,7 +25,7 @@ import numpy as np
 
 import modbot_gym  # noqa: F401
 from baselines import RevDE
-from benchmarks.machine import machine_line
+from benchmarks._machine import machine_line
 from modbot_gym import MAX_EPISODE_STEPS, env_id
 from modbot_gym.cli import FieldError, NamesAction, Parser, add_physics, add_robots, check_physics
 

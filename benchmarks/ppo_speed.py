@@ -31,8 +31,8 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
 from baselines.ppo import make_paper_ppo, make_vec_env_for
 from baselines.vec_env import ModBotVecEnv
+from benchmarks._machine import machine_line
 from benchmarks.cost_table import sine_gait
-from benchmarks.machine import machine_line
 from benchmarks.vector_speed import bare_batch, physics_kwargs
 from modbot_gym import MAX_EPISODE_STEPS, SUITE_SPECS, ModBotEnv
 from modbot_gym.cli import Parser, add_physics, add_robots

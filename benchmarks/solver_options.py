@@ -27,8 +27,8 @@ import numpy as np
 
 from baselines.controllers import PeriodicController
 from baselines.evaluation import BatchEvaluator
+from benchmarks._machine import machine_line
 from benchmarks.convergence import SELF_COLLISION, apply_options, with_option
-from benchmarks.machine import machine_line
 from modbot_gym import SUITE_SPECS, ModBotEnv
 from modbot_gym.cli import Parser, add_robots, parse_integration
 from modbot_gym.task import CONTROL_PERIOD

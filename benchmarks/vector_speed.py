@@ -45,7 +45,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
 from baselines import make_vec_env
 from baselines.ppo import make_vec_env_for
-from benchmarks.machine import machine_line
+from benchmarks._machine import machine_line
 from modbot_gym import MAX_EPISODE_STEPS, PHYSICS_PRESETS, SUITE_SPECS, ModBotEnv, env_id
 from modbot_gym.cli import ArgumentError, Parser, add_robots, key_values
 
