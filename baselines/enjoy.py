@@ -48,7 +48,7 @@ from baselines.frameworks import algorithm
 from baselines.scoring import MAX_DRAWS, NOISE_RAD, Score, evaluate
 from baselines.train import TrainConfig, make_env, policy_model
 from baselines.video import VIDEO_SUFFIXES, replay, write_video
-from modbot_gym.cli import ArgumentError, FieldError, Parser, output_path
+from modbot_gym.cli import ArgumentError, FieldError, Parser, command, output_path
 from modbot_gym.files import open_regular, read_file, read_json
 
 #: What ``ran`` of a run's ``config.json`` may say of its ``status``.
@@ -228,6 +228,7 @@ def draws(
 DEFAULT_VIDEO = "gait.gif"
 
 
+@command
 def main(argv: list[str] | None = None) -> float:
     parser = Parser(prog="python -m baselines.enjoy", description=__doc__.splitlines()[0])
     parser.add_argument(

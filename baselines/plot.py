@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from baselines.frameworks import Framework, find
-from modbot_gym.cli import ArgumentError, Parser, image_path
+from modbot_gym.cli import ArgumentError, Parser, command, image_path
 from modbot_gym.files import read_file, read_json, save_figure
 
 #: The largest evaluations.csv read, bytes: a row is about 40, a run of a million
@@ -87,6 +87,7 @@ def plot_runs(runs: list[Path], out: Path) -> Path:
     return out
 
 
+@command
 def main(argv: list[str] | None = None) -> None:
     parser = Parser(prog="python -m baselines.plot", description=__doc__.splitlines()[0])
     parser.add_argument("runs", nargs="+", type=Path, help="run folders of baselines.train")

@@ -75,6 +75,7 @@ from modbot_gym.cli import (
     add_options,
     check_physics,
     choose,
+    command,
     from_args,
     integer,
     integrator_option,
@@ -921,6 +922,7 @@ def record_best(model: Any, config: TrainConfig, run: Path, best: np.ndarray) ->
     return path
 
 
+@command
 def main(argv: list[str] | None = None) -> Path:
     parser = build_parser()
     args = from_args(TrainArgs, parser.parse_args(argv), parser)

@@ -25,7 +25,7 @@ from baselines.controllers import CpgController
 from baselines.evaluation import BatchEvaluator
 from benchmarks.screen import CONDITIONS, setting
 from modbot_gym import SUITE, SUITE_SPECS, ModBotEnv
-from modbot_gym.cli import Parser, add_robots, image_path, parse_integration
+from modbot_gym.cli import Parser, add_robots, command, image_path, parse_integration
 from modbot_gym.files import save_figure
 from modbot_gym.model import AS_RUN_STIFFNESS
 
@@ -87,6 +87,7 @@ def figure(robot: str, tracks: dict[str, np.ndarray], control_period: float):
     return fig
 
 
+@command
 def main(argv: list[str] | None = None) -> dict[str, np.ndarray]:
     parser = Parser(prog="python -m benchmarks.artefacts", description=__doc__.splitlines()[0])
     add_robots(parser, "--robot", default="gecko")

@@ -67,7 +67,7 @@ from baselines.evaluation import BatchEvaluator
 from baselines.scoring import NOISE_RAD, start_offsets
 from baselines.study.stats import holm
 from modbot_gym import PHYSICS_PRESETS, SUITE, SUITE_SPECS, ModBotEnv
-from modbot_gym.cli import Parser, add_robots, parse_integration
+from modbot_gym.cli import Parser, add_robots, command, parse_integration
 from modbot_gym.files import check_output, read_json, write_file
 
 CANDIDATES = [
@@ -378,6 +378,7 @@ def load_results(
     return results
 
 
+@command
 def main(argv: list[str] | None = None) -> dict:
     parser = Parser(prog="python -m benchmarks.convergence", description=__doc__.splitlines()[0])
     parser.add_argument(

@@ -16,7 +16,7 @@ import time
 import numpy as np
 
 from modbot_gym import MAX_EPISODE_STEPS, PHYSICS_PRESETS, SUITE_SPECS, ModBotEnv
-from modbot_gym.cli import NamesAction, Parser, add_robots
+from modbot_gym.cli import NamesAction, Parser, add_robots, command
 from modbot_gym.task import CONTROL_PERIOD
 
 
@@ -45,6 +45,7 @@ def time_episode(env, actions: np.ndarray) -> tuple[float, int]:
 STUDY_EVALUATIONS = 3 * 20 * 20 * 1000
 
 
+@command
 def main(argv: list[str] | None = None) -> None:
     parser = Parser(prog="python -m benchmarks.cost_table", description=__doc__.splitlines()[0])
     add_robots(parser)

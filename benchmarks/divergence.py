@@ -27,7 +27,7 @@ import numpy as np
 
 from benchmarks.convergence import KINDS, evaluate, load_results, save
 from modbot_gym import PHYSICS_PRESETS, SUITE, SUITE_SPECS, ModBotEnv, speed_cm_s
-from modbot_gym.cli import Parser, add_robots, parse_integration
+from modbot_gym.cli import Parser, add_robots, command, parse_integration
 from modbot_gym.task import EPISODE_SECONDS, MAX_EPISODE_STEPS
 
 ALL_KINDS = [*KINDS, "noise"]
@@ -134,6 +134,7 @@ def summarise(results: dict, names: list[str], settings: list[str]) -> list[str]
     return lines
 
 
+@command
 def main(argv: list[str] | None = None) -> dict:
     parser = Parser(prog="python -m benchmarks.divergence", description=__doc__.splitlines()[0])
     parser.add_argument(

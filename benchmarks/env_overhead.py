@@ -21,7 +21,7 @@ import numpy as np
 
 from benchmarks.cost_table import sine_gait, time_episode
 from modbot_gym import env_id
-from modbot_gym.cli import FieldError, Parser, add_physics, add_robots, check_physics
+from modbot_gym.cli import FieldError, Parser, add_physics, add_robots, check_physics, command
 
 
 def bare_episode(model: mujoco.MjModel, data: mujoco.MjData, frame_skip: int, actions) -> float:
@@ -34,6 +34,7 @@ def bare_episode(model: mujoco.MjModel, data: mujoco.MjData, frame_skip: int, ac
     return time.perf_counter() - start
 
 
+@command
 def main(argv: list[str] | None = None) -> None:
     parser = Parser(prog="python -m benchmarks.env_overhead", description=__doc__.splitlines()[0])
     add_robots(parser, "--robot", "gecko")

@@ -26,7 +26,7 @@ import subprocess
 import sys
 import time
 
-from modbot_gym.cli import Parser
+from modbot_gym.cli import Parser, command
 
 #: The commands whose help is timed.
 COMMANDS = ("baselines.train", "baselines.enjoy", "baselines.study", "zoo.generate", "zoo.draw")
@@ -58,6 +58,7 @@ def imported(importtime: str) -> list[str]:
     return [name for name in HEAVY if name in names]
 
 
+@command
 def main(argv: list[str] | None = None) -> None:
     parser = Parser(prog="python -m benchmarks.help_time", description=__doc__.splitlines()[0])
     parser.add_argument("commands", nargs="*", default=list(COMMANDS), metavar="COMMAND")
@@ -67,12 +68,12 @@ def main(argv: list[str] | None = None) -> None:
         parser.error(f"--repeats must be >= 1, got {args.repeats}")
     print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     print(f"{'command':<18} {'wall (s)':>9} {'CPU (s)':>8}  heavy imports")
-    for command in args.commands:
-        runs = [time_help(command) for _ in range(args.repeats)]
+    for module in args.commands:
+        runs = [time_help(module) for _ in range(args.repeats)]
         wall = statistics.median(r[0] for r in runs)
         cpu = statistics.median(r[1] for r in runs)
         heavy = sorted({name for r in runs for name in r[2]})
-        print(f"{command:<18} {wall:>9.2f} {cpu:>8.2f}  {', '.join(heavy) or 'none'}", flush=True)
+        print(f"{module:<18} {wall:>9.2f} {cpu:>8.2f}  {', '.join(heavy) or 'none'}", flush=True)
 
 
 if __name__ == "__main__":

@@ -58,6 +58,7 @@ from modbot_gym.cli import (
     add_options,
     add_robots,
     choose_all,
+    command,
     from_args,
     parse_integration,
 )
@@ -148,6 +149,7 @@ def summarise(results: dict, keys: list[str], against: list[str]) -> list[str]:
     return lines
 
 
+@command
 def main(argv: list[str] | None = None) -> dict:
     parser = Parser(
         prog="python -m benchmarks.learned_transfer", description=__doc__.splitlines()[0]

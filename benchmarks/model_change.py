@@ -26,7 +26,7 @@ from scipy.stats import spearmanr
 from baselines.controllers import CpgController
 from baselines.evaluation import BatchEvaluator
 from modbot_gym import EPISODE_SECONDS, PHYSICS_PRESETS, SUITE, SUITE_SPECS, ModBotEnv, speed_cm_s
-from modbot_gym.cli import Parser, add_robots
+from modbot_gym.cli import Parser, add_robots, command
 from modbot_gym.files import write_file
 
 
@@ -37,6 +37,7 @@ def displacements(name: str, physics: str, count: int) -> np.ndarray:
     return BatchEvaluator(env).evaluate(controller, params).fitness
 
 
+@command
 def main(argv: list[str] | None = None) -> dict:
     parser = Parser(prog="python -m benchmarks.model_change", description=__doc__.splitlines()[0])
     parser.add_argument("--preset", default="fast", choices=list(PHYSICS_PRESETS))

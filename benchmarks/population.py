@@ -26,7 +26,15 @@ import numpy as np
 import modbot_gym  # noqa: F401
 from baselines import RevDE
 from modbot_gym import MAX_EPISODE_STEPS, env_id
-from modbot_gym.cli import FieldError, NamesAction, Parser, add_physics, add_robots, check_physics
+from modbot_gym.cli import (
+    FieldError,
+    NamesAction,
+    Parser,
+    add_physics,
+    add_robots,
+    check_physics,
+    command,
+)
 
 POPULATION = 30
 
@@ -56,6 +64,7 @@ def row(label: str, times: np.ndarray) -> str:
     return f"{label:<34}{times.min():8.2f}{med:9.2f}{times.max():8.2f}{POPULATION / med:10.1f}"
 
 
+@command
 def main(argv: list[str] | None = None) -> None:
     parser = Parser(prog="python -m benchmarks.population", description=__doc__.splitlines()[0])
     add_robots(parser, "--robot", "spider")

@@ -32,7 +32,7 @@ from baselines.study.database import Database
 from baselines.study.replay import learned_model, own_integration, replay_env
 from benchmarks.convergence import save, stored_results
 from modbot_gym import speed_cm_s
-from modbot_gym.cli import Parser
+from modbot_gym.cli import Parser, command
 
 FRAMEWORK = "drl-ppo"
 
@@ -85,6 +85,7 @@ def report(results: dict) -> list[str]:
     return lines
 
 
+@command
 def main(argv: list[str] | None = None) -> dict:
     parser = Parser(prog="python -m benchmarks.ppo_sampling", description=__doc__.splitlines()[0])
     parser.add_argument("--db", required=True, help="a study's SQLite file")

@@ -34,7 +34,7 @@ from baselines.vec_env import ModBotVecEnv
 from benchmarks.cost_table import sine_gait
 from benchmarks.vector_speed import bare_batch, physics_kwargs
 from modbot_gym import MAX_EPISODE_STEPS, SUITE_SPECS, ModBotEnv
-from modbot_gym.cli import Parser, add_physics, add_robots
+from modbot_gym.cli import Parser, add_physics, add_robots, command
 
 VEC_ENVS = {"dummy": DummyVecEnv, "subproc": SubprocVecEnv, "batched": ModBotVecEnv}
 
@@ -57,6 +57,7 @@ def bare_seconds(env: ModBotEnv, vec: str, n_envs: int, steps: int) -> float:
     return time.perf_counter() - start
 
 
+@command
 def main(argv: list[str] | None = None) -> None:
     parser = Parser(prog="python -m benchmarks.ppo_speed", description=__doc__.splitlines()[0])
     add_robots(parser, "--robot", "spider")

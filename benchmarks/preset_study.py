@@ -25,7 +25,7 @@ import numpy as np
 
 from baselines.study.database import DatabaseError
 from baselines.study.report import load
-from modbot_gym.cli import ArgumentError, Parser
+from modbot_gym.cli import ArgumentError, Parser, command
 
 BOOTSTRAP = 10_000
 
@@ -112,6 +112,7 @@ def compare(paths: list[str], seed: int = 0) -> bool:
     return ok
 
 
+@command
 def main(argv: list[str] | None = None) -> int:
     parser = Parser(prog="python -m benchmarks.preset_study", description=__doc__.splitlines()[0])
     parser.add_argument("databases", nargs=2, help="two study databases, one per preset")

@@ -23,7 +23,7 @@ from baselines.scoring import rollout_model
 from baselines.study.database import Database, DatabaseError
 from baselines.study.replay import learned_model, own_integration, replay_env
 from modbot_gym import speed_cm_s
-from modbot_gym.cli import ArgumentError, Parser
+from modbot_gym.cli import ArgumentError, Parser, command
 
 
 def run_key(text: str) -> tuple[str, str, int]:
@@ -34,6 +34,7 @@ def run_key(text: str) -> tuple[str, str, int]:
     return parts[0], parts[1], int(parts[2])
 
 
+@command
 def main(argv: list[str] | None = None) -> dict:
     parser = Parser(prog="python -m benchmarks.replay_chaos", description=__doc__.splitlines()[0])
     parser.add_argument("--db", required=True, help="a study database with stored controllers")

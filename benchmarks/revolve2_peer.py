@@ -53,7 +53,7 @@ from baselines.controllers import CpgController
 from baselines.evaluation import BatchEvaluator
 from benchmarks.env_overhead import bare_episode
 from modbot_gym import SUITE_SPECS, ModBotEnv, build_model
-from modbot_gym.cli import NamesAction, Parser
+from modbot_gym.cli import NamesAction, Parser, command
 
 REVOLVE2_VERSION = "1.2.4"
 REVOLVE2_PACKAGES = tuple(
@@ -365,6 +365,7 @@ def print_table(results: list[tuple[Setting, int, dict]]) -> None:
             )
 
 
+@command
 def main(argv: list[str] | None = None) -> None:
     parser = Parser(prog="python -m benchmarks.revolve2_peer", description=__doc__.splitlines()[0])
     parser.add_argument("--venv", type=Path, default=DEFAULT_VENV, help="revolve2's virtualenv")

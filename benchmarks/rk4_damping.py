@@ -25,7 +25,7 @@ import tempfile
 from pathlib import Path
 
 from modbot_gym import SUITE_SPECS
-from modbot_gym.cli import Parser, add_robots
+from modbot_gym.cli import Parser, add_robots, command
 from modbot_gym.model import MAX_CORE_SPEED, build_spec
 
 INTEGRATIONS = (("RK4", 0.0005), ("RK4", 0.00025), ("RK4", 0.0001), ("Euler", 0.0005))
@@ -71,6 +71,7 @@ def portable_mjcf(robot: str) -> str:
     return xml.replace("<flag/>", "")
 
 
+@command
 def main(argv: list[str] | None = None) -> dict:
     parser = Parser(prog="python -m benchmarks.rk4_damping", description=__doc__.splitlines()[0])
     add_robots(parser, default=["gecko", "snake", "spider"])

@@ -53,7 +53,7 @@ from baselines.controllers.cpg import AS_RUN as AS_RUN_CPG
 from baselines.evaluation import BatchEvaluator
 from benchmarks.convergence import save, stored_results
 from modbot_gym import SUITE, SUITE_SPECS, ModBotEnv, speed_cm_s
-from modbot_gym.cli import Parser, add_robots, parse_integration
+from modbot_gym.cli import Parser, add_robots, command, parse_integration
 from modbot_gym.model import AS_RUN_CPG_DAMPING, AS_RUN_DENSITY, AS_RUN_STIFFNESS
 from modbot_gym.task import MAX_EPISODE_STEPS
 
@@ -246,6 +246,7 @@ def report(results: dict, robots: list[str]) -> list[str]:
     return lines
 
 
+@command
 def main(argv: list[str] | None = None) -> dict:
     parser = Parser(prog="python -m benchmarks.screen", description=__doc__.splitlines()[0])
     add_robots(parser)

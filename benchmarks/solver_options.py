@@ -29,7 +29,7 @@ from baselines.controllers import PeriodicController
 from baselines.evaluation import BatchEvaluator
 from benchmarks.convergence import SELF_COLLISION, apply_options, with_option
 from modbot_gym import SUITE_SPECS, ModBotEnv
-from modbot_gym.cli import Parser, add_robots, parse_integration
+from modbot_gym.cli import Parser, add_robots, command, parse_integration
 from modbot_gym.task import CONTROL_PERIOD
 
 OPTIONS = [
@@ -73,6 +73,7 @@ def measure(spec: str, model: str, settings: list[str], args) -> dict[str, dict]
     return {s: {"seconds": best[s] * scale} for s in settings}
 
 
+@command
 def main(argv: list[str] | None = None) -> dict:
     parser = Parser(prog="python -m benchmarks.solver_options", description=__doc__.splitlines()[0])
     add_robots(parser, default=["gecko", "spider"])

@@ -47,7 +47,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 from baselines import make_vec_env
 from baselines.ppo import make_vec_env_for
 from modbot_gym import MAX_EPISODE_STEPS, PHYSICS_PRESETS, SUITE_SPECS, ModBotEnv, env_id
-from modbot_gym.cli import ArgumentError, Parser, add_robots, key_values
+from modbot_gym.cli import ArgumentError, Parser, add_robots, command, key_values
 
 PROCESS_PATHS = ("AsyncVectorEnv", "SubprocVecEnv")
 PATHS = (
@@ -134,6 +134,7 @@ def build(path: str, robot: str, n: int, kwargs: dict) -> tuple[Callable, Callab
     return venv.step, venv.reset, venv.close
 
 
+@command
 def main(argv: list[str] | None = None) -> None:
     parser = Parser(prog="python -m benchmarks.vector_speed", description=__doc__.splitlines()[0])
     add_robots(parser, "--robot", "spider")

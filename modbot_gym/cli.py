@@ -5,10 +5,27 @@ value raises :class:`FieldError`, a ``ValueError`` whose message names the field
 command line is derived from its fields: :func:`option` declares a field with its help
 text (and flag, where it is not ``--field-name``), :func:`add_options` adds one argument
 per such field to a :class:`Parser`, and :func:`from_args` turns the parsed namespace back
-into the dataclass, a :class:`FieldError` into an :class:`ArgumentError` that spells the
-field as its flag. The helpers below give every command the same syntax for lists
-(``a,b`` or ``a b``), robots (``all``, any case, a close match suggested) and physics
+into the dataclass, a :class:`FieldError` into a one-line error that spells the field as
+its flag. The helpers below give every command the same syntax for lists (``a,b`` or
+``a b``), robots (``all``, any case, a close match suggested) and physics
 (``--physics``/``--timestep``/``--integrator``, one argument group).
+
+A command ends early by raising a :class:`CommandExit` (:class:`ArgumentError`, exit 2;
+:class:`Interrupted`, 130 or 143), which prints nothing where it is made: its line is
+printed once where the command exits, by :meth:`Parser.error` (argparse's exit) or by
+the :func:`command` wrapper of its ``main``.
+
+Why not tyro (CleanRL's choice), measured with tyro 1.0.17 on a ``TrainArgs``-like and a
+study-like dataclass: its errors are panels of 6 to 14 lines (box-drawn even into a
+file), one line only through ``tyro._errors.on_parse_error``, a hook its own docstring
+calls private and liable to change in any release; a bad choice gets no close match
+(``Expected one of ...``); a check of the dataclass fails as bare text, without the flag;
+``-params`` exists only beside ``--params`` (``name="-params"`` spells ``---params``);
+``--frameworks a,b`` is the one item ``'a,b'`` without a constructor of ours; and
+``import tyro`` plus its first parse cost 0.24 s a start, against a whole ``--help`` of
+0.57 to 0.87 s today. The benchmarks' 20 parsers and the site's command-line reference
+read argparse parsers, so argparse would stay beside it: two layers instead of one. The
+module is over 400 lines for that reason: it is the one layer, every command's.
 """
 
 from __future__ import annotations
@@ -16,6 +33,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import difflib
+import functools
 import inspect
 import math
 import re
@@ -32,6 +50,7 @@ from typing import Any
 __all__ = [
     "IMAGE_SUFFIXES",
     "ArgumentError",
+    "CommandExit",
     "FieldError",
     "Interrupted",
     "ListAction",
@@ -45,6 +64,7 @@ __all__ = [
     "check_physics",
     "choose",
     "choose_all",
+    "command",
     "from_args",
     "image_path",
     "integer",
@@ -64,22 +84,50 @@ __all__ = [
 IMAGE_SUFFIXES = frozenset({".png", ".pdf", ".svg", ".jpg", ".jpeg", ".eps", ".ps", ".tif"})
 
 
-class ArgumentError(SystemExit):
-    """A bad command line: prints ``<prog>: error: <message>`` and exits with status 2."""
+class CommandExit(SystemExit):
+    """A command's end with one line on stderr, :attr:`line`: making it prints nothing,
+    :meth:`report` prints it (:func:`command`, :meth:`Parser.error`)."""
+
+    def __init__(self, line: str, status: int):
+        self.line, self.reported = line, False
+        super().__init__(status)
+
+    def report(self) -> None:
+        """Print :attr:`line` on stderr, unless this exit has printed it already."""
+        if not self.reported:
+            self.reported = True
+            print(self.line, file=sys.stderr)
+
+
+class ArgumentError(CommandExit):
+    """A bad command line: ``<prog>: error: <message>`` and exit status 2."""
 
     def __init__(self, message: str, prog: str | None = None):
-        print(f"{prog or _program()}: error: {message}", file=sys.stderr)
-        super().__init__(2)
+        super().__init__(f"{prog or _program()}: error: {message}", 2)
 
 
-class Interrupted(SystemExit):
-    """Ctrl-C or SIGTERM during a command's work: one line on stderr (``<prog>:
-    <message>``, saying what was kept) and the shell's exit status of the signal, 128 +
-    its number (130 for SIGINT, 143 for SIGTERM)."""
+class Interrupted(CommandExit):
+    """Ctrl-C or SIGTERM during a command's work: ``<prog>: <message>`` (saying what was
+    kept) and the shell's exit status of the signal, 128 + its number (130 for SIGINT,
+    143 for SIGTERM)."""
 
     def __init__(self, message: str, signum: signal.Signals, prog: str | None = None):
-        print(f"{prog or _program()}: {message}", file=sys.stderr)
-        super().__init__(128 + signum)
+        super().__init__(f"{prog or _program()}: {message}", 128 + signum)
+
+
+def command(main: Callable[..., Any]) -> Callable[..., Any]:
+    """A command's ``main``, whose :class:`CommandExit` prints its line as it leaves
+    (every command's is one: ``tests/test_command_lines.py``)."""
+
+    @functools.wraps(main)
+    def run(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return main(*args, **kwargs)
+        except CommandExit as end:
+            end.report()
+            raise
+
+    return run
 
 
 class Terminated(KeyboardInterrupt):
@@ -156,14 +204,18 @@ class Parser(argparse.ArgumentParser):
     """An ArgumentParser whose errors are one line (not argparse's usage block)."""
 
     def error(self, message: str):
-        raise ArgumentError(message, _short(self.prog))
+        """argparse's exit for a bad command line: the one line, then exit status 2."""
+        end = ArgumentError(message, _short(self.prog))
+        end.report()
+        raise end
 
     def flags(self) -> dict[str, str]:
         """Each destination's flag: its longest option string (``-params``, ``--seed``)."""
         return {a.dest: max(a.option_strings, key=len) for a in self._actions if a.option_strings}
 
     def fail(self, error: FieldError) -> ArgumentError:
-        """The one-line exit of a configuration's error, its fields spelled as flags."""
+        """The one-line exit of a configuration's error, its fields spelled as flags (to
+        raise: :func:`command` prints it)."""
         return ArgumentError(error.spelled(self.flags()), _short(self.prog))
 
 
@@ -177,7 +229,6 @@ def option(
     metavar: str | None = None,
     choices: Iterable[str] | None = None,
     convert: Callable[[Any], Any] | None = None,
-    names: bool = False,
     group: str | None = None,
 ) -> Any:
     """A dataclass field that is also a command-line option.
@@ -190,12 +241,10 @@ def option(
         metavar, choices: as argparse's.
         convert: turns what argparse parsed into the field's value (``key:value``
             strings into a dict); it raises :class:`FieldError`.
-        names: a list of names, given as ``a,b`` or ``a b`` (:class:`ListAction`).
         group: the title of an argument group the option joins (``physics``).
     """
     metadata = {"help": help, "flag": flag, "metavar": metavar, "convert": convert}
-    metadata |= {"choices": None if choices is None else list(choices), "names": names}
-    metadata["group"] = group
+    metadata |= {"choices": None if choices is None else list(choices), "group": group}
     return dataclasses.field(default=default, default_factory=factory, metadata=metadata)
 
 
@@ -241,21 +290,17 @@ def add_options(parser: argparse.ArgumentParser, cls: type) -> None:
             kwargs["type"] = kind
             if several:
                 kwargs["nargs"] = "+"
-            if meta["names"]:
-                kwargs["action"] = ListAction
             for key in ("metavar", "choices"):
                 if meta[key] is not None:
                     kwargs[key] = meta[key]
         target.add_argument(meta["flag"] or "--" + f.name.replace("_", "-"), **kwargs)
 
 
-def from_args(cls: type, args: argparse.Namespace, parser: Parser, **extra: Any) -> Any:
-    """The dataclass ``cls`` of a parsed command line; its errors exit 2 naming the flag.
-
-    ``extra`` gives fields that are not options.
-    """
+def from_args(cls: type, args: argparse.Namespace, parser: Parser) -> Any:
+    """The dataclass ``cls`` of a parsed command line; its :class:`FieldError` ends the
+    command as a parse error does (:meth:`Parser.error`), its fields spelled as flags."""
     hints = typing.get_type_hints(cls)
-    values = dict(extra)
+    values = {}
     try:
         for f in _options(cls):
             value = getattr(args, f.name)
@@ -266,7 +311,8 @@ def from_args(cls: type, args: argparse.Namespace, parser: Parser, **extra: Any)
             values[f.name] = value
         return cls(**values)
     except FieldError as error:
-        raise parser.fail(error) from None
+        message = error.spelled(parser.flags())
+    parser.error(message)
 
 
 def accepted_names(function: Callable) -> set[str] | None:

@@ -17,6 +17,7 @@ import subprocess
 import sys
 import time
 import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -290,6 +291,16 @@ def test_a_mistaken_invocation_is_one_line_and_exit_status_2(places, capsys, com
     assert caught.value.code == 2, err
     assert len(lines) == 1 and "error:" in lines[0] and named in lines[0], err
     assert seconds < SECONDS, f"{seconds:.1f} s before the refusal"
+
+
+def test_every_command_prints_its_exit_as_it_ends():
+    # an ArgumentError or Interrupted prints nothing where it is raised: the @command
+    # wrapper of main prints its line
+    root = Path(__file__).resolve().parents[1]
+    for path in sorted(root.glob("*/**/*.py")):
+        source = path.read_text()
+        if "from modbot_gym.cli import" in source and "\ndef main(" in source:
+            assert "\n@command\ndef main(" in source, path
 
 
 def test_a_run_of_one_step_episodes_is_replayed(places):

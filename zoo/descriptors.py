@@ -49,6 +49,7 @@ from __future__ import annotations
 import numpy as np
 
 from modbot_gym.body import Body
+from modbot_gym.cli import ArgumentError, Parser, command
 
 __all__ = [
     "DESCRIPTOR_NAMES",
@@ -235,9 +236,9 @@ def markdown_table(specs: dict[str, str], max_modules: int = MAX_MODULES) -> str
     return "\n".join([head, rule, *rows])
 
 
+@command
 def main(argv: list[str] | None = None) -> str:
     """``python -m zoo.descriptors [--suite DIR]``: print the suite's descriptor table."""
-    from modbot_gym.cli import ArgumentError, Parser
     from zoo import SUITE_DIR, load_suite
 
     parser = Parser(

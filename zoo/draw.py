@@ -18,7 +18,7 @@ import mujoco  # zoo/__init__.py imports modbot_gym first: the OpenGL back end i
 import numpy as np
 
 from modbot_gym.body import Body
-from modbot_gym.cli import ArgumentError, Parser, image_path
+from modbot_gym.cli import ArgumentError, Parser, command, image_path
 from modbot_gym.files import save_figure
 from modbot_gym.model import build_spec
 from zoo import SUITE_DIR, load_suite
@@ -117,6 +117,7 @@ def contact_sheet(specs: Mapping[str, str], out: str | Path, *, columns: int = 5
     return out
 
 
+@command
 def main(argv: list[str] | None = None) -> None:
     parser = Parser(prog="python -m zoo.draw", description=__doc__.splitlines()[0])
     parser.add_argument("--suite", default=str(SUITE_DIR), help="folder of *.txt body specs")

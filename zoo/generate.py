@@ -105,6 +105,7 @@ from modbot_gym.cli import (
     Parser,
     add_options,
     check_physics,
+    command,
     from_args,
     integer,
     integrator_option,
@@ -641,6 +642,7 @@ def evolution_log(path: Path) -> Callable[[dict[str, float]], None]:
     return log
 
 
+@command
 def main(argv: list[str] | None = None) -> dict[str, str]:
     """The command line; returns the suite (name -> spec) it wrote.
 

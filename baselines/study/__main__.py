@@ -31,6 +31,7 @@ from modbot_gym.cli import (
     ListAction,
     Parser,
     add_options,
+    command,
     from_args,
     output_path,
     signal_of,
@@ -375,6 +376,7 @@ def gaits(args: argparse.Namespace) -> int:
     return 0
 
 
+@command
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)

@@ -8,12 +8,15 @@ import pytest
 
 from modbot_gym import SUITE
 from modbot_gym.cli import (
+    ArgumentError,
     FieldError,
+    Interrupted,
     Parser,
     add_options,
     check_physics,
     choose,
     choose_all,
+    command,
     from_args,
     integer,
     option,
@@ -27,7 +30,7 @@ from modbot_gym.model import DEFAULT_PHYSICS
 @dataclass(frozen=True)
 class Args:
     steps: int = option(3, help="steps")
-    names: tuple[str, ...] = option(("a",), help="names", names=True)
+    names: tuple[str, ...] = option(("a",), help="names")
     kwargs: dict = option(
         factory=dict,
         flag="-kw",
@@ -52,7 +55,7 @@ def parse(argv):
 def test_a_dataclass_is_its_command_line():
     assert parse([]) == Args()
     args = parse(
-        ["--steps", "5", "--names", "x,y", "z", "-kw", "a:1", "--verbose", "--timestep", "0.004"]
+        ["--steps", "5", "--names", "x", "y", "z", "-kw", "a:1", "--verbose", "--timestep", "0.004"]
     )
     assert args == Args(5, ("x", "y", "z"), {"a": "1"}, True, DEFAULT_PHYSICS, 0.004)
 
@@ -67,6 +70,25 @@ def test_a_field_error_names_the_field_in_the_library_and_the_flag_on_the_comman
     with pytest.raises(SystemExit):
         parse(["--timestep", "-1"])
     assert capsys.readouterr().err.startswith("demo: error: --timestep must be in [1e-6, 0.2] s")
+
+
+def test_an_exit_prints_nothing_when_made_and_its_line_once_where_the_command_ends(capsys):
+    refusal = ArgumentError("--steps must be >= 1, got 0", "demo")
+    Interrupted("interrupted: nothing kept", 15, "demo")
+    assert capsys.readouterr().err == ""
+
+    @command
+    def inner(argv):
+        raise refusal
+
+    @command
+    def outer(argv):
+        return inner(argv)
+
+    with pytest.raises(SystemExit) as caught:
+        outer([])
+    assert caught.value is refusal and caught.value.code == 2
+    assert capsys.readouterr().err == "demo: error: --steps must be >= 1, got 0\n"
 
 
 def test_names_take_commas_or_spaces_all_and_any_case_with_a_close_match_suggested():
