@@ -17,7 +17,7 @@ import numpy as np
 
 from benchmarks._machine import machine_line
 from modbot_gym import MAX_EPISODE_STEPS, PHYSICS_PRESETS, SUITE_SPECS, ModBotEnv
-from modbot_gym.cli import NamesAction, Parser, add_robots
+from modbot_gym.cli import NamesAction, Parser, add_robots, command
 from modbot_gym.task import CONTROL_PERIOD
 
 
@@ -46,6 +46,7 @@ def time_episode(env, actions: np.ndarray) -> tuple[float, int]:
 STUDY_EVALUATIONS = 3 * 20 * 20 * 1000
 
 
+@command
 def main(argv: list[str] | None = None) -> None:
     parser = Parser(prog="python -m benchmarks.cost_table", description=__doc__.splitlines()[0])
     add_robots(parser)
