@@ -297,7 +297,8 @@ def test_every_command_prints_its_exit_as_it_ends():
     # an ArgumentError or Interrupted prints nothing where it is raised: the @command
     # wrapper of main prints its line
     root = Path(__file__).resolve().parents[1]
-    for path in sorted(root.glob("*/**/*.py")):
+    packages = ("modbot_gym", "baselines", "zoo", "benchmarks", "docs_hooks")
+    for path in sorted(p for package in packages for p in (root / package).rglob("*.py")):
         source = path.read_text()
         if "from modbot_gym.cli import" in source and "\ndef main(" in source:
             assert "\n@command\ndef main(" in source, path
