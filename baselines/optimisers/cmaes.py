@@ -1,4 +1,14 @@
-"""CMA-ES (pycma's ``cma.CMAEvolutionStrategy``) as an ask/tell optimiser that maximises."""
+"""CMA-ES (pycma's ``cma.CMAEvolutionStrategy``) as an ask/tell optimiser that maximises.
+
+Its state is plain data (:meth:`CMAESOptimiser.state_dict`): the settings, the private
+random generator's state, the counters and the strategy's numbers, which
+:mod:`baselines.optimisers.cmaes_state` reads from a pycma strategy and sets on a fresh
+one (it says which of pycma's attributes exact resumption needs, and why). An ask pending
+when the state is saved is saved as the state from just before it, with its candidates:
+loading asks again, and the same generator state gives the same candidates (checked).
+States saved before (pycma's whole object graph) still load
+(:mod:`baselines.optimisers.cmaes_legacy`).
+"""
 
 from __future__ import annotations
 
@@ -6,11 +16,14 @@ from typing import Any
 
 import cma
 import numpy as np
-from cma.utilities.utils import BlancClass, ElapsedWCTime, SolutionDict
 
 from baselines.optimisers.base import AskTellOptimiser, validate_tell
+from baselines.optimisers.cmaes_legacy import is_legacy_state, load_legacy_strategy
+from baselines.optimisers.cmaes_state import set_strategy_state, strategy_state
 
 STATE_KIND = "cma-es"
+#: The version of the plain state; states without one are pycma's object graph.
+STATE_VERSION = 2
 
 FAILED_COST = 1e30
 """The cost that cma is told for a failed candidate (fitness -inf): it ranks behind every
@@ -98,6 +111,7 @@ class CMAESOptimiser(AskTellOptimiser):
             "bounds": None if bounds is None else [float(bounds[0]), float(bounds[1])],
             "cma_options": dict(cma_options),
         }
+        self._state_at_ask: dict[str, Any] = {}
 
     @property
     def dim(self) -> int:
@@ -126,7 +140,9 @@ class CMAESOptimiser(AskTellOptimiser):
             RuntimeError: the previous ask has not been told.
         """
         self._check_ask()
+        before = self._state(None)  # what state_dict gives until this ask is told
         self._pending = self._es.ask()
+        self._state_at_ask = dict(before, pending=np.array(self._pending, dtype=float))
         return np.array(self._pending, dtype=float)
 
     def tell(self, candidates: np.ndarray, fitness: np.ndarray) -> None:
@@ -153,35 +169,34 @@ class CMAESOptimiser(AskTellOptimiser):
         if told >= max(self._es.sp.weights.mu, 3 - self._es.sp.lam_mirr):
             cost = np.where(np.isneginf(fitness), FAILED_COST, -fitness)
             self._es.tell(self._pending[:told], cost.tolist())
-        self._pending = None
+        self._pending, self._state_at_ask = None, {}
         self._record(fitness)
 
     def state_dict(self) -> dict[str, Any]:
         """The whole state as plain data: numpy arrays, numbers, strings, lists and dicts.
 
-        It holds the settings this optimiser was made with, the random generator's state,
-        every number of cma's strategy (mean, step size, covariance, evolution paths,
-        counters, archives) and any asked-but-not-told candidates, so that
-        :meth:`load_state_dict` continues the run bit-identically. Nothing in it is pickled:
-        a state read from an untrusted file can at worst fail to load.
+        It holds the settings this optimiser was made with, the random generator's
+        state, the strategy's numbers
+        (:func:`~baselines.optimisers.cmaes_state.strategy_state`) and the counters, so
+        that :meth:`load_state_dict` continues the run bit-identically. With an ask
+        pending, they are those from just before that ask, with its candidates
+        (``pending``), which loading asks again; each ask therefore copies the strategy's
+        numbers (two matrices of dim x dim). Nothing in it is pickled: a state read from
+        an untrusted file can at worst fail to load.
         """
-        memo: dict[int, int] = {}
-        return {
-            "kind": STATE_KIND,
-            "settings": dict(self._settings, x0=self._settings["x0"].copy()),
-            "rng_state": self._randn.rng.bit_generator.state,
-            "strategy": _encode(self._es, memo),
-            "pending": _encode(self._pending, memo),
-            **self._counters(),
-        }
+        if self._pending is not None:
+            return dict(self._state_at_ask)
+        return self._state(None)
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Restore a state from :meth:`state_dict`; the run then continues identically.
 
         A fresh cma strategy is made from the state's settings (so they replace this
-        optimiser's) and its numbers are overwritten with the state's; cma's options are
-        never read from the state, and option values that cma would evaluate as Python
-        expressions (strings) are refused.
+        optimiser's) and its numbers are set to the state's; cma's options are never
+        read from the state, and option values that cma would evaluate as Python
+        expressions (strings) are refused. A pending ask is asked again, and must give
+        the saved candidates. States saved before they were plain data (pycma's object
+        graph) load too (:mod:`baselines.optimisers.cmaes_legacy`).
 
         Raises:
             ValueError: the state is not a CMA-ES state, its dimension differs from this
@@ -201,17 +216,45 @@ class CMAESOptimiser(AskTellOptimiser):
             **_plain_options(settings["cma_options"]),
         )
         fresh._randn.rng.bit_generator.state = state["rng_state"]
-        memo: dict[int, Any] = {}
+        if is_legacy_state(state):
+            fresh._pending = load_legacy_strategy(state, fresh._es)
+            fresh._state_at_ask = state  # nothing changes until it is told
+        else:
+            if state.get("version") != STATE_VERSION:
+                raise ValueError(f"unknown CMA-ES state version {state.get('version')!r}")
+            fresh._resume(state)
+        self._es, self._randn, self._settings = fresh._es, fresh._randn, fresh._settings
+        self._pending, self._state_at_ask = fresh._pending, fresh._state_at_ask
+        self._load_counters(state)
+
+    def _state(self, pending: np.ndarray | None) -> dict[str, Any]:
+        return {
+            "kind": STATE_KIND,
+            "version": STATE_VERSION,
+            "settings": dict(self._settings, x0=self._settings["x0"].copy()),
+            "rng_state": self._randn.rng.bit_generator.state,
+            "strategy": strategy_state(self._es),
+            "pending": pending,
+            **self._counters(),
+        }
+
+    def _resume(self, state: dict[str, Any]) -> None:
+        """Set the strategy to a plain state; ask again the ask pending in it."""
         try:
-            _decode(state["strategy"], fresh._es, memo)
-            pending = _decode(state["pending"], None, memo)
-        except (KeyError, TypeError, AttributeError) as exc:
+            set_strategy_state(self._es, state["strategy"])
+        except (KeyError, TypeError, AttributeError, IndexError) as exc:
             raise ValueError(
                 f"the CMA-ES state does not fit cma {cma.__version__}: {exc}"
             ) from None
-        self._es, self._randn, self._settings = fresh._es, fresh._randn, fresh._settings
-        self._pending = pending
+        if state["pending"] is None:
+            return
+        saved = np.asarray(state["pending"], dtype=float)
         self._load_counters(state)
+        self.ask()
+        if not np.array_equal(np.array(self._pending, dtype=float), saved):
+            raise ValueError(
+                f"cma {cma.__version__} does not ask again the candidates pending in the state"
+            )
 
 
 def _plain_options(options: Any) -> dict[str, Any]:
@@ -232,180 +275,3 @@ def _plain_options(options: Any) -> dict[str, Any]:
         if not isinstance(key, str) or not plain(value):
             raise ValueError(f"cma option {key!r}={value!r} is not a number, boolean or list")
     return dict(options)
-
-
-#: Values of cma's strategy that are not state: its options (made again from the settings,
-#: and evaluated by cma, so never read back), its logger and the random generator (whose
-#: state is saved on its own).
-_SKIPPED_TYPES = ("CMAOptions", "CMADataLogger", "_StandardNormal")
-_SKIPPED_ATTRIBUTES = frozenset({"opts", "inopts", "inputargs", "logger"})
-#: The cma classes that a strategy creates only once it runs (its timer, plain records),
-#: made here with no arguments where a fresh strategy has none yet.
-_CREATED_LATER = {"ElapsedWCTime": ElapsedWCTime, "BlancClass": BlancClass}
-
-
-def _encode(value: Any, memo: dict[int, int]) -> Any:
-    """``value`` (a cma object graph) as nested plain data; shared objects become refs.
-
-    Numbers, strings and None stay as they are; every array, list, dict and cma object
-    gets an ``id``, and a later occurrence of the same object is ``{"ref": id}``, so that
-    objects cma shares (one covariance array seen from two places) stay shared. Functions,
-    classes and the skipped types are ``{"skip": name}``: the fresh strategy's are kept.
-    """
-    if value is None or isinstance(value, bool | int | float | str):
-        return value
-    if isinstance(value, np.generic):
-        return {"scalar": value.dtype.str, "value": value.item()}
-    if isinstance(value, range):  # cma keeps some index sets as ranges
-        return {"range": [value.start, value.stop, value.step]}
-    kind = type(value)
-    ours = kind.__module__.split(".")[0] == "cma" and hasattr(value, "__dict__")
-    if kind.__name__ in _SKIPPED_TYPES or (callable(value) and not ours):
-        return {"skip": kind.__qualname__}
-    if id(value) in memo:
-        return {"ref": memo[id(value)]}
-    key = memo[id(value)] = len(memo)
-    if isinstance(value, np.ndarray):
-        root = value
-        while isinstance(root.base, np.ndarray):
-            root = root.base
-        if root is not value and root.base is None and root.flags.c_contiguous:
-            # A view (cma's dC is the diagonal of its C): saved as the place it has in its
-            # base array, so that updating one in place still updates the other.
-            return {
-                "id": key,
-                "view": _encode(root, memo),
-                "offset": value.__array_interface__["data"][0]
-                - root.__array_interface__["data"][0],
-                "shape": list(value.shape),
-                "strides": list(value.strides),
-                "dtype": value.dtype.str,
-                "writeable": bool(value.flags.writeable),
-            }
-        if value.dtype.hasobject:
-            return {
-                "id": key,
-                "list": [_encode(v, memo) for v in value.tolist()],
-                "object_array": True,
-            }
-        return {"id": key, "array": value.copy()}
-    if kind in (list, tuple):
-        return {"id": key, kind.__name__: [_encode(v, memo) for v in value]}
-    if kind is dict:
-        return {"id": key, "dict": [[_encode(k, memo), _encode(v, memo)] for k, v in value.items()]}
-    if ours:
-        attrs = {
-            name: _encode(v, memo)
-            for name, v in vars(value).items()
-            if name not in _SKIPPED_ATTRIBUTES
-        }
-        node = {"id": key, "object": kind.__qualname__, "attrs": attrs}
-        if isinstance(value, list):  # cma's recombination weights are a list subclass
-            node["items"] = [_encode(v, memo) for v in value]
-        elif isinstance(value, dict):
-            node["dict"] = [[_encode(k, memo), _encode(v, memo)] for k, v in value.items()]
-        return node
-    raise TypeError(f"cannot save a {kind.__module__}.{kind.__qualname__} of cma's state")
-
-
-def _decode(node: Any, fresh: Any, memo: dict[int, Any]) -> Any:
-    """The value of an :func:`_encode` node, written into ``fresh`` where it is an object.
-
-    Objects are never created from the state: a cma object node must match the class of
-    the fresh strategy's object at the same place, whose attributes are then overwritten.
-    """
-    if not isinstance(node, dict):
-        if node is None or isinstance(node, bool | int | float | str):
-            return node
-        raise TypeError(f"unexpected {type(node).__name__} in the state")
-    if "skip" in node:
-        return fresh
-    if "ref" in node:
-        return memo[node["ref"]]
-    if "scalar" in node:
-        return np.dtype(node["scalar"]).type(node["value"])
-    if "range" in node:
-        return range(*(int(v) for v in node["range"]))
-    key = node["id"]
-    if "view" in node:
-        base = _decode(node["view"], None, memo)
-        view = np.ndarray(
-            tuple(node["shape"]),
-            np.dtype(node["dtype"]),
-            buffer=base,
-            offset=int(node["offset"]),
-            strides=tuple(node["strides"]),
-        )
-        view.flags.writeable = bool(node["writeable"]) and base.flags.writeable
-        memo[key] = view
-        return view
-    if "array" in node:
-        array = np.array(node["array"])
-        if array.dtype.hasobject:
-            raise TypeError("an array of Python objects in the state")
-        memo[key] = array
-        return array
-    if "list" in node:
-        items: list[Any] = []
-        memo[key] = items
-        olds = fresh if isinstance(fresh, list) else []
-        items.extend(
-            _decode(v, olds[i] if i < len(olds) else None, memo) for i, v in enumerate(node["list"])
-        )
-        if node.get("object_array"):
-            memo[key] = np.array(items, dtype=object)
-            return memo[key]
-        return items
-    if "tuple" in node:
-        olds = fresh if isinstance(fresh, tuple) else ()
-        memo[key] = tuple(
-            _decode(v, olds[i] if i < len(olds) else None, memo)
-            for i, v in enumerate(node["tuple"])
-        )
-        return memo[key]
-    if "dict" in node and "object" not in node:
-        out: dict[Any, Any] = {}
-        memo[key] = out
-        olds = fresh if isinstance(fresh, dict) else {}
-        for k, v in node["dict"]:
-            k = _decode(k, None, memo)
-            out[k] = _decode(v, olds.get(k), memo)
-        return out
-    if fresh is None and node["object"] in _CREATED_LATER:
-        fresh = _CREATED_LATER[node["object"]]()
-    if type(fresh).__qualname__ != node["object"]:
-        raise TypeError(
-            f"the state has a {node['object']} where cma has {type(fresh).__qualname__}"
-        )
-    memo[key] = fresh
-    attributes = vars(fresh)
-    for name, v in node["attrs"].items():
-        attributes[name] = _decode(v, attributes.get(name), memo)
-    if "items" in node:
-        olds = list(fresh)
-        fresh[:] = [
-            _decode(v, olds[i] if i < len(olds) else None, memo)
-            for i, v in enumerate(node["items"])
-        ]
-    if "dict" in node:
-        olds = dict(fresh)
-        fresh.clear()
-        for k, v in node["dict"]:
-            k = _decode(k, None, memo)
-            fresh[k] = _decode(v, olds.get(k), memo)
-    if isinstance(fresh, SolutionDict):
-        _rehash(fresh)
-    return fresh
-
-
-def _rehash(archive: SolutionDict) -> None:
-    """Key a loaded cma archive by this process's hashes of its solutions.
-
-    cma keys its archives of sent solutions by ``hash(x.tobytes())``, which Python salts
-    per process; with the saving process's keys, ``tell`` would not find the genotypes it
-    sent and would recompute them, ending bit-identical continuation.
-    """
-    new = {old: archive.key(x) for old, x in archive._unhashed_keys.items()}
-    archive.data = {new.get(k, k): v for k, v in archive.data.items()}
-    archive.data_with_same_key = {new.get(k, k): v for k, v in archive.data_with_same_key.items()}
-    archive._unhashed_keys = {new[k]: x for k, x in archive._unhashed_keys.items()}

@@ -379,8 +379,8 @@ def test_a_saved_model_holds_only_json_and_plain_arrays(tmp_path):
 
 
 def test_a_loaded_cmaes_continues_identically_in_another_process(tmp_path):
-    # cma keys its archives by hash(bytes), which Python salts per process: a loaded
-    # model must re-key them to continue bit-identically.
+    # another process, another salt of Python's hashes (pycma keys its archives by
+    # hash(bytes)): the saved state holds none of them, and the run goes on identically
     model = CMAES("CpgPolicy", short_spider(steps=5), seed=0)
     model.learn(5 * 24)
     model.save(tmp_path / "model.zip")
