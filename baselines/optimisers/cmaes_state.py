@@ -3,24 +3,27 @@
 :class:`~baselines.optimisers.CMAESOptimiser` saves :func:`strategy_state` and, to
 resume, makes a fresh ``cma.CMAEvolutionStrategy`` of the same options and calls
 :func:`set_strategy_state`: the run then asks and is told bit-identically what the
-uninterrupted run is. pycma documents few of these attributes; what resuming exactly
-needs beyond the plain ones (``mean``, ``sigma``, ``pc``, ``countiter``,
-``adapt_sigma.ps``, the sampler's ``C``, ``B`` and ``D``) is:
+uninterrupted run is. pycma documents few of these attributes; beyond the plain ones
+(``countiter``, ``countevals``, ``mean``, ``sigma``, ``pc``, ``adapt_sigma.ps`` and the
+sampler's ``C``, ``B`` and ``D``), exact resumption needs:
 
-- the sampler's ``count_tell`` and ``last_update``: the eigen decomposition is lazy, and
-  between two the candidates are drawn with the ``B``, ``D`` of the last one, not those
-  of ``C``; ``B`` is saved in its memory order (Fortran, from ``eigh``), because
-  numpy's products with a C-ordered copy differ in the last bits;
+- the sampler's ``count_tell`` and ``last_update``: the eigen decomposition is lazy (in
+  dimension 300 with 6 candidates, every 8.6 tells), and in between the candidates are
+  drawn with the ``B`` and ``D`` of the last one, not from ``C``. ``B`` is saved in its
+  memory order (Fortran, from ``eigh``): numpy's products with a C-ordered copy differ
+  in the last bits, and so would the candidates;
 - ``sp.weights``, whose negative part pycma sets at the first tell;
-- ``pop_injection_directions``, prepared by each tell for the next ask (TPA's two mean
-  shift samples in dimension >= 300, selective mirrors with ``popsize`` < 6), TPA's
-  ``adapt_sigma.s``, ``mean_old`` (TPA's check of the next tell reads it) and the
-  private ``_indices_of_selective_mirrors`` (which members of the next population are
-  mirrors, so that they are not mirrored back);
-- ``sigma_vec.scaling`` (diagonal decoding, ``CMA_diagonal``, bounds' ``maxstd``);
-- two private pieces of upkeep: ``_updateBDfromSM`` (the strategy's own copies of the
-  sampler's matrices) and a ``timer``, which pycma creates at the first ask only.
+- ``mean_old``, which the next tell reads (and TPA's check of it);
+- ``pc2`` and ``sigma_vec`` (``scaling``, ``is_identity``): diagonal decoding
+  (``CMA_diagonal_decoding``, ``CMA_diagonal``, the ``maxstd`` of bounds);
+- ``pop_injection_directions``, which each tell prepares for the next ask (TPA's two
+  mean shift samples in dimension >= 300, selective mirrors with ``popsize`` < 6), TPA's
+  ``adapt_sigma.s``, and the private ``_indices_of_selective_mirrors``: which members
+  of the population were mirrors, which the next tell does not mirror back;
+- two private pieces of upkeep: ``_updateBDfromSM`` (the strategy's own references to
+  the sampler's matrices) and a ``timer``, which pycma makes at the first ask only.
 
+Leaving out any of these fails a test of ``tests/baselines/test_cmaes_state.py``.
 Not saved: the best solution, the fitness history, the archives of sent solutions and
 the stopping criteria's records, which serve pycma's termination and reports, not used
 by the optimiser (an ask pending is asked again, see

@@ -39,12 +39,15 @@ def sphere(candidates: np.ndarray) -> np.ndarray:
 SETUPS = {
     # an eigen decomposition every generation (CSA step size)
     "full": (10, {}, 6, 14),
-    # pycma's selective mirrors (popsize < 6) and bounds (BoundTransform, maxstd)
-    "bounds-mirrors": (4, {"popsize": 5, "bounds": (0.0, 1.0)}, 7, 14),
+    # pycma's selective mirrors (popsize < 6) and bounds (BoundTransform, maxstd); the
+    # first tell after the resumption finds the last mirror the worst, and mirrors it not
+    "bounds-mirrors": (4, {"popsize": 5, "bounds": (0.0, 1.0)}, 19, 14),
     "diagonal": (8, {"CMA_diagonal": True}, 5, 10),
+    # diagonal decoding on a full covariance (its own path pc2)
+    "diagonal-decoding": (10, {"CMA_diagonal_decoding": 1}, 6, 10),
     # dimension >= 300: TPA step size, its mean shift samples; a lazy eigen decomposition
-    # (every 8.6 generations), saved in between and next made after the resumption
-    "tpa-lazy": (300, {"popsize": 6}, 6, 10),
+    # (every 8.6 generations: after 9), saved in between, next made after the resumption
+    "tpa-lazy": (300, {"popsize": 6}, 12, 10),
 }
 
 
