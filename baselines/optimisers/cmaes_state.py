@@ -20,10 +20,12 @@ sampler's ``C``, ``B`` and ``D``), exact resumption needs:
   mean shift samples in dimension >= 300, selective mirrors with ``popsize`` < 6), TPA's
   ``adapt_sigma.s``, and the private ``_indices_of_selective_mirrors``: which members
   of the population were mirrors, which the next tell does not mirror back;
-- two private pieces of upkeep: ``_updateBDfromSM`` (the strategy's own references to
-  the sampler's matrices) and a ``timer``, which pycma makes at the first ask only.
+- a ``timer``, which pycma makes at the first ask only (a later ask restarts it).
 
-Leaving out any of these fails a test of ``tests/baselines/test_cmaes_state.py``.
+Leaving out any of these fails a test of ``tests/baselines/test_cmaes_state.py``. The
+strategy's own references to the sampler's matrices (``es.B``, ``es.D``, ``es.dC``, read
+by the ``mindx`` option) are renewed by pycma's private ``_updateBDfromSM``, as pycma
+does after each change of its sampler.
 Not saved: the best solution, the fitness history, the archives of sent solutions and
 the stopping criteria's records, which serve pycma's termination and reports, not used
 by the optimiser (an ask pending is asked again, see
@@ -169,7 +171,6 @@ def _adapt_sigma_state(adapt: Any) -> dict[str, Any]:
     state = {
         "kind": type(adapt).__name__,
         "ps": None if ps is None else np.array(ps, dtype=float),
-        "delta": float(getattr(adapt, "delta", 1.0)),
     }
     if isinstance(adapt, cma.sigma_adaptation.CMAAdaptSigmaTPA):
         state["s"] = float(adapt.s)
@@ -187,6 +188,5 @@ def _set_adapt_sigma_state(adapt: Any, state: dict[str, Any]) -> None:
         )
     if state["ps"] is not None:
         adapt.ps = np.array(state["ps"], dtype=float)
-    adapt.delta = float(state["delta"])
     if "s" in state:
         adapt.s = float(state["s"])
