@@ -24,21 +24,7 @@ import pytest
 from baselines import enjoy, train
 from baselines.archive import MAX_STATE_BYTES
 from baselines.study.database import Database
-
-TINY = ["--physics", "fast", "--max-episode-steps", "1", "--evaluations", "1"]
-COMMANDS = {
-    "train": "baselines.train",
-    "enjoy": "baselines.enjoy",
-    "plot": "baselines.plot",
-    "study": "baselines.study.__main__",
-    "generate": "zoo.generate",
-    "draw": "zoo.draw",
-    "descriptors": "zoo.descriptors",
-    "cost_table": "benchmarks.cost_table",
-    "convergence": "benchmarks.convergence",
-    "env_overhead": "benchmarks.env_overhead",
-    "population": "benchmarks.population",
-}
+from tests.command_lines import COMMANDS, TINY
 
 
 @pytest.fixture(scope="module")

@@ -21,17 +21,9 @@ from baselines.callbacks import FitnessLogger
 from baselines.study.database import Database
 from baselines.video import write_video
 from modbot_gym.files import RefusedFileError, save_figure
+from tests.command_lines import COMMANDS, TINY
 
-TINY = ["--physics", "fast", "--max-episode-steps", "1", "--evaluations", "1"]
 STUDY_TINY = ["--frameworks", "cpg-revde", "--robots", "spider", "--repetitions", "1", *TINY]
-COMMANDS = {
-    "train": "baselines.train",
-    "enjoy": "baselines.enjoy",
-    "plot": "baselines.plot",
-    "study": "baselines.study.__main__",
-    "generate": "zoo.generate",
-    "draw": "zoo.draw",
-}
 GENERATE_TINY = ["--population", "4", "--generations", "0", "--select", "2", "--offspring", "2"]
 GENERATE_TINY += ["--speed-seconds", "0.2", "--random-cpgs", "1", "--neighbours", "1", "--quiet"]
 
