@@ -125,8 +125,15 @@ class CMAESOptimiser(AskTellOptimiser):
 
     @property
     def mean(self) -> np.ndarray:
-        """The distribution's current mean, shape (dim,), in the units of ``x0``."""
-        return np.array(self._es.result.xfavorite, dtype=float)
+        """The distribution's current mean, shape (dim,), in the units of ``x0``.
+
+        pycma's ``result.xfavorite``, computed as pycma does (its phenotype, repaired
+        into the bounds) without ``result``, which also runs pycma's termination checks.
+        """
+        es = self._es
+        return np.array(
+            es.gp.pheno(np.array(es.mean), into_bounds=es.boundary_handler.repair), dtype=float
+        )
 
     @property
     def sigma(self) -> float:

@@ -101,6 +101,7 @@ def test_an_interrupted_run_resumes_bit_identically(name, pending):
         uninterrupted.generation,
         uninterrupted.num_evaluations,
     )
+    np.testing.assert_array_equal(resumed.mean, uninterrupted.mean)
     assert resumed.sigma != sigma_before  # the step size adapted after the resumption
     if name != "diagonal":  # and pycma decomposed its covariance again
         assert resumed._es.sm.count_eigen > eigen_before
@@ -123,6 +124,17 @@ def test_a_generation_cut_short_before_the_interruption_resumes_bit_identically(
 
     for a, b in zip(got, expected, strict=True):
         np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("name", ["full", "bounds-mirrors"])
+def test_a_resumed_optimiser_gives_pycmas_mean_at_once(name):
+    optimiser = make(name)
+    generations(optimiser, 3)
+    resumed = make(name)
+
+    resumed.load_state_dict(optimiser.state_dict())
+
+    np.testing.assert_array_equal(resumed.mean, optimiser._es.result.xfavorite)
 
 
 def test_the_state_is_plain_data_of_pycmas_numbers():
