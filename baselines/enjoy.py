@@ -66,8 +66,9 @@ def read_config(run: Path) -> TrainConfig:
 
 
 def read_run_config(run: Path) -> tuple[TrainConfig, dict[str, Any]]:
-    """The run's ``config.json`` as a :class:`TrainConfig` (which checks, and bounds,
-    every field) and what ran (``ran``, checked), or one line naming the file.
+    """The run's ``config.json`` as a :class:`TrainConfig` (:meth:`TrainConfig.from_dict
+    <baselines.train.TrainConfig.from_dict>`, which checks, and bounds, every field, and
+    builds no model) and what ran (``ran``, checked), or one line naming the file.
 
     The file is read as every file of a run folder is (:mod:`modbot_gym.files`): a
     regular file only, at most 1 MiB, nested at most 32 deep.
@@ -80,7 +81,7 @@ def read_run_config(run: Path) -> tuple[TrainConfig, dict[str, Any]]:
     if not isinstance(written, dict) or not isinstance(written.get("config"), dict):
         raise ArgumentError(f"{path} is not a run's config (no JSON object 'config' in it)")
     try:
-        config = TrainConfig(**written["config"])
+        config = TrainConfig.from_dict(written["config"])
     except TypeError as exc:  # a field missing, or one TrainConfig does not have
         raise ArgumentError(f"{path} is not a run's config ({exc})") from None
     except FieldError as exc:

@@ -69,7 +69,7 @@ CHAOS = 1e-6  # the relative change of the core's mass from one draw to the next
 def speeds(model, config: train.TrainConfig, integration: str | None, draws: int) -> list[float]:
     """Deterministic episodes of the model's learned controller, cm/s: draw k with the
     core's mass times (1 + k * CHAOS), draw 0 the model unchanged."""
-    kwargs = dict(config.env_kwargs)
+    kwargs = config.env_arguments()
     if integration is not None:
         integrator, timestep, _ = parse_integration(integration)
         kwargs.update(integrator=integrator, timestep=timestep)

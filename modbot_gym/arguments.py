@@ -22,6 +22,7 @@ __all__ = [
     "MAX_TIMESTEP",
     "MAX_VALUES",
     "MIN_TIMESTEP",
+    "frame_skip",
     "validate_env_kwargs",
 ]
 
@@ -164,8 +165,8 @@ def validate_env_kwargs(
     default_camera_config: Any,
 ) -> None:
     """Check the environment's arguments (the body and render mode are checked where used,
-    as are what needs the model: the control period a whole number of time steps, at most
-    :data:`MAX_FRAME_SKIP` of them, and ``camera_id`` below the model's cameras).
+    as are what needs the resolved time step, :func:`frame_skip`, and what needs the
+    model: ``camera_id`` below the model's cameras).
 
     Raises:
         TypeError: an argument of the wrong type, named.
@@ -222,4 +223,37 @@ def validate_env_kwargs(
             raise TypeError(f"camera_id must be an integer, got {camera_id!r}")
         if camera_id < -1:
             raise ValueError(f"camera_id must be >= -1 (-1: the free camera), got {camera_id}")
+    if camera_name is not None and camera_id is not None:
+        raise ValueError("give camera_name or camera_id, not both")
     _camera_config(default_camera_config)
+
+
+def frame_skip(control_frequency: float, timestep: float) -> int:
+    """The MuJoCo steps of one control step: a whole number, at most :data:`MAX_FRAME_SKIP`.
+
+    Args:
+        control_frequency: control steps per simulated second, Hz (checked by
+            :func:`validate_env_kwargs`).
+        timestep: the resolved MuJoCo time step, s.
+
+    Returns:
+        The number of time steps in the control period.
+
+    Raises:
+        ValueError: a control period of more than :data:`MAX_FRAME_SKIP` time steps
+            (naming ``control_frequency``), or not a whole number of them.
+    """
+    period = 1.0 / control_frequency
+    skip = round(period / timestep)
+    if skip > MAX_FRAME_SKIP:
+        lowest = 1.0 / (MAX_FRAME_SKIP * timestep)
+        raise ValueError(
+            f"control_frequency must be >= {lowest:g} Hz at a time step of "
+            f"{timestep} s (one control step at most MAX_FRAME_SKIP = "
+            f"{MAX_FRAME_SKIP} MuJoCo steps), got {control_frequency!r} Hz"
+        )
+    if skip < 1 or abs(skip * timestep - period) > 1e-9:
+        raise ValueError(
+            f"the control period {period} s is not a whole number of time steps of {timestep} s"
+        )
+    return skip

@@ -10,7 +10,8 @@ import numpy as np
 from gymnasium import spaces
 
 from modbot_gym._opengl import has_display
-from modbot_gym.arguments import MAX_FRAME_SKIP, validate_env_kwargs
+from modbot_gym.arguments import frame_skip as control_frame_skip
+from modbot_gym.arguments import validate_env_kwargs
 from modbot_gym.body import Body
 from modbot_gym.model import (
     DEFAULT_PHYSICS,
@@ -337,25 +338,11 @@ class ModBotEnv(gym.Env):
             core_density=core_density,
         )
         period = 1.0 / control_frequency
-        frame_skip = round(period / self.physics.timestep)
-        if frame_skip > MAX_FRAME_SKIP:
-            lowest = 1.0 / (MAX_FRAME_SKIP * self.physics.timestep)
-            raise ValueError(
-                f"control_frequency must be >= {lowest:g} Hz at a time step of "
-                f"{self.physics.timestep} s (one control step at most MAX_FRAME_SKIP = "
-                f"{MAX_FRAME_SKIP} MuJoCo steps), got {control_frequency!r} Hz"
-            )
-        if frame_skip < 1 or abs(frame_skip * self.physics.timestep - period) > 1e-9:
-            raise ValueError(
-                f"the control period {period} s is not a whole number of time steps of "
-                f"{self.physics.timestep} s"
-            )
+        frame_skip = control_frame_skip(control_frequency, self.physics.timestep)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}"
             )
-        if camera_name is not None and camera_id is not None:
-            raise ValueError("give camera_name or camera_id, not both")
         self.frame_skip = frame_skip
         self.control_period = period
         self.reset_noise_scale = reset_noise_scale

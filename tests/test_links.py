@@ -124,17 +124,9 @@ def _figure():
 @pytest.mark.parametrize("name", WRITERS)
 def test_a_link_in_a_run_folder_is_refused_by_its_writer(run, tmp_path, name):
     model = baselines.RevDE.load(run / "model.zip")
-    model.config = train.TrainConfig(
-        algo="revde",
-        policy="cpg",
-        robot="spider",
-        body="C[F:H0-B0]",
-        evaluations=1,
-        seed=0,
-        physics="fast",
-        max_episode_steps=1,
-        total_timesteps=1,
-    )
+    model.config = train.TrainArgs(
+        algo="revde", body="C[F:H0-B0]", evaluations=1, physics="fast", max_episode_steps=1
+    ).config()
     victim = tmp_path / "victim"
     victim.write_text("victim")
     folder = tmp_path / "run"

@@ -178,7 +178,7 @@ def gait_video(
                disable=not progress)  # fmt: skip
     for gait in gaits:
         integrator, timestep = check_integration(gait.integration)
-        kwargs = {**gait.config.env_kwargs, "integrator": integrator, "timestep": timestep}
+        kwargs = {**gait.config.env_arguments(), "integrator": integrator, "timestep": timestep}
         env = ModBotEnv(
             gait.config.body, render_mode="rgb_array", width=width, height=height, **kwargs
         )

@@ -141,7 +141,7 @@ def gait_clip(
 
     integer("every", every, 1)
     integrator, timestep = check_integration(gait.integration)
-    kwargs = {**gait.config.env_kwargs, "integrator": integrator, "timestep": timestep}
+    kwargs = {**gait.config.env_arguments(), "integrator": integrator, "timestep": timestep}
     env = ModBotEnv(gait.config.body, render_mode="rgb_array", width=width, height=height, **kwargs)
     renderer = mujoco.Renderer(env.model, height, width)
     colour = np.array(to_rgba(FRAMEWORKS[gait.framework].colour), dtype=np.float32)

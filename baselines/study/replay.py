@@ -131,7 +131,7 @@ def run_config(db: Database, key: tuple[str, str, int]) -> train.TrainConfig:
     ).fetchone()
     if row is None:
         raise DatabaseError(f"{db.path} has no run {'/'.join(map(str, key))}")
-    return train.TrainConfig(**json.loads(row[0]))
+    return train.TrainConfig.from_dict(json.loads(row[0]))
 
 
 def policy_model(config: train.TrainConfig):
@@ -159,7 +159,7 @@ def learned_model(db: Database, key: tuple[str, str, int]) -> tuple[train.TrainC
 def replay_env(config: train.TrainConfig, integration: str) -> ModBotEnv:
     """The run's body and physics (its environment's arguments) under ``integration``."""
     integrator, timestep = check_integration(integration)
-    kwargs = {**config.env_kwargs, "integrator": integrator, "timestep": timestep}
+    kwargs = {**config.env_arguments(), "integrator": integrator, "timestep": timestep}
     return ModBotEnv(config.body, **kwargs)
 
 

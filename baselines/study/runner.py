@@ -45,7 +45,7 @@ import traceback
 from collections import deque
 from collections.abc import Iterable, Iterator, Sequence
 from contextlib import contextmanager
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from hashlib import sha256
 from pathlib import Path
 from typing import Any
@@ -378,9 +378,9 @@ def study_settings(frameworks: Sequence[str], robot: str, settings: StudySetting
     with single_threaded():
         for name in frameworks:
             config = train_config(name, robot, 0, settings)
-            if config.physics != settings.physics:  # as-run: the CPG's runs have their own
+            if config.preset != settings.physics:  # as-run: the CPG's runs have their own
                 own = resolve_physics(
-                    config.physics, timestep=settings.timestep, integrator=settings.integrator
+                    config.preset, timestep=settings.timestep, integrator=settings.integrator
                 )
                 out[f"physics_settings/{name}"] = own.to_dict()
             model = train.build_model(config)
@@ -613,10 +613,10 @@ def run_study(
     specs = plan_runs(frameworks, robots, repetitions, settings)
     owner = driver_id()
     with Database(db_path) as db:
-        bodies = {f"body/{s.robot}": s.config.body for s in specs}
+        bodies = {f"body/{s.robot}": str(s.config.body) for s in specs}
         db.check_settings({**study_settings(frameworks, robots[0], settings), **bodies})
         db.plan(
-            (s.framework, s.robot, s.repetition, s.config.seed, json.dumps(asdict(s.config)))
+            (s.framework, s.robot, s.repetition, s.config.seed, json.dumps(s.config.to_dict()))
             for s in specs
         )
         db.restart_failed(s.key for s in specs)

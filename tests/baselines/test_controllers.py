@@ -10,6 +10,7 @@ import modbot_gym
 from baselines.controllers import AnnController, AnnNetwork, AnnWeights, CpgController
 from baselines.evaluation import BatchEvaluator, ClosedLoopController, OpenLoopController
 from modbot_gym.body import Body
+from modbot_gym.model import PHYSICS_PRESETS
 
 SUITE = {name: Body.parse(spec) for name, spec in modbot_gym.load_suite().items()}
 SQRT_HALF = math.sqrt(2) / 2
@@ -300,7 +301,7 @@ def test_as_run_gives_the_cpg_its_own_model_and_oscillators_and_the_rest_theirs(
         return args.config()
 
     cpg = config("revde", "cpg")
-    assert cpg.physics == cpg.env_kwargs["physics"] == "as-run-cpg"
+    assert cpg.preset == "as-run-cpg" and cpg.physics == PHYSICS_PRESETS["as-run-cpg"]
     assert (
         cpg.params["policy_kwargs"]
         == AS_RUN
@@ -316,4 +317,5 @@ def test_as_run_gives_the_cpg_its_own_model_and_oscillators_and_the_rest_theirs(
     assert tanh.params["policy_kwargs"]["integrator"] == "rk4"
     for algo, policy in (("revde", "ann"), ("ppo", "drl")):
         other = config(algo, policy)
-        assert other.physics == "as-run" and "policy_kwargs" not in other.params
+        assert other.preset == "as-run" and "policy_kwargs" not in other.params
+        assert other.physics == PHYSICS_PRESETS["as-run"]

@@ -16,7 +16,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import modbot_gym.env
 from baselines import enjoy, plot, train
+from modbot_gym.model import resolve_physics
 
 BEFORE = Path(__file__).parent.parent / "data" / "runs_before_config"
 
@@ -46,3 +48,27 @@ def test_an_old_config_with_overrides_loads_its_body_and_physics(runs):
     assert env.model.opt.timestep == 0.001 and env.frame_skip == 200
     np.testing.assert_allclose(env.model.actuator_forcerange[:, 1], 0.9)
     env.close()
+
+
+def test_an_old_config_is_read_as_objects_and_round_trips_through_plain_json(runs):
+    config = enjoy.read_config(runs / "cmaes_ann_body")
+    assert config.preset == "paper" and config.env_kwargs == {}
+    assert config.physics == resolve_physics("paper", timestep=0.001, torque_limit=0.9)
+    assert config.total_timesteps == 12 and config.params == {"popsize": 4}
+    for name in ("revde_cpg_spider", "ppo_drl_spider", "cmaes_ann_body"):
+        old = enjoy.read_config(runs / name)
+        written = json.loads(json.dumps(old.to_dict(), allow_nan=False))  # plain JSON
+        assert train.TrainConfig.from_dict(written) == old
+
+
+def test_no_model_is_built_to_check_or_load_a_config(runs, monkeypatch):
+    def compiled(*args, **kwargs):
+        raise AssertionError("a MuJoCo model was built")
+
+    monkeypatch.setattr(modbot_gym.env, "build_model", compiled)
+    config = enjoy.read_config(runs / "cmaes_ann_body")
+    assert train.TrainConfig.from_dict(config.to_dict()) == config
+    args = train.TrainArgs(algo="revde", robot="gecko", timestep=0.001)
+    assert args.config().physics.timestep == 0.001
+    with pytest.raises(ValueError, match=r"^env_kwargs: control_frequency must be > 0"):
+        train.TrainArgs(algo="revde", env_kwargs={"control_frequency": 0}).config()

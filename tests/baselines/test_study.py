@@ -31,6 +31,7 @@ from baselines.study.runner import (
     train_config,
 )
 from modbot_gym import speed_cm_s
+from modbot_gym.model import resolve_physics
 from modbot_gym.task import CONTROL_PERIOD
 
 TINY = ["--evaluations", "10", "--max-episode-steps", "5", "--physics", "fast"]
@@ -583,7 +584,8 @@ def test_the_integration_overrides_are_recorded_in_the_settings_only_when_given(
     assert meta["physics_settings"] == {**plain["physics_settings"], "integrator": "euler",
                                         "timestep": 0.004}  # fmt: skip
     (spec,) = plan_runs(["cpg-revde"], ["spider"], 1, settings)
-    assert spec.config.env_kwargs == {"physics": "fast", "timestep": 0.004, "integrator": "euler"}
+    assert spec.config.preset == "fast" and spec.config.env_kwargs == {}
+    assert spec.config.physics == resolve_physics("fast", timestep=0.004, integrator="euler")
 
 
 def test_the_report_says_what_the_verdicts_without_the_diverging_robots_measured(tmp_path):

@@ -72,7 +72,7 @@ def test_a_clip_is_draw_0_with_the_cores_path_drawn(replayed):
     frames = gait_clip(gait, width=64, height=48, every=2)
     assert len(frames) == 4 and frames[0].shape == (48, 64, 3)  # steps 0, 2, 4 and 5
     env = ModBotEnv(gait.config.body, render_mode="rgb_array", width=64, height=48,
-                    **gait.config.env_kwargs)  # fmt: skip
+                    **gait.config.env_arguments())  # fmt: skip
     env.reset(seed=0)
     np.testing.assert_array_equal(frames[0], env.render())  # the start state, no path yet
     env.data.qpos[:] = gait.trace.qpos[-1, 0]

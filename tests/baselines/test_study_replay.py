@@ -270,7 +270,7 @@ def test_the_gait_video_renders_the_traced_states(replayed):
     assert frames[0].shape == (strip + 48, 64 * len(FRAMEWORKS), 3) and strip > 0
     # the first frame of each tile is the environment's start state, rendered
     env = ModBotEnv(gaits[0].config.body, render_mode="rgb_array", width=64, height=48,
-                    **gaits[0].config.env_kwargs)  # fmt: skip
+                    **gaits[0].config.env_arguments())  # fmt: skip
     env.reset(seed=0)
     np.testing.assert_array_equal(frames[0][strip:, :64], env.render())
     env.close()

@@ -2,7 +2,7 @@
 
 import csv
 import json
-from dataclasses import asdict
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -15,8 +15,10 @@ from tensorboard.plugins.hparams.plugin_data_pb2 import HParamsPluginData
 import baselines
 from baselines import ModBotVecEnv, enjoy, train
 from baselines.frameworks import FRAMEWORKS
+from baselines.train import physics_record
 from modbot_gym import speed_cm_s
 from modbot_gym.files import write_file
+from modbot_gym.model import PHYSICS_PRESETS, resolve_physics
 
 TINY = ["--physics", "fast", "--max-episode-steps", "8"]
 FILES = ["config.json", "model.zip", "best_params.npy", "evaluations.csv", "progress.csv"]
@@ -123,8 +125,11 @@ def test_physics_overrides_reach_the_environment(tmp_path):
     argv = ["--algo", "revde", "--evaluations", "10", "--log-dir", str(tmp_path), *TINY]
     run = train.main([*argv, "--integrator", "euler", "--timestep", "0.002"])
     config = json.loads((run / "config.json").read_text())["config"]
-    assert config["env_kwargs"] == {"physics": "fast", "integrator": "euler", "timestep": 0.002}
-    env = train.make_env(train.TrainConfig(**config)).unwrapped
+    assert config["physics"] == "fast" and config["env_kwargs"] == {}
+    assert config["physics_settings"] == {
+        **physics_record(PHYSICS_PRESETS["fast"]), "integrator": "euler", "timestep": 0.002
+    }  # fmt: skip
+    env = train.make_env(train.TrainConfig.from_dict(config)).unwrapped
     assert env.model.opt.timestep == 0.002 and env.frame_skip == 100
 
 
@@ -265,8 +270,8 @@ def test_env_kwargs_robot_names_and_custom_body_names(tmp_path):
     run = train.main([*argv, "--robot", "Gecko", "--env-kwargs", "torque_limit:0.948"])
     config = json.loads((run / "config.json").read_text())["config"]
     assert run.name == "Gecko_1" and config["robot"] == "gecko"
-    assert config["env_kwargs"]["torque_limit"] == 0.948
-    env = train.make_env(train.TrainConfig(**config)).unwrapped
+    assert config["physics_settings"]["torque_limit"] == 0.948
+    env = train.make_env(train.TrainConfig.from_dict(config)).unwrapped
     np.testing.assert_allclose(env.model.actuator_forcerange[:, 1], 0.948)
     body = train.main([*argv, "--body", "C[F:H0-B0]"])
     assert body.name.startswith("Body-") and len(body.name) == len("Body-12345678_1")
@@ -366,11 +371,21 @@ def test_a_config_is_checked_by_the_library_naming_the_field():
     with pytest.raises(ValueError, match="unknown RevDE hyperparameter 'popsize'"):
         train.TrainArgs(algo="revde", params={"popsize": 3}).config()
     config = train.TrainArgs(algo="revde", physics="fast", timestep=0.004).config()
-    assert config.env_kwargs == {"physics": "fast", "timestep": 0.004}
+    assert config.env_kwargs == {} and config.physics.timestep == 0.004
+    assert config.physics == resolve_physics("fast", timestep=0.004)
+    with pytest.raises(ValueError, match=r"^physics_settings: timestep must be in"):
+        train.TrainConfig.from_dict({**config.to_dict(), "physics_settings": {
+            "integrator": "euler", "timestep": -1}})  # fmt: skip
+    before = {**config.to_dict(), "env_kwargs": {"physics": "fast", "timestep": -1}}
+    del before["physics_settings"]  # as written before the physics was an object
     with pytest.raises(ValueError, match=r"^timestep must be in"):
-        train.TrainConfig(**{**asdict(config), "env_kwargs": {"physics": "fast", "timestep": -1}})
+        train.TrainConfig.from_dict(before)
     with pytest.raises(ValueError, match=r"^seed must be in"):
-        train.TrainConfig(**{**asdict(config), "seed": -1})
+        replace(config, seed=-1)
+    with pytest.raises(ValueError, match=r"^timestep: the control period 0.2 s is not a whole"):
+        replace(config, physics=config.physics.with_integration(timestep=0.003))
+    with pytest.raises(TypeError, match=r"body must be a modbot_gym\.body\.Body"):
+        replace(config, body="C[F:H0-B0]")
 
 
 def test_a_genuine_error_while_building_the_model_is_not_called_a_bad_hyperparameter(monkeypatch):
@@ -379,7 +394,7 @@ def test_a_genuine_error_while_building_the_model_is_not_called_a_bad_hyperparam
     def broken(*args, **kwargs):
         raise TypeError("a bug, not a flag")
 
-    monkeypatch.setattr(train, "make_env", broken)
+    monkeypatch.setattr(train.model, "make_env", broken)  # where build_model finds it
     with pytest.raises(TypeError, match="a bug, not a flag"):
         train.build_model(config)
 
