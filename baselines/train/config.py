@@ -123,7 +123,7 @@ class TrainConfig:
         """The preset's name, the physics, the other arguments, something to control."""
         if not isinstance(self.physics, Physics):
             raise TypeError(f"physics must be a Physics, got {self.physics!r}")
-        if self.preset not in PHYSICS_PRESETS:
+        if not isinstance(self.preset, str) or self.preset not in PHYSICS_PRESETS:
             raise FieldError(
                 f"unknown {{preset}} {self.preset!r}; choose one of {', '.join(PHYSICS_PRESETS)}",
                 "preset",

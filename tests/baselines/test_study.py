@@ -534,25 +534,31 @@ PLANNED = [
 
 @pytest.mark.parametrize(("run", "expected"), PLANNED)
 def test_the_study_plans_the_runs_it_always_planned(run, expected):
-    from dataclasses import asdict
-
     (spec,) = plan_runs([run[0]], [run[1]], run[2] + 1, run[3])[run[2] :]
     assert spec.config.seed == run_seed(*run[:3])
-    assert asdict(spec.config) == expected
+    assert_planned_as_before(spec.config, expected)
+
+
+def assert_planned_as_before(config, expected):
+    """``config`` is the run of ``expected``, its configuration as the study wrote it
+    before the configuration held objects (the physics among ``env_kwargs``)."""
+    assert config == train.TrainConfig.from_dict(expected)
+    written = config.to_dict()
+    assert {k: v for k, v in written.items() if k not in ("physics_settings", "env_kwargs")} == {
+        k: v for k, v in expected.items() if k != "env_kwargs"
+    }
 
 
 def test_a_suite_run_is_planned_as_before(tmp_path):
-    from dataclasses import asdict
-
     (tmp_path / "tripod.txt").write_text("C[F:H0-B0,L:H90-B0,R:H90-B0]\n")
     settings = StudySettings(physics="fast", suite=str(tmp_path))
     (spec,) = plan_runs(["cpg-revde"], ["tripod"], 1, settings)
-    assert asdict(spec.config) == {
+    assert_planned_as_before(spec.config, {
         "algo": "revde", "policy": "cpg", "robot": "tripod", "body": "C[F:H0-B0,R:H90-B0,L:H90-B0]",
         "evaluations": 1000, "seed": run_seed("cpg-revde", "tripod", 0), "physics": "fast",
         "max_episode_steps": 150, "total_timesteps": 150000, "params": {"nthread": 1},
         "env_kwargs": {"physics": "fast"}, "name": None,
-    }  # fmt: skip
+    })  # fmt: skip
 
 
 def test_run_study_refuses_bad_arguments_with_a_value_error_not_an_exit(tmp_path):
