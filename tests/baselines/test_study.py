@@ -31,6 +31,7 @@ from baselines.study.runner import (
     train_config,
 )
 from modbot_gym import speed_cm_s
+from modbot_gym.model import resolve_physics
 from modbot_gym.task import CONTROL_PERIOD
 
 TINY = ["--evaluations", "10", "--max-episode-steps", "5", "--physics", "fast"]
@@ -533,25 +534,31 @@ PLANNED = [
 
 @pytest.mark.parametrize(("run", "expected"), PLANNED)
 def test_the_study_plans_the_runs_it_always_planned(run, expected):
-    from dataclasses import asdict
-
     (spec,) = plan_runs([run[0]], [run[1]], run[2] + 1, run[3])[run[2] :]
     assert spec.config.seed == run_seed(*run[:3])
-    assert asdict(spec.config) == expected
+    assert_planned_as_before(spec.config, expected)
+
+
+def assert_planned_as_before(config, expected):
+    """``config`` is the run of ``expected``, its configuration as the study wrote it
+    before the configuration held objects (the physics among ``env_kwargs``)."""
+    assert config == train.TrainConfig.from_dict(expected)
+    written = config.to_dict()
+    assert {k: v for k, v in written.items() if k not in ("physics_settings", "env_kwargs")} == {
+        k: v for k, v in expected.items() if k != "env_kwargs"
+    }
 
 
 def test_a_suite_run_is_planned_as_before(tmp_path):
-    from dataclasses import asdict
-
     (tmp_path / "tripod.txt").write_text("C[F:H0-B0,L:H90-B0,R:H90-B0]\n")
     settings = StudySettings(physics="fast", suite=str(tmp_path))
     (spec,) = plan_runs(["cpg-revde"], ["tripod"], 1, settings)
-    assert asdict(spec.config) == {
+    assert_planned_as_before(spec.config, {
         "algo": "revde", "policy": "cpg", "robot": "tripod", "body": "C[F:H0-B0,R:H90-B0,L:H90-B0]",
         "evaluations": 1000, "seed": run_seed("cpg-revde", "tripod", 0), "physics": "fast",
         "max_episode_steps": 150, "total_timesteps": 150000, "params": {"nthread": 1},
         "env_kwargs": {"physics": "fast"}, "name": None,
-    }  # fmt: skip
+    })  # fmt: skip
 
 
 def test_run_study_refuses_bad_arguments_with_a_value_error_not_an_exit(tmp_path):
@@ -583,7 +590,8 @@ def test_the_integration_overrides_are_recorded_in_the_settings_only_when_given(
     assert meta["physics_settings"] == {**plain["physics_settings"], "integrator": "euler",
                                         "timestep": 0.004}  # fmt: skip
     (spec,) = plan_runs(["cpg-revde"], ["spider"], 1, settings)
-    assert spec.config.env_kwargs == {"physics": "fast", "timestep": 0.004, "integrator": "euler"}
+    assert spec.config.preset == "fast" and spec.config.env_kwargs == {}
+    assert spec.config.physics == resolve_physics("fast", timestep=0.004, integrator="euler")
 
 
 def test_the_report_says_what_the_verdicts_without_the_diverging_robots_measured(tmp_path):
