@@ -14,7 +14,7 @@ of ``baselines.train``'s model of the framework, seeded by
 finishes, into the SQLite database (:mod:`baselines.study.database`). Running the same
 command again skips the done runs and redoes the others; a database made with other
 settings (evaluations, physics, episode length, hyperparameters) is refused. The settings
-are a :class:`~baselines.study.runner.StudySettings`, checked when made (a ``ValueError``
+are a :class:`~baselines.study.settings.StudySettings`, checked when made (a ``ValueError``
 naming the field), and :func:`~baselines.study.runner.run_study` checks its other
 arguments the same way before it opens the database. ``status`` prints one line: the
 runs by status and framework, the repetitions complete, the worker hours spent and the
@@ -79,7 +79,9 @@ from typing import Any
 
 from baselines.frameworks import DEFAULT_FRAMEWORKS, FRAMEWORKS
 from baselines.study.database import Database, SettingsMismatch
-from baselines.study.runner import StudySettings, execute_run, run_seed, run_study
+from baselines.study.runner import run_seed, run_study
+from baselines.study.settings import StudySettings
+from baselines.study.worker import execute_run
 
 __all__ = [
     "DEFAULT_FRAMEWORKS",

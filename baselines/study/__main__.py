@@ -1,28 +1,26 @@
-"""``python -m baselines.study run|status|replay|gaits|report``: see :mod:`baselines.study`."""
+"""``python -m baselines.study run|status|replay|gaits|report``: see :mod:`baselines.study`.
+
+The command line only: each subcommand's options, and the one-line errors (exit status 2)
+of what the library raises; how far a study has got and the estimate of its time are
+:mod:`baselines.study.status`.
+"""
 
 from __future__ import annotations
 
 import argparse
 import sys
-from collections import Counter
 from pathlib import Path
 
-import numpy as np
-
-from baselines import study, train
-from baselines.study.database import Database, DatabaseError, SettingsMismatch
+from baselines import study
+from baselines.frameworks import DEFAULT_FRAMEWORKS, FRAMEWORKS
+from baselines.study.database import DatabaseError, SettingsMismatch
 from baselines.study.gaits import GAIT_DRAWS, gait_figure, gait_video, trace_gaits
 from baselines.study.gallery import write_gallery
+from baselines.study.pools import default_workers
 from baselines.study.replay import AGAINST, DRAWS, NOISE_RAD, replay_study
-from baselines.study.runner import (
-    DEFAULT_FRAMEWORKS,
-    FRAMEWORKS,
-    StudySettings,
-    check_study,
-    default_workers,
-    run_study,
-    train_config,
-)
+from baselines.study.runner import run_study
+from baselines.study.settings import StudySettings, check_study
+from baselines.study.status import estimate, progress
 from baselines.video import VIDEO_SUFFIXES, write_video
 from modbot_gym.cli import (
     ArgumentError,
@@ -38,6 +36,8 @@ from modbot_gym.cli import (
 )
 from modbot_gym.files import save_figure
 
+__all__ = ["MAX_BOOTSTRAP", "build_parser", "estimate", "main", "progress"]
+
 #: The most bootstrap resamples of a report (the default is 2000): a bound on its time.
 MAX_BOOTSTRAP = 1_000_000
 
@@ -46,9 +46,43 @@ def _error(message: str) -> ArgumentError:
     return ArgumentError(message, "study")
 
 
+def _add_db(parser: argparse.ArgumentParser) -> None:
+    """The database option, the same in every subcommand."""
+    parser.add_argument("--db", default="study.sqlite", help="SQLite file (study.sqlite)")
+
+
+def _add_quiet(parser: argparse.ArgumentParser) -> None:
+    """The progress bar's switch, the same in every subcommand that has a bar."""
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _existing_db(args: argparse.Namespace) -> None:
+    """Refuse a ``--db`` that is no file (before any work), as every subcommand but
+    ``run`` (which makes the file) does."""
+    if not Path(args.db).is_file():
+        raise _error(f"no database {args.db}")
+
+
 def build_parser() -> Parser:
     p = Parser(prog="python -m baselines.study", description=study.__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True, parser_class=Parser)
+    _add_run(sub)
+    status = sub.add_parser("status", help="how far a study has got, and how long the rest takes")
+    _add_db(status)
+    status.add_argument(
+        "--workers", type=int, default=None, help="for the time to go (default: every core)"
+    )
+    _add_replay(sub)
+    _add_gaits(sub)
+    report = sub.add_parser("report", help="write figures, tables and report.md")
+    _add_db(report)
+    report.add_argument("--out", default="report", help="folder (report)")
+    report.add_argument("--bootstrap", type=int, default=2000, help="bootstrap resamples")
+    report.add_argument("--seed", type=int, default=0, help="the bootstrap's seed")
+    return p
+
+
+def _add_run(sub: argparse._SubParsersAction) -> None:
     run = sub.add_parser("run", help="run (or resume) the study into a database")
     run.add_argument(
         "--frameworks",
@@ -68,21 +102,19 @@ def build_parser() -> Parser:
     )
     run.add_argument("--repetitions", type=int, default=20, help="per framework and robot (20)")
     add_options(run, StudySettings)
-    run.add_argument("--db", default="study.sqlite", help="SQLite file (study.sqlite)")
+    _add_db(run)
     run.add_argument("--workers", type=int, help="runs at a time (default: every core)")
     run.add_argument("--backend", choices=("local", "ray"), default="local")
     run.add_argument("--address", help="Ray cluster address (default: start a local Ray)")
-    run.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_quiet(run)
     run.set_defaults(run_parser=run)  # whose flags name the fields of a FieldError
-    status = sub.add_parser("status", help="how far a study has got, and how long the rest takes")
-    status.add_argument("--db", default="study.sqlite", help="SQLite file (study.sqlite)")
-    status.add_argument(
-        "--workers", type=int, default=None, help="for the time to go (default: every core)"
-    )
+
+
+def _add_replay(sub: argparse._SubParsersAction) -> None:
     replay = sub.add_parser(
         "replay", help="replay every done run's learned controller, under other integrations too"
     )
-    replay.add_argument("--db", default="study.sqlite", help="SQLite file (study.sqlite)")
+    _add_db(replay)
     replay.add_argument(
         "--against",
         nargs="+",
@@ -106,14 +138,17 @@ def build_parser() -> Parser:
         action="store_true",
         help="learn again (one study run each) the runs that stored no controller",
     )
-    replay.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_quiet(replay)
     replay.set_defaults(replay_parser=replay)
+
+
+def _add_gaits(sub: argparse._SubParsersAction) -> None:
     gaits = sub.add_parser(
         "gaits",
         help="draw one robot's learned gaits (the core's path from perturbed starts), or "
         "with --gallery every robot's best, walking, on one page",
     )
-    gaits.add_argument("--db", default="study.sqlite", help="SQLite file (study.sqlite)")
+    _add_db(gaits)
     gaits.add_argument("--robot", help="a robot of the study (needed without --gallery)")
     gaits.add_argument(
         "--gallery",
@@ -145,110 +180,12 @@ def build_parser() -> Parser:
         "--video",
         help="also render draw 0 of each framework side by side, to this .gif, .mp4 or .webp",
     )
-    gaits.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_quiet(gaits)
     gaits.set_defaults(gaits_parser=gaits)
-    report = sub.add_parser("report", help="write figures, tables and report.md")
-    report.add_argument("--db", default="study.sqlite", help="SQLite file (study.sqlite)")
-    report.add_argument("--out", default="report", help="folder (report)")
-    report.add_argument("--bootstrap", type=int, default=2000, help="bootstrap resamples")
-    report.add_argument("--seed", type=int, default=0, help="the bootstrap's seed")
-    return p
-
-
-def estimate(
-    frameworks: list[str],
-    robots: list[str],
-    repetitions: int,
-    workers: int | None,
-    settings: StudySettings,
-) -> str:
-    """The study's estimated wall time, from one timed control step per robot and physics
-    (under ``as-run`` the CPG's runs have a model and an integration of their own)."""
-    steps = settings.evaluations * settings.max_episode_steps
-    timed: dict[tuple[str, str], float] = {}  # (physics, robot) -> s a control step
-    seconds = 0.0
-    for framework in frameworks:
-        for robot in robots:
-            config = train_config(framework, robot, 0, settings)
-            if (config.physics, robot) not in timed:
-                timed[config.physics, robot] = train.time_control_step(config)
-            seconds += timed[config.physics, robot]
-    workers = workers or default_workers()
-    total = seconds * steps * repetitions / workers
-    return (
-        f"estimated wall time: {train.duration(total)} for "
-        f"{len(frameworks) * repetitions * len(robots)} runs on {workers} workers, if none is "
-        "done yet (simulation only, from one timed control step per robot and physics)"
-    )
-
-
-def progress(db_path: str | Path, workers: int) -> str:
-    """How far a study has got: runs by status and framework, the repetitions complete,
-    the worker hours spent, and the rest's time from the done runs' own times (a robot's
-    mean where it has done runs, else the mean of all)."""
-    with Database(db_path, readonly=True) as db:
-        rows = db.run_table()
-        replayed, without = db.replay_counts()
-        checkpoints, checkpoints_replayed = db.checkpoint_counts()
-        abandoned = db.abandoned()
-    if not rows:
-        return f"{db_path}: no runs planned"
-    counts = Counter(row[3] for row in rows)
-    done = [row for row in rows if row[3] == "done"]
-    per_framework = Counter(row[0] for row in done)
-    frameworks = list(dict.fromkeys(row[0] for row in rows))
-    robots = list(dict.fromkeys(row[1] for row in rows))
-    repetitions = sorted({row[2] for row in rows})
-    complete = [k for k in repetitions if all(r[3] == "done" for r in rows if r[2] == k)]
-    current = next((k for k in repetitions if k not in complete), None)
-    text = (
-        f"{db_path}: {len(done)} of {len(rows)} runs done ("
-        + ", ".join(f"{f} {per_framework[f]}" for f in frameworks)
-        + f"), {counts['running']} running"
-        + (f" ({abandoned} of them abandoned: `study run` takes them over)" if abandoned else "")
-        + f", {counts['failed']} failed; "
-        f"repetitions complete: {len(complete)} of {len(repetitions)}"
-    )
-    if current is not None:
-        runs = [r for r in rows if r[2] == current]
-        robots_done = sum(all(r[3] == "done" for r in runs if r[1] == robot) for robot in robots)
-        runs_done = sum(r[3] == "done" for r in runs)
-        text += (
-            f", repetition {current}: {robots_done} of {len(robots)} robots complete, "
-            f"{runs_done} of {len(runs)} runs done"
-        )
-    seconds = [row[4] for row in done if row[4] is not None]
-    if seconds:
-        overall = float(np.mean(seconds))
-        if len(done) == len(rows):
-            text += f"; {sum(seconds) / 3600:.1f} core-hours in all ({overall:.0f} s a run)"
-        else:
-            by_robot: dict[str, list[float]] = {}
-            for row in done:
-                if row[4] is not None:
-                    by_robot.setdefault(row[1], []).append(row[4])
-            rest = sum(
-                float(np.mean(by_robot.get(row[1], [overall]))) for row in rows if row[3] != "done"
-            )
-            text += (
-                f"; {sum(seconds) / 3600:.1f} core-hours so far ({overall:.0f} s a run); "
-                f"to go: about {rest / 3600:.1f} core-hours, {train.duration(rest / workers)} "
-                f"on {workers} workers"
-            )
-    if replayed:
-        text += (
-            "; replayed: "
-            + ", ".join(f"{n} under {i}" for i, n in replayed.items())
-            + f" ({without} done run{'s' if without != 1 else ''} stored no controller)"
-        )
-    if checkpoints:
-        text += f"; checkpoints: {checkpoints} stored, {checkpoints_replayed} replayed"
-    return text + "."
 
 
 def report(args: argparse.Namespace) -> int:
-    if not Path(args.db).is_file():
-        raise _error(f"no database {args.db}")
+    _existing_db(args)
     if not 1 <= args.bootstrap <= MAX_BOOTSTRAP:
         raise _error(f"--bootstrap must be in [1, {MAX_BOOTSTRAP}] resamples, got {args.bootstrap}")
     if args.seed < 0:
@@ -273,8 +210,7 @@ def report(args: argparse.Namespace) -> int:
 
 
 def replay(args: argparse.Namespace) -> int:
-    if not Path(args.db).is_file():
-        raise _error(f"no database {args.db}")
+    _existing_db(args)
     try:
         done = replay_study(
             args.db,
@@ -316,8 +252,7 @@ def gallery(args: argparse.Namespace) -> int:
         raise _error(f"--gallery: {folder} is a symbolic link: not written through")
     if folder.exists() and not folder.is_dir():
         raise _error(f"--gallery {folder} is a file, not a folder")
-    if not Path(args.db).is_file():
-        raise _error(f"no database {args.db}")
+    _existing_db(args)
     try:
         page = write_gallery(args.db, folder, args.robots, progress=not args.quiet)
     except DatabaseError as exc:
@@ -343,8 +278,7 @@ def gaits(args: argparse.Namespace) -> int:
             raise _error(f"{flag} {path}: a folder on its way is a file")
         if path is not None:
             output_path(flag, path)
-    if not Path(args.db).is_file():
-        raise _error(f"no database {args.db}")
+    _existing_db(args)
     try:
         traced, integration = trace_gaits(
             args.db, args.robot, args.repetition, args.integration, args.draws
@@ -375,27 +309,20 @@ def gaits(args: argparse.Namespace) -> int:
     return 0
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if args.command == "report":
-        return report(args)
-    if args.command == "replay":
-        return replay(args)
-    if args.command == "gaits":
-        return gaits(args)
-    if args.command == "status":
-        if not Path(args.db).is_file():
-            raise _error(f"no database {args.db}")
-        if args.workers is not None and args.workers < 1:
-            raise _error(f"--workers must be >= 1, got {args.workers}")
-        try:
-            print(progress(args.db, args.workers or default_workers()))
-        except DatabaseError as exc:
-            raise _error(str(exc)) from None
-        return 0
-    run = args.run_parser
-    settings = from_args(StudySettings, args, run)
+def status(args: argparse.Namespace) -> int:
+    _existing_db(args)
+    if args.workers is not None and args.workers < 1:
+        raise _error(f"--workers must be >= 1, got {args.workers}")
+    try:
+        print(progress(args.db, args.workers or default_workers()))
+    except DatabaseError as exc:
+        raise _error(str(exc)) from None
+    return 0
+
+
+def run(args: argparse.Namespace) -> int:
+    parser = args.run_parser
+    settings = from_args(StudySettings, args, parser)
     backend = {"workers": args.workers, "backend": args.backend, "address": args.address}
     try:
         frameworks, robots = check_study(
@@ -422,7 +349,7 @@ def main(argv: list[str] | None = None) -> int:
             "study",
         ) from None
     except FieldError as error:
-        raise run.fail(error) from None
+        raise parser.fail(error) from None
     except (SettingsMismatch, DatabaseError) as exc:
         raise _error(str(exc)) from None
     except ConnectionError as exc:  # Ray's, for a cluster it cannot reach
@@ -435,6 +362,15 @@ def main(argv: list[str] | None = None) -> int:
         + ("; run the same command again to redo them" if summary.failed else "")
     )
     return 1 if summary.failed else 0
+
+
+#: Each subcommand's handler: its exit status, or an ArgumentError (one line, status 2).
+COMMANDS = {"run": run, "status": status, "replay": replay, "gaits": gaits, "report": report}
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    return COMMANDS[args.command](args)
 
 
 if __name__ == "__main__":

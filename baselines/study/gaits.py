@@ -37,17 +37,16 @@ from tqdm.auto import tqdm
 import modbot_gym
 from baselines import train
 from baselines.frameworks import FRAMEWORKS
-from baselines.scoring import MAX_DRAWS
+from baselines.scoring import MAX_DRAWS, NOISE_RAD
 from baselines.study.database import Database, DatabaseError
-from baselines.study.replay import (
-    NOISE_RAD,
+from baselines.study.episodes import (
     Trace,
     check_integration,
     learned_model,
     own_integration,
     trace_controller,
 )
-from baselines.study.runner import single_threaded
+from baselines.study.worker import single_threaded
 from modbot_gym.cli import integer
 from modbot_gym.env import ModBotEnv
 

@@ -39,8 +39,8 @@ import modbot_gym
 from baselines.frameworks import FRAMEWORKS
 from baselines.scoring import NOISE_RAD, SEED
 from baselines.study.database import Database, DatabaseError
+from baselines.study.episodes import check_integration, own_integration
 from baselines.study.gaits import Gait, trace_gait
-from baselines.study.replay import check_integration, own_integration
 from baselines.video import write_video
 from modbot_gym.cli import integer
 from modbot_gym.env import ModBotEnv

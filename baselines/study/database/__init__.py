@@ -16,10 +16,8 @@ module                         what it holds
                                populations) and its replays
 =============================  ============================================================
 
-The ``meta`` table holds the study's settings, each value JSON (:meth:`Database.settings`):
-opening a database whose settings differ from the requested ones raises
-:class:`SettingsMismatch`; keys the database lacks (a framework or robot run for the first
-time) are added (:meth:`Database.check_settings`).
+:class:`Database` itself adds the study's settings, the ``meta`` table
+(:meth:`Database.settings`, :meth:`Database.check_settings`).
 """
 
 from __future__ import annotations

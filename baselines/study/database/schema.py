@@ -45,8 +45,9 @@ episode_seconds`` (:func:`modbot_gym.speed_cm_s`).
 ``controllers`` (run_id PRIMARY KEY, vector BLOB): what a done run learned, as
 little-endian float64 bytes of the policy's ``parameters_to_vector()`` after the run: a
 RevDE or CMA-ES run's best controller, a PPO run's final policy. ``policy.load_from_vector``
-takes it back (:meth:`Database.controller`). Added after the first runs of the paper's
-study, so older runs have none; opening a database for writing adds the table.
+takes it back (:meth:`~baselines.study.database.Database.controller`). Added after the
+first runs of the paper's study, so older runs have none; opening a database for writing
+adds the table.
 
 ``replays`` (run_id, integration, draw) PRIMARY KEY: deterministic episodes of a done
 run's learned controller (:mod:`baselines.study.replay`), ``integration`` as

@@ -24,7 +24,7 @@ robots, too few to decide any verdict):
   it lies below; "no difference" holds when the interval covers 0.
 - A claim of several parts holds when every part holds, does not hold when any part does
   not, and cannot be told otherwise.
-- Per-robot significance is :func:`baselines.study.data.robot_tests` (Mann–Whitney U,
+- Per-robot significance is :func:`baselines.study.significance.robot_tests` (Mann–Whitney U,
   Holm within the robot, α = 0.05); trends over robots use ``scipy.stats.linregress``
   (claim 7) and paired Wilcoxon signed-rank tests (claim 6), Holm-corrected together
   (for claim 6, the two tests of each measure).

@@ -63,7 +63,7 @@ def _win_intervals(
 ) -> dict[str, tuple[int, int]]:
     """Per framework, the 95% interval of its count of robots where it is significantly
     best: each robot's runs of each framework resampled (as for the other intervals), the
-    robot tested again (:func:`~baselines.study.data.significantly_best`) and the robots
+    robot tested again (:func:`~baselines.study.significance.significantly_best`) and the robots
     counted, ``n_boot`` times.
 
     A resample repeats some runs and drops others, so two frameworks whose runs overlap by
@@ -142,7 +142,7 @@ def _out_of_reach(data: StudyData, then: str) -> str:
     The smallest two-sided p of a Mann–Whitney U test of n runs against m is
     2 / C(n + m, n); to be best a framework must win all its tests on the robot, the
     first after Holm's factor (the robot's pairwise tests,
-    :func:`~baselines.study.data.robot_tests`). A study part-way through its last
+    :func:`~baselines.study.significance.robot_tests`). A study part-way through its last
     repetition has robots on either side.
     """
     holm = math.comb(len(data.frameworks), 2)

@@ -1,0 +1,132 @@
+"""What a study takes: its settings (:class:`StudySettings`, shared by every run and stored
+in its database) and the rest of ``run_study``'s arguments, checked (:func:`check_study`).
+
+Both raise a ``FieldError`` (a ``ValueError``) that names the field at fault; ``study
+run``'s options of the same names are made from the settings' fields.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import modbot_gym
+from baselines import train
+from baselines.frameworks import FRAMEWORKS
+from modbot_gym.cli import (
+    FieldError,
+    check_physics,
+    choose_all,
+    integer,
+    integrator_option,
+    option,
+    physics_option,
+    timestep_option,
+)
+
+__all__ = ["MAX_REPETITIONS", "MAX_WORKERS", "StudySettings", "check_study"]
+
+#: The most repetitions of a study (the paper's 20), and workers at a time: bounds on
+#: the plan made up front (10^8 repetitions would be a plan of billions of runs).
+MAX_REPETITIONS = 1_000
+MAX_WORKERS = 4_096
+
+
+@dataclass(frozen=True)
+class StudySettings:
+    """What every run of a study shares; a database holds one study's settings only.
+
+    Checked when made; ``study run``'s options of the same names are made from these
+    fields.
+
+    Attributes:
+        evaluations: episodes per run (the paper's 1000).
+        physics: a preset of :data:`modbot_gym.PHYSICS_PRESETS`.
+        max_episode_steps: control steps per episode (150 = 30 s; fewer for smoke tests).
+        suite: a folder of body specs (``zoo.generate``'s output) whose bodies the robot
+            names refer to, or None for the paper's 20; kept as an absolute path. Every
+            worker reads it, so on a cluster it must be at the same path on every node.
+        env_kwargs: ``key:value`` arguments of every run's environment, as
+            ``baselines.train --env-kwargs`` takes them.
+        timestep, integrator: overrides of the preset's integration (None: the preset's).
+
+    Raises:
+        FieldError: a setting no study can take, named.
+    """
+
+    evaluations: int = option(1000, help="30 s episodes per run (default 1000)")
+    physics: str = physics_option()
+    max_episode_steps: int = option(
+        modbot_gym.MAX_EPISODE_STEPS,
+        help="control steps per evaluation (default 150 = 30 s; fewer for smoke tests only)",
+    )
+    suite: str | None = option(
+        None, help="a folder of body specs (zoo.generate's output) instead of the paper's 20"
+    )
+    env_kwargs: tuple[str, ...] = option(
+        (),
+        metavar="KEY:VALUE",
+        help="environment arguments of every run, as train's (recorded in the settings)",
+    )
+    timestep: float | None = timestep_option()
+    integrator: str | None = integrator_option()
+
+    def __post_init__(self) -> None:
+        integer("evaluations", self.evaluations, 1, train.MAX_EVALUATIONS + 1)
+        integer("max_episode_steps", self.max_episode_steps, 1, train.LONGEST_EPISODE + 1)
+        check_physics(self.physics, self.timestep, self.integrator)
+        if isinstance(self.env_kwargs, str):
+            raise FieldError("{env_kwargs} must be a tuple of key:value strings", "env_kwargs")
+        object.__setattr__(self, "env_kwargs", tuple(self.env_kwargs))
+        self.environment_arguments()
+        if self.suite is not None:
+            object.__setattr__(self, "suite", str(Path(self.suite).resolve()))
+            self.robots()
+
+    def environment_arguments(self) -> dict[str, Any]:
+        """``env_kwargs`` as a dict (:func:`baselines.train.parse_params`)."""
+        return train.parse_params(self.env_kwargs, "env_kwargs")
+
+    def robots(self) -> list[str]:
+        """The names of the suite's bodies (the paper's 20 without ``suite``)."""
+        if self.suite is None:
+            return list(modbot_gym.SUITE)
+        try:
+            return list(modbot_gym.load_suite(self.suite))
+        except (FileNotFoundError, ValueError) as exc:  # BodySpecError is a ValueError
+            raise FieldError(f"{{suite}}: {exc}", "suite") from None
+
+
+def check_study(
+    frameworks: str | Sequence[str],
+    robots: str | Sequence[str],
+    repetitions: int,
+    settings: StudySettings,
+    *,
+    workers: int | None = None,
+    backend: str = "local",
+    address: str | None = None,
+) -> tuple[list[str], list[str]]:
+    """The frameworks and robots of a study by their names (``all``: the suite's every
+    robot), after checking the rest of :func:`run_study`'s arguments.
+
+    Raises:
+        FieldError: the argument at fault, named.
+    """
+    frameworks = choose_all(frameworks, list(FRAMEWORKS), "framework", "frameworks")
+    robots = choose_all(robots, settings.robots(), "robot", "robots")
+    integer("repetitions", repetitions, 1, MAX_REPETITIONS + 1)
+    if workers is not None:
+        integer("workers", workers, 1, MAX_WORKERS + 1)
+    if backend not in ("local", "ray"):
+        raise FieldError(f"unknown {{backend}} {backend!r}; choose local or ray", "backend")
+    if address and backend != "ray":
+        raise FieldError("{address} needs {backend} ray", "address", "backend")
+    if backend == "ray" and importlib.util.find_spec("ray") is None:
+        raise FieldError(
+            "{backend} ray needs Ray: pip install ray (or '.[ray]' in the clone)", "backend"
+        )
+    return frameworks, robots
