@@ -8,13 +8,17 @@ For each VecEnv of ``--vec`` (``dummy``: SB3's ``DummyVecEnv``, ``subproc``:
 ``SubprocVecEnv``, ``batched``: :class:`~baselines.vec_env.ModBotVecEnv`, PPO's
 default) over ``--n-envs`` environments (the paper's 10), three things are timed over
 the same number of environment steps (``--updates`` PPO updates of 150 steps per
-environment): the bare simulator over as many MuJoCo steps (a one-thread ``mj_step``
-loop for ``dummy``, which steps on one core; ``mujoco.batch`` on every core for the
-others); stepping the VecEnv with random actions; and ``PaperPPO.learn`` (rollouts and
-updates). Prints steps per second for each and the share of PPO's wall time spent
-outside the simulator (1 - bare / PPO). ``--physics`` takes what
-:func:`benchmarks.vector_speed.physics_kwargs` takes (``paper``, ``fast``, overrides),
-``--timestep`` and ``--integrator`` override its integration.
+environment): ``PaperPPO.learn`` (rollouts and updates) first, recording the actions it
+sends; then the bare simulator over the same actions and MuJoCo steps (a one-thread
+``mj_step`` loop for ``dummy``, which steps on one core; ``mujoco.batch`` on every core
+for the others); and stepping the VecEnv with those actions. All three simulate the same
+targets: under the stiff servos of ``paper`` a step's cost depends on the actions (random
+targets that slam the hinges make more contact work than PPO's early, small actions),
+so a reference stepping other actions is no reference. Prints steps per second for each
+and the share of PPO's wall time spent outside the simulator (1 - bare / PPO).
+``--physics`` takes what :func:`benchmarks.vector_speed.physics_kwargs` takes
+(``paper``, ``fast``, overrides), ``--timestep`` and ``--integrator`` override its
+integration.
 ``--torch-threads`` (default 1, as ``baselines.train`` runs; 0 keeps torch's default of
 one per core) sets torch's threads: PPO's networks are small, and more threads only
 fight MuJoCo's for the cores.
@@ -27,12 +31,11 @@ import time
 import mujoco
 import numpy as np
 import torch
-from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnvWrapper
 
 from baselines.ppo import make_paper_ppo, make_vec_env_for
 from baselines.vec_env import ModBotVecEnv
 from benchmarks._machine import machine_line
-from benchmarks.cost_table import sine_gait
 from benchmarks.vector_speed import bare_batch, physics_kwargs
 from modbot_gym import MAX_EPISODE_STEPS, SUITE_SPECS, ModBotEnv
 from modbot_gym.cli import Parser, add_physics, add_robots, command
@@ -40,21 +43,41 @@ from modbot_gym.cli import Parser, add_physics, add_robots, command
 VEC_ENVS = {"dummy": DummyVecEnv, "subproc": SubprocVecEnv, "batched": ModBotVecEnv}
 
 
-def bare_seconds(env: ModBotEnv, vec: str, n_envs: int, steps: int) -> float:
-    """Seconds of the bare simulator for ``steps`` environment steps of ``n_envs`` envs."""
-    actions = sine_gait(env.num_hinges, steps // n_envs)
+class ActionRecorder(VecEnvWrapper):
+    """A VecEnv that keeps every batch of actions sent to it, as they were sent."""
+
+    def __init__(self, venv) -> None:
+        super().__init__(venv)
+        self.actions: list[np.ndarray] = []
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self.actions.append(np.array(actions, dtype=np.float32, copy=True))
+        self.venv.step_async(actions)
+
+    def step_wait(self):
+        return self.venv.step_wait()
+
+    def reset(self):
+        return self.venv.reset()
+
+
+def bare_seconds(env: ModBotEnv, vec: str, actions: np.ndarray) -> float:
+    """Seconds of the bare simulator for ``actions`` (steps, n_envs, hinges), each
+    environment reset every episode as the VecEnv resets it."""
+    targets = np.clip(actions, -1.0, 1.0)
     start = time.perf_counter()
     if vec == "dummy":  # one environment after another, on one core
         data = mujoco.MjData(env.model)
-        for t in range(steps):
-            if t % MAX_EPISODE_STEPS == 0:
-                mujoco.mj_resetData(env.model, data)
-            data.ctrl[:] = actions[t % len(actions)]
-            mujoco.mj_step(env.model, data, nstep=env.frame_skip)
+        for t, batch in enumerate(targets):
+            for target in batch:
+                if t % MAX_EPISODE_STEPS == 0:
+                    mujoco.mj_resetData(env.model, data)
+                data.ctrl[:] = target
+                mujoco.mj_step(env.model, data, nstep=env.frame_skip)
     else:  # all environments in one batch, on every core
-        step, _ = bare_batch(env, n_envs)
-        for action in actions:
-            step(np.broadcast_to(action, (n_envs, env.num_hinges)))
+        step, _ = bare_batch(env, targets.shape[1])
+        for batch in targets:
+            step(batch)
     return time.perf_counter() - start
 
 
@@ -79,20 +102,27 @@ def main(argv: list[str] | None = None) -> None:
 
     print(machine_line(), flush=True)
     for vec in args.vec:
-        bare = bare_seconds(env, vec, args.n_envs, steps)
-        venv = make_vec_env_for(args.robot, n_envs=args.n_envs, seed=0,
-                                vec_env_cls=VEC_ENVS[vec], env_kwargs=kwargs)  # fmt: skip
-        venv.reset()
-        rng = np.random.default_rng(0)
-        start = time.perf_counter()
-        for _ in range(steps // args.n_envs):
-            venv.step(rng.uniform(-1, 1, (args.n_envs, env.num_hinges)).astype(np.float32))
-        stepping = time.perf_counter() - start
-
-        model = make_paper_ppo(venv, seed=0)
+        make = {
+            "n_envs": args.n_envs,
+            "seed": 0,
+            "vec_env_cls": VEC_ENVS[vec],
+            "env_kwargs": kwargs,
+        }
+        recorder = ActionRecorder(make_vec_env_for(args.robot, **make))
+        model = make_paper_ppo(recorder, seed=0)
         start = time.perf_counter()
         model.learn(steps)
         ppo = time.perf_counter() - start
+        recorder.close()
+        actions = np.stack(recorder.actions)
+
+        bare = bare_seconds(env, vec, actions)
+        venv = make_vec_env_for(args.robot, **make)
+        venv.reset()
+        start = time.perf_counter()
+        for batch in actions:
+            venv.step(batch)
+        stepping = time.perf_counter() - start
         venv.close()
 
         print(f"{args.robot}, physics={args.physics} {kwargs}, {args.n_envs} envs ({vec}), "
