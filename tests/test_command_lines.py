@@ -125,7 +125,7 @@ MISTAKES = [
     ("train", ["--algo", "revde", *TINY, "--timestep", "0.003"], "0.003"),
     ("train", ["--algo", "revde", *TINY, "--timestep", "nan"], "timestep"),
     ("train", ["--algo", "revde", *TINY, "--seed", "-1"], "--seed"),
-    ("train", ["--algo", "revde", *TINY, "--robot", ""], "unknown robot ''"),
+    ("train", ["--algo", "revde", *TINY, "--robot", ""], "--robot: unknown robot ''"),
     ("train", ["--algo", "revde", *TINY, "--suite", "{root}/afile"], "--suite"),
     ("train", ["--algo", "revde", *TINY, "--suite", "{root}/bad_suite"], "a.txt"),
     ("train", ["--algo", "revde", *TINY, "--body", "C" + "[F:B0" * 100], "MAX_DEPTH"),

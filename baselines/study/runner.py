@@ -12,7 +12,7 @@ memory) fails only its run, which the driver retries up to ``max_attempts`` time
 (``attempts`` and ``error`` in the runs table say how it went) while the other runs go
 on. A run is one ``learn()`` of the framework as
 :func:`baselines.train.build_model` builds it from a :class:`~baselines.train.TrainConfig`
-made by :meth:`baselines.train.TrainArgs.config`, exactly as ``python -m baselines.train``
+made by :func:`baselines.train.make_config`, exactly as ``python -m baselines.train``
 makes it.
 
 Seeds: ``run_seed(framework, robot, repetition)`` is the first four bytes of
@@ -106,13 +106,14 @@ def run_seed(framework: str, robot: str, repetition: int) -> int:
 def train_config(
     framework: str, robot: str, seed: int, settings: StudySettings
 ) -> train.TrainConfig:
-    """The :class:`~baselines.train.TrainConfig` of a run, as ``baselines.train`` makes it.
+    """The :class:`~baselines.train.TrainConfig` of a run, as ``baselines.train`` makes it
+    (:func:`baselines.train.make_config`).
 
     Raises:
         FieldError: a setting that the framework's runs cannot take.
     """
     fw = FRAMEWORKS[framework]
-    return train.TrainArgs(
+    return train.make_config(
         algo=fw.algo,
         policy=fw.policy,
         robot=robot,
@@ -126,7 +127,7 @@ def train_config(
         # one MuJoCo thread per run: the black-box evaluator's batch, PPO's batched VecEnv
         params={"nthread": 1},
         env_kwargs=settings.environment_arguments(),
-    ).config()
+    )
 
 
 def plan_runs(

@@ -8,7 +8,7 @@ run``'s options of the same names are made from the settings' fields.
 from __future__ import annotations
 
 import importlib.util
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -49,8 +49,10 @@ class StudySettings:
         suite: a folder of body specs (``zoo.generate``'s output) whose bodies the robot
             names refer to, or None for the paper's 20; kept as an absolute path. Every
             worker reads it, so on a cluster it must be at the same path on every node.
-        env_kwargs: ``key:value`` arguments of every run's environment, as
-            ``baselines.train --env-kwargs`` takes them.
+        env_kwargs: arguments of every run's environment (``{"torque_limit": 0.948}``);
+            ``study run --env-kwargs`` parses them from ``key:value`` strings, as
+            ``baselines.train --env-kwargs`` does (a sequence of such strings is parsed
+            here too).
         timestep, integrator: overrides of the preset's integration (None: the preset's).
 
     Raises:
@@ -66,9 +68,10 @@ class StudySettings:
     suite: str | None = option(
         None, help="a folder of body specs (zoo.generate's output) instead of the paper's 20"
     )
-    env_kwargs: tuple[str, ...] = option(
-        (),
+    env_kwargs: dict[str, Any] = option(
+        factory=dict,
         metavar="KEY:VALUE",
+        convert=lambda items: train.parse_params(items, "env_kwargs"),
         help="environment arguments of every run, as train's (recorded in the settings)",
     )
     timestep: float | None = timestep_option()
@@ -78,17 +81,14 @@ class StudySettings:
         integer("evaluations", self.evaluations, 1, train.MAX_EVALUATIONS + 1)
         integer("max_episode_steps", self.max_episode_steps, 1, train.LONGEST_EPISODE + 1)
         check_physics(self.physics, self.timestep, self.integrator)
-        if isinstance(self.env_kwargs, str):
-            raise FieldError("{env_kwargs} must be a tuple of key:value strings", "env_kwargs")
-        object.__setattr__(self, "env_kwargs", tuple(self.env_kwargs))
-        self.environment_arguments()
+        object.__setattr__(self, "env_kwargs", _environment_arguments(self.env_kwargs))
         if self.suite is not None:
             object.__setattr__(self, "suite", str(Path(self.suite).resolve()))
             self.robots()
 
     def environment_arguments(self) -> dict[str, Any]:
-        """``env_kwargs`` as a dict (:func:`baselines.train.parse_params`)."""
-        return train.parse_params(self.env_kwargs, "env_kwargs")
+        """A copy of ``env_kwargs``, for a run's configuration."""
+        return dict(self.env_kwargs)
 
     def robots(self) -> list[str]:
         """The names of the suite's bodies (the paper's 20 without ``suite``)."""
@@ -98,6 +98,25 @@ class StudySettings:
             return list(modbot_gym.load_suite(self.suite))
         except (FileNotFoundError, ValueError) as exc:  # BodySpecError is a ValueError
             raise FieldError(f"{{suite}}: {exc}", "suite") from None
+
+
+def _environment_arguments(value: Any) -> dict[str, Any]:
+    """``env_kwargs`` as a dict: a mapping of names, or ``key:value`` strings parsed.
+
+    Raises:
+        FieldError: neither, or a value the literal parser refuses, of ``env_kwargs``.
+    """
+    if isinstance(value, Mapping):
+        if not all(isinstance(key, str) for key in value):
+            raise FieldError("{env_kwargs} must map argument names to values", "env_kwargs")
+        return dict(value)
+    if isinstance(value, str) or not isinstance(value, Sequence):
+        raise FieldError(
+            "{env_kwargs} must be a dict, or a sequence of key:value strings", "env_kwargs"
+        )
+    if not all(isinstance(item, str) for item in value):
+        raise FieldError("{env_kwargs} must be key:value strings", "env_kwargs")
+    return train.parse_params(value, "env_kwargs")
 
 
 def check_study(

@@ -51,7 +51,7 @@ line), :mod:`~baselines.train.run_folder` (the run folder's files),
 :mod:`~baselines.train.loop` (:func:`train` and :func:`main`). Every name is also here.
 """
 
-from baselines.train.args import TrainArgs, build_parser
+from baselines.train.args import TrainArgs, build_parser, make_config
 from baselines.train.config import (
     ENV_FIELDS,
     LONGEST_EPISODE,
@@ -132,6 +132,7 @@ __all__ = [
     "estimate_seconds",
     "hyperparameters",
     "main",
+    "make_config",
     "make_env",
     "new_run_dir",
     "param_names",

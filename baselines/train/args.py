@@ -83,57 +83,107 @@ class TrainArgs:
     verbose: int = option(0, help="1: print the SB3 table each generation")
 
     def config(self) -> TrainConfig:
-        """The run these options make: the robot's body looked up and parsed, the
-        physics preset resolved with its overrides (``timestep``, ``integrator`` and the
-        model's fields among ``env_kwargs``).
+        """The run these options make (:func:`make_config`).
 
         Raises:
             FieldError: an option no run can take, named.
         """
-        if self.robot is not None and self.body is not None:
-            raise FieldError("give {robot} or {body}, not both", "robot", "body")
-        for name in ("params", "env_kwargs"):
-            check_names_dict(name, getattr(self, name))
-        robot, body = self._body()
-        for key in sorted(self.env_kwargs.keys() & ENV_FIELDS.keys()):
-            raise FieldError(f"{{env_kwargs}} {key}: set it with {ENV_FIELDS[key]}",
-                             "env_kwargs", "physics", "timestep", "integrator",
-                             "max_episode_steps", "body", "robot")  # fmt: skip
-        policy = self.policy or VALID_POLICIES.get(self.algo, ("cpg",))[0]
-        check_framework(self.algo, policy)
-        preset, params = as_run(policy, self.physics, dict(self.params))
-        physics, env_kwargs = run_physics(preset, self.timestep, self.integrator, self.env_kwargs)
-        return TrainConfig(
+        return make_config(
             algo=self.algo,
-            policy=policy,
-            robot=robot,
-            body=body,
+            policy=self.policy,
+            robot=self.robot,
+            body=self.body,
+            suite=self.suite,
             evaluations=self.evaluations,
             seed=self.seed,
-            preset=preset,
-            physics=physics,
+            physics=self.physics,
+            timestep=self.timestep,
+            integrator=self.integrator,
             max_episode_steps=self.max_episode_steps,
-            params=params,
-            env_kwargs=env_kwargs,
+            params=self.params,
+            env_kwargs=self.env_kwargs,
             name=self.name,
         )
 
-    def _body(self) -> tuple[str | None, Body]:
-        """The robot's name (None for ``body``) and its body."""
-        if self.body is not None:
-            return None, parse_body(self.body)
-        if self.suite is not None and not self.suite.strip():
-            raise FieldError(f"{{suite}} {self.suite!r} names no folder", "suite")
-        try:
-            specs = modbot_gym.load_suite(self.suite) if self.suite else modbot_gym.SUITE_SPECS
-        except (FileNotFoundError, ValueError) as exc:  # BodySpecError is a ValueError
-            raise FieldError(f"{{suite}}: {exc}", "suite") from None
-        default = "spider" if not self.suite else next(iter(specs))
-        robot = choose(self.robot if self.robot is not None else default, specs, "robot")
-        try:
-            return robot, Body.parse(specs[robot])
-        except BodySpecError as exc:
-            raise FieldError(f"{{suite}} {self.suite}, {robot}.txt: {exc}", "suite") from None
+
+def make_config(
+    *,
+    algo: str,
+    policy: str | None = None,
+    robot: str | None = None,
+    body: str | None = None,
+    suite: str | None = None,
+    evaluations: int = 1000,
+    seed: int = 0,
+    physics: str | None = None,
+    timestep: float | None = None,
+    integrator: str | None = None,
+    max_episode_steps: int = modbot_gym.MAX_EPISODE_STEPS,
+    params: dict[str, Any] | None = None,
+    env_kwargs: dict[str, Any] | None = None,
+    name: str | None = None,
+) -> TrainConfig:
+    """The :class:`TrainConfig` of a run, from the names and values its options give: a
+    suite robot's name (or a body's spec) looked up and parsed, the physics preset
+    (default ``paper``)
+    resolved with its overrides (``timestep``, ``integrator`` and the model's fields
+    among ``env_kwargs``), the policy's as-run preset where the framework has one.
+
+    ``python -m baselines.train`` (:meth:`TrainArgs.config`) and the study's runs
+    (:func:`baselines.study.runner.train_config`) make their configurations here.
+
+    Raises:
+        FieldError: a value no run can take, named.
+    """
+    if physics is None:
+        from modbot_gym.model import DEFAULT_PHYSICS as physics
+    params = {} if params is None else params
+    env_kwargs = {} if env_kwargs is None else env_kwargs
+    if robot is not None and body is not None:
+        raise FieldError("give {robot} or {body}, not both", "robot", "body")
+    for field_name, value in (("params", params), ("env_kwargs", env_kwargs)):
+        check_names_dict(field_name, value)
+    robot, parsed = _body(robot, body, suite)
+    for key in sorted(env_kwargs.keys() & ENV_FIELDS.keys()):
+        raise FieldError(f"{{env_kwargs}} {key}: set it with {ENV_FIELDS[key]}",
+                         "env_kwargs", "physics", "timestep", "integrator",
+                         "max_episode_steps", "body", "robot")  # fmt: skip
+    policy = policy or VALID_POLICIES.get(algo, ("cpg",))[0]
+    check_framework(algo, policy)
+    preset, params = as_run(policy, physics, dict(params))
+    resolved, env_kwargs = run_physics(preset, timestep, integrator, env_kwargs)
+    return TrainConfig(
+        algo=algo,
+        policy=policy,
+        robot=robot,
+        body=parsed,
+        evaluations=evaluations,
+        seed=seed,
+        preset=preset,
+        physics=resolved,
+        max_episode_steps=max_episode_steps,
+        params=params,
+        env_kwargs=env_kwargs,
+        name=name,
+    )
+
+
+def _body(robot: str | None, body: str | None, suite: str | None) -> tuple[str | None, Body]:
+    """The robot's name (None for ``body``) and its body."""
+    if body is not None:
+        return None, parse_body(body)
+    if suite is not None and not suite.strip():
+        raise FieldError(f"{{suite}} {suite!r} names no folder", "suite")
+    try:
+        specs = modbot_gym.load_suite(suite) if suite else modbot_gym.SUITE_SPECS
+    except (FileNotFoundError, ValueError) as exc:  # BodySpecError is a ValueError
+        raise FieldError(f"{{suite}}: {exc}", "suite") from None
+    default = "spider" if not suite else next(iter(specs))
+    robot = choose(robot if robot is not None else default, specs, "robot", "robot")
+    try:
+        return robot, Body.parse(specs[robot])
+    except BodySpecError as exc:
+        raise FieldError(f"{{suite}} {suite}, {robot}.txt: {exc}", "suite") from None
 
 
 def build_parser() -> Parser:

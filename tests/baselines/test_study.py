@@ -577,6 +577,22 @@ def test_run_study_refuses_bad_arguments_with_a_value_error_not_an_exit(tmp_path
         StudySettings(integrator="verlet")
 
 
+def test_the_settings_hold_the_environment_arguments_parsed_once():
+    # a dict as the library takes it, or the key:value strings of the command line
+    given = StudySettings(env_kwargs={"torque_limit": 0.948, "self_collision": False})
+    typed = StudySettings(env_kwargs=("torque_limit:0.948", "self_collision:False"))
+    assert given.env_kwargs == typed.env_kwargs == {"torque_limit": 0.948, "self_collision": False}
+    assert given.environment_arguments() is not given.env_kwargs  # a copy for each run
+    for bad, message in (
+        ("torque_limit:0.9", "must be a dict, or a sequence of key:value strings"),
+        (("torque_limit",), "wants key:value, got 'torque_limit'"),
+        ((1,), "must be key:value strings"),
+        ({1: 2}, "must map argument names to values"),
+    ):
+        with pytest.raises(ValueError, match=f"^env_kwargs.*{message}"):
+            StudySettings(env_kwargs=bad)
+
+
 def test_the_integration_overrides_are_recorded_in_the_settings_only_when_given():
     plain = study_settings(["cpg-revde"], "spider", TINY_SETTINGS)
     assert "timestep" not in plain and "integrator" not in plain
