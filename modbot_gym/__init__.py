@@ -17,7 +17,8 @@ from gymnasium.envs.registration import register, registry
 from modbot_gym import _opengl  # noqa: F401  (first: picks the OpenGL back end before mujoco)
 from modbot_gym.body import Body, BodySpecError, Module, brick, core, hinge
 from modbot_gym.env import ModBotEnv
-from modbot_gym.model import PHYSICS_PRESETS, Physics, build_model, build_spec
+from modbot_gym.model import build_model, build_spec
+from modbot_gym.physics import PHYSICS_PRESETS, Physics
 from modbot_gym.suites import SUITE_DIR, load_suite, register_suite
 from modbot_gym.task import (
     CONTROL_FREQUENCY,

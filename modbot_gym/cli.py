@@ -24,8 +24,10 @@ calls private and liable to change in any release; a bad choice gets no close ma
 ``--frameworks a,b`` is the one item ``'a,b'`` without a constructor of ours; and
 ``import tyro`` plus its first parse cost 0.24 s a start, against a whole ``--help`` of
 0.57 to 0.87 s today. The benchmarks' 20 parsers and the site's command-line reference
-read argparse parsers, so argparse would stay beside it: two layers instead of one. The
-module is over 400 lines for that reason: it is the one layer, every command's.
+read argparse parsers, so argparse would stay beside it: two layers instead of one.
+
+The module is over 400 lines because it is that one layer, whole: every command's exits,
+options, lists, robots, physics and paths, each used with the others.
 """
 
 from __future__ import annotations
@@ -446,8 +448,8 @@ def choose_all(
 
 # --------------------------------------------------------------------------- physics
 def physics_option(default: str | None = None) -> Any:
-    """The ``--physics`` field: a preset of :data:`modbot_gym.model.PHYSICS_PRESETS`."""
-    from modbot_gym.model import DEFAULT_PHYSICS, PHYSICS_PRESETS
+    """The ``--physics`` field: a preset of :data:`modbot_gym.physics.PHYSICS_PRESETS`."""
+    from modbot_gym.physics import DEFAULT_PHYSICS, PHYSICS_PRESETS
 
     return option(
         DEFAULT_PHYSICS if default is None else default,
@@ -484,12 +486,12 @@ def add_physics(parser: argparse.ArgumentParser, default: str | None = None) -> 
 
 
 def check_physics(physics: Any, timestep: Any = None, integrator: Any = None) -> Any:
-    """The :class:`~modbot_gym.model.Physics` of a preset and its overrides.
+    """The :class:`~modbot_gym.physics.Physics` of a preset and its overrides.
 
     Raises:
         FieldError: of ``physics``, ``timestep`` or ``integrator``, the one at fault.
     """
-    from modbot_gym.model import PHYSICS_PRESETS, resolve_physics
+    from modbot_gym.physics import PHYSICS_PRESETS, resolve_physics
 
     if not isinstance(physics, str) or physics not in PHYSICS_PRESETS:
         raise FieldError(
