@@ -42,7 +42,7 @@ MAX_RESET_NOISE = 2 * math.pi
 #: The largest value of each physical argument, and its unit. Generous on purpose (the
 #: presets' largest are 5 N·m/rad, 1 N·s/m, 0.002 kg·m², 1000 kg/m³): they are there
 #: so that a typo (1e308) fails here instead of overflowing MuJoCo. The model's fields
-#: (:class:`~modbot_gym.model.Physics`) are held to the same bounds.
+#: (:class:`~modbot_gym.physics.Physics`) are held to the same bounds.
 MAX_VALUES: dict[str, tuple[float, str]] = {
     "kp": (1e6, "N·m/rad"),
     "kv": (1e6, "N·m·s/rad"),
@@ -106,7 +106,136 @@ def _number(
         raise ValueError(f"{name} must be {range_}{' ' + unit if unit else ''}, got {value!r}")
 
 
+def validate_env_kwargs(
+    *,
+    physics: Any,
+    timestep: Any,
+    integrator: Any,
+    control_frequency: Any,
+    kp: Any,
+    kv: Any,
+    damping: Any,
+    armature: Any,
+    torque_limit: Any,
+    stiffness: Any,
+    root_stiffness: Any,
+    root_damping: Any,
+    core_density: Any,
+    self_collision: Any,
+    reset_noise_scale: Any,
+    width: Any,
+    height: Any,
+    camera_name: Any,
+    camera_id: Any,
+    default_camera_config: Any,
+) -> None:
+    """Check the environment's arguments (the body and render mode are checked where used,
+    as are what needs the resolved time step, :func:`frame_skip`, and what needs the
+    model: ``camera_id`` below the model's cameras).
+
+    Raises:
+        TypeError: an argument of the wrong type, named.
+        ValueError: an argument out of its range, named.
+    """
+    _check_integration(physics, timestep, integrator, control_frequency)
+    _check_model(
+        kp=kp,
+        kv=kv,
+        damping=damping,
+        armature=armature,
+        torque_limit=torque_limit,
+        stiffness=stiffness,
+        root_stiffness=root_stiffness,
+        root_damping=root_damping,
+        core_density=core_density,
+        self_collision=self_collision,
+    )
+    _number(
+        "reset_noise_scale",
+        reset_noise_scale,
+        low=0.0,
+        low_open=False,
+        high=MAX_RESET_NOISE,
+        unit="rad",
+    )
+    _check_frames(width, height, camera_name, camera_id)
+    _camera_config(default_camera_config)
+
+
+def _check_integration(
+    physics: Any, timestep: Any, integrator: Any, control_frequency: Any
+) -> None:
+    """The preset (a name or a :class:`~modbot_gym.physics.Physics`), the overrides of its
+    integration, and the control frequency."""
+    from modbot_gym.physics import Physics  # here: physics imports this module
+
+    if not isinstance(physics, str | Physics):
+        raise TypeError(f"physics must be a preset name or a Physics, got {physics!r}")
+    _number(
+        "timestep",
+        timestep,
+        low=MIN_TIMESTEP,
+        low_open=False,
+        optional=True,
+        high=MAX_TIMESTEP,
+        unit="s",
+    )
+    if integrator is not None and not isinstance(integrator, str):
+        raise TypeError(f"integrator must be a name such as 'rk4', got {integrator!r}")
+    _number("control_frequency", control_frequency, low=0.0, low_open=True)
+
+
+def _check_model(
+    *,
+    kp: Any,
+    kv: Any,
+    damping: Any,
+    armature: Any,
+    torque_limit: Any,
+    stiffness: Any,
+    root_stiffness: Any,
+    root_damping: Any,
+    core_density: Any,
+    self_collision: Any,
+) -> None:
+    """The servos' gains, the overrides of the preset's model fields, and self-collision."""
+    _number("kp", kp, low=0.0, low_open=True)
+    _number("kv", kv, low=0.0, low_open=False)
+    # None: the preset's model; math.inf: no torque limit
+    for name, value in (
+        ("damping", damping),
+        ("armature", armature),
+        ("stiffness", stiffness),
+        ("root_stiffness", root_stiffness),
+        ("root_damping", root_damping),
+    ):
+        _number(name, value, low=0.0, low_open=False, optional=True)
+    _number("core_density", core_density, low=0.0, low_open=True, optional=True)
+    _number("torque_limit", torque_limit, low=0.0, low_open=True, optional=True, infinite=True)
+    if not isinstance(self_collision, bool | np.bool_):
+        raise TypeError(f"self_collision must be True or False, got {self_collision!r}")
+
+
+def _check_frames(width: Any, height: Any, camera_name: Any, camera_id: Any) -> None:
+    """The rendered frames' size and the camera, by name or index (not both)."""
+    for name, value in (("width", width), ("height", height)):
+        if isinstance(value, bool | np.bool_) or not isinstance(value, int | np.integer):
+            raise TypeError(f"{name} must be an integer number of pixels, got {value!r}")
+        if not 1 <= value <= MAX_FRAME_SIZE:
+            raise ValueError(f"{name} must be in [1, {MAX_FRAME_SIZE}] px, got {value}")
+    if camera_name is not None and not isinstance(camera_name, str):
+        raise TypeError(f"camera_name must be a camera's name, got {camera_name!r}")
+    if camera_id is not None:
+        if isinstance(camera_id, bool | np.bool_) or not isinstance(camera_id, int | np.integer):
+            raise TypeError(f"camera_id must be an integer, got {camera_id!r}")
+        if camera_id < -1:
+            raise ValueError(f"camera_id must be >= -1 (-1: the free camera), got {camera_id}")
+    if camera_name is not None and camera_id is not None:
+        raise ValueError("give camera_name or camera_id, not both")
+
+
 def _camera_config(config: Any) -> None:
+    """The free camera's settings: the keys of :data:`CAMERA_KEYS`, each of its kind."""
     name = "default_camera_config"
     if config is None:
         return
@@ -139,93 +268,6 @@ def _camera_config(config: Any) -> None:
             _number(where, value, low=0.0, low_open=True, high=_MAX_CAMERA_VALUE, unit="m")
         else:
             _number(where, value, low=-_MAX_CAMERA_VALUE, low_open=False, high=_MAX_CAMERA_VALUE)
-
-
-def validate_env_kwargs(
-    *,
-    physics: Any,
-    timestep: Any,
-    integrator: Any,
-    control_frequency: Any,
-    kp: Any,
-    kv: Any,
-    damping: Any,
-    armature: Any,
-    torque_limit: Any,
-    stiffness: Any,
-    root_stiffness: Any,
-    root_damping: Any,
-    core_density: Any,
-    self_collision: Any,
-    reset_noise_scale: Any,
-    width: Any,
-    height: Any,
-    camera_name: Any,
-    camera_id: Any,
-    default_camera_config: Any,
-) -> None:
-    """Check the environment's arguments (the body and render mode are checked where used,
-    as are what needs the resolved time step, :func:`frame_skip`, and what needs the
-    model: ``camera_id`` below the model's cameras).
-
-    Raises:
-        TypeError: an argument of the wrong type, named.
-        ValueError: an argument out of its range, named.
-    """
-    from modbot_gym.model import Physics  # here: model imports MuJoCo
-
-    if not isinstance(physics, str | Physics):
-        raise TypeError(f"physics must be a preset name or a Physics, got {physics!r}")
-    _number(
-        "timestep",
-        timestep,
-        low=MIN_TIMESTEP,
-        low_open=False,
-        optional=True,
-        high=MAX_TIMESTEP,
-        unit="s",
-    )
-    if integrator is not None and not isinstance(integrator, str):
-        raise TypeError(f"integrator must be a name such as 'rk4', got {integrator!r}")
-    _number("control_frequency", control_frequency, low=0.0, low_open=True)
-    _number("kp", kp, low=0.0, low_open=True)
-    _number("kv", kv, low=0.0, low_open=False)
-    # None: the preset's model; math.inf: no torque limit
-    for name, value in (
-        ("damping", damping),
-        ("armature", armature),
-        ("stiffness", stiffness),
-        ("root_stiffness", root_stiffness),
-        ("root_damping", root_damping),
-    ):
-        _number(name, value, low=0.0, low_open=False, optional=True)
-    _number("core_density", core_density, low=0.0, low_open=True, optional=True)
-    _number("torque_limit", torque_limit, low=0.0, low_open=True, optional=True, infinite=True)
-    if not isinstance(self_collision, bool | np.bool_):
-        raise TypeError(f"self_collision must be True or False, got {self_collision!r}")
-    _number(
-        "reset_noise_scale",
-        reset_noise_scale,
-        low=0.0,
-        low_open=False,
-        high=MAX_RESET_NOISE,
-        unit="rad",
-    )
-    for name, value in (("width", width), ("height", height)):
-        if isinstance(value, bool | np.bool_) or not isinstance(value, int | np.integer):
-            raise TypeError(f"{name} must be an integer number of pixels, got {value!r}")
-        if not 1 <= value <= MAX_FRAME_SIZE:
-            raise ValueError(f"{name} must be in [1, {MAX_FRAME_SIZE}] px, got {value}")
-    if camera_name is not None and not isinstance(camera_name, str):
-        raise TypeError(f"camera_name must be a camera's name, got {camera_name!r}")
-    if camera_id is not None:
-        if isinstance(camera_id, bool | np.bool_) or not isinstance(camera_id, int | np.integer):
-            raise TypeError(f"camera_id must be an integer, got {camera_id!r}")
-        if camera_id < -1:
-            raise ValueError(f"camera_id must be >= -1 (-1: the free camera), got {camera_id}")
-    if camera_name is not None and camera_id is not None:
-        raise ValueError("give camera_name or camera_id, not both")
-    _camera_config(default_camera_config)
 
 
 def frame_skip(control_frequency: float, timestep: float) -> int:

@@ -6,7 +6,7 @@ steps per simulation in MuJoCo's C thread pool (one ``Batch.step`` call), and th
 for every stepped simulation at once in numpy, what :meth:`ModBotEnv.step
 <modbot_gym.env.ModBotEnv.step>` does for one: the divergence check (NaN, Inf, a bound
 or an instability warning), the hinge-angle history, the core's xy distance from its
-start point and the reward. Observations come from :func:`modbot_gym.env.observation`.
+start point and the reward. Observations come from :func:`modbot_gym.spaces.observation`.
 
 Three things are built on it: :func:`modbot_gym.rollout.rollout` (a batch of whole
 episodes, the one episode loop of the evaluator of a population, the scores and the
@@ -24,8 +24,9 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
-from modbot_gym.env import CORE_QUATERNION, CORE_XY, UNSTABLE_WARNINGS, ModBotEnv, observation
+from modbot_gym.env import CORE_QUATERNION, CORE_XY, UNSTABLE_WARNINGS, ModBotEnv
 from modbot_gym.model import diverged
+from modbot_gym.spaces import observation
 
 __all__ = ["BatchStep", "ModBotBatch"]
 

@@ -1,4 +1,12 @@
-"""The Gymnasium environment of one modular robot walking on a flat floor."""
+"""The Gymnasium environment of one modular robot walking on a flat floor.
+
+:class:`ModBotEnv` checks its arguments (:mod:`modbot_gym.arguments`), builds its
+model (:mod:`modbot_gym.model`, under a :mod:`modbot_gym.physics` preset), and steps,
+resets and renders it; its spaces, observation and info are those every form of the
+environment shares (:mod:`modbot_gym.spaces`, whose names are importable from here too).
+The module is over 400 lines for one reason: the class's docstring, about 150 of them,
+is the environment's manual, kept whole beside the code it describes.
+"""
 
 from __future__ import annotations
 
@@ -7,34 +15,28 @@ from typing import Any
 import gymnasium as gym
 import mujoco
 import numpy as np
-from gymnasium import spaces
 
 from modbot_gym._opengl import has_display
 from modbot_gym.arguments import frame_skip as control_frame_skip
 from modbot_gym.arguments import validate_env_kwargs
 from modbot_gym.body import Body
-from modbot_gym.model import (
-    DEFAULT_PHYSICS,
-    SERVO_KP,
-    SERVO_KV,
-    Physics,
-    build_model,
-    diverged,
-    resolve_physics,
-)
-from modbot_gym.task import CONTROL_FREQUENCY, speed_cm_s
+from modbot_gym.model import build_model, diverged
+from modbot_gym.physics import DEFAULT_PHYSICS, SERVO_KP, SERVO_KV, Physics, resolve_physics
 
-__all__ = [
-    "CORE_QUATERNION",
-    "CORE_XY",
-    "UNSTABLE_WARNINGS",
-    "ModBotEnv",
-    "observation",
-    "observation_size",
-    "observation_structure",
-    "split_observation",
-    "step_info",
-]
+# Re-exported: the observation's and the info's functions were defined here before
+# modbot_gym.spaces held them.
+from modbot_gym.spaces import (  # noqa: F401
+    action_space,
+    observation,
+    observation_size,
+    observation_space,
+    observation_structure,
+    split_observation,
+    step_info,
+)
+from modbot_gym.task import CONTROL_FREQUENCY
+
+__all__ = ["CORE_QUATERNION", "CORE_XY", "UNSTABLE_WARNINGS", "ModBotEnv"]
 
 #: MuJoCo warnings that mean the simulation blew up.
 UNSTABLE_WARNINGS = (
@@ -46,96 +48,6 @@ UNSTABLE_WARNINGS = (
 #: every ModBot model's first joint is the core's free joint.
 CORE_XY = slice(0, 2)
 CORE_QUATERNION = slice(3, 7)
-
-
-def observation_structure(num_hinges: int) -> dict[str, int]:
-    """The parts of the observation of a body of ``num_hinges`` hinges, and their sizes.
-
-    In order, as Gymnasium's MuJoCo environments give them (``env.observation_structure``):
-    the hinge angles now, one and two control steps ago (``num_hinges`` each, in action
-    order), then the core's orientation quaternion (w, x, y, z).
-    """
-    return {
-        "hinge_angles": num_hinges,
-        "hinge_angles_1_step_ago": num_hinges,
-        "hinge_angles_2_steps_ago": num_hinges,
-        "core_quaternion": 4,
-    }
-
-
-def observation_size(num_hinges: int) -> int:
-    """``3N + 4``: the length of the observation of a body of ``num_hinges`` hinges."""
-    return sum(observation_structure(num_hinges).values())
-
-
-def split_observation(obs: Any, num_hinges: int) -> tuple[Any, Any]:
-    """The hinge-angle history ``(..., 3N)`` and the core quaternion ``(..., 4)`` of ``obs``.
-
-    Views of ``obs`` (numpy arrays and torch tensors alike), ``(..., 3N + 4)``: how the
-    controllers and policies read the observation that :func:`observation` builds.
-    """
-    angles = 3 * num_hinges
-    return obs[..., :angles], obs[..., angles : angles + 4]
-
-
-def observation(history: np.ndarray, quaternion: np.ndarray) -> np.ndarray:
-    """The observation of :class:`ModBotEnv`, for one environment or a batch of them.
-
-    The one place the layout is built (:func:`observation_structure` names its parts,
-    :func:`split_observation` reads them back); the environment, the vector
-    environments and the batched evaluator all build their observations here.
-
-    Args:
-        history: (..., 3, N) hinge angles, rad: now, one and two control steps ago.
-        quaternion: (..., 4) the core's orientation (w, x, y, z).
-
-    Returns:
-        (..., 3N + 4) float64: the three rows of ``history``, then ``quaternion``,
-        clipped to the observation space (angles to +-pi, the quaternion to +-1): the
-        joint limits are soft, and a coarse step (implicitfast at 0.05 s) has carried a
-        hinge past pi.
-    """
-    flat = np.clip(history.reshape(*history.shape[:-2], -1), -np.pi, np.pi)
-    return np.concatenate([flat, np.clip(quaternion, -1.0, 1.0)], axis=-1)
-
-
-def step_info(
-    xy: np.ndarray, velocity: np.ndarray, distance: Any, time: Any, diverged: Any
-) -> dict[str, Any]:
-    """The info of :class:`ModBotEnv`'s ``reset`` and ``step``, for one environment or a batch.
-
-    The one place the info is written: the environment, the vector environment and the
-    black-box algorithms' replay of a batched generation for SB3's callbacks all build
-    it here.
-
-    Args:
-        xy: (..., 2) the core's xy position, m.
-        velocity: (..., 2) the core's xy velocity over the last control step, m/s.
-        distance: (...) the core's xy distance from its start point, m (0 once diverged).
-        time: (...) simulated seconds since the reset; ``speed_cm_s`` is 0 at 0 s.
-        diverged: (...) whether the simulation blew up during the last control step.
-
-    Returns:
-        ``x_position``, ``y_position``, ``x_velocity``, ``y_velocity``,
-        ``distance_from_origin``, ``speed_cm_s`` (:func:`~modbot_gym.task.speed_cm_s`)
-        and ``diverged``: Python floats and a bool for one environment, else new arrays.
-    """
-    xy, velocity = np.asarray(xy, dtype=np.float64), np.asarray(velocity, dtype=np.float64)
-    distance, time = np.asarray(distance, dtype=np.float64), np.asarray(time, dtype=np.float64)
-    started = time > 0
-    speed = np.where(started, speed_cm_s(distance, np.where(started, time, 1.0)), 0.0)
-    info = {
-        "x_position": xy[..., 0],
-        "y_position": xy[..., 1],
-        "x_velocity": velocity[..., 0],
-        "y_velocity": velocity[..., 1],
-        "distance_from_origin": distance,
-        "speed_cm_s": speed,
-        "diverged": np.asarray(diverged, dtype=bool),
-    }
-    if distance.ndim == 0:
-        return {key: value.item() for key, value in info.items()}
-    return {key: value.copy() for key, value in info.items()}
 
 
 class ModBotEnv(gym.Env):
@@ -212,7 +124,7 @@ class ModBotEnv(gym.Env):
     runs on (springs on every joint, the core weighed at 1000 kg/m³), ``"as-run-cpg"``
     that of its CPG runs (a damping of 1 on every joint too); each artefact is also an
     argument of its own (``stiffness``, ``root_stiffness``, ``root_damping``,
-    ``core_density``, ``damping``). See :data:`~modbot_gym.model.PHYSICS_PRESETS`.
+    ``core_density``, ``damping``). See :data:`~modbot_gym.physics.PHYSICS_PRESETS`.
 
     ## Arguments
 
@@ -220,7 +132,7 @@ class ModBotEnv(gym.Env):
     argument                default      meaning
     ======================  ===========  ===========================================
     ``body``                (required)   a :class:`~modbot_gym.body.Body` or its one-line spec
-    ``physics``             ``"paper"``  a preset of :data:`~modbot_gym.model.PHYSICS_PRESETS`
+    ``physics``             ``"paper"``  a preset of :data:`~modbot_gym.physics.PHYSICS_PRESETS`
     ``timestep``            preset       MuJoCo time step, s
     ``integrator``          preset       ``"rk4"``, ``"euler"``, ``"implicit"``, ``"implicitfast"``
     ``control_frequency``   5.0          control steps per simulated second, Hz
@@ -265,7 +177,7 @@ class ModBotEnv(gym.Env):
 
     ## Info
 
-    Written by :func:`step_info`: ``x_position``, ``y_position`` (core, m),
+    Written by :func:`~modbot_gym.spaces.step_info`: ``x_position``, ``y_position`` (core, m),
     ``x_velocity``, ``y_velocity`` (over the last control step, m/s),
     ``distance_from_origin`` (xy distance from the start point, m), ``speed_cm_s`` (100 ·
     distance / elapsed simulated s), ``diverged``.
@@ -302,6 +214,15 @@ class ModBotEnv(gym.Env):
         camera_id: int | None = None,
         default_camera_config: dict[str, Any] | None = None,
     ):
+        overrides = {  # of the preset's model fields; None keeps the preset's value
+            "damping": damping,
+            "armature": armature,
+            "torque_limit": torque_limit,
+            "stiffness": stiffness,
+            "root_stiffness": root_stiffness,
+            "root_damping": root_damping,
+            "core_density": core_density,
+        }
         validate_env_kwargs(
             physics=physics,
             timestep=timestep,
@@ -309,13 +230,7 @@ class ModBotEnv(gym.Env):
             control_frequency=control_frequency,
             kp=kp,
             kv=kv,
-            damping=damping,
-            armature=armature,
-            torque_limit=torque_limit,
-            stiffness=stiffness,
-            root_stiffness=root_stiffness,
-            root_damping=root_damping,
-            core_density=core_density,
+            **overrides,
             self_collision=self_collision,
             reset_noise_scale=reset_noise_scale,
             width=width,
@@ -326,17 +241,27 @@ class ModBotEnv(gym.Env):
         )
         self.body = body if isinstance(body, Body) else Body.parse(body)
         self.physics = resolve_physics(
-            physics,
-            timestep=timestep,
-            integrator=integrator,
-            damping=damping,
-            armature=armature,
-            torque_limit=torque_limit,
-            stiffness=stiffness,
-            root_stiffness=root_stiffness,
-            root_damping=root_damping,
-            core_density=core_density,
+            physics, timestep=timestep, integrator=integrator, **overrides
         )
+        self._set_control(control_frequency, reset_noise_scale, render_mode, width, height)
+        self._build(kp, kv, self_collision, camera_name, camera_id, default_camera_config)
+        self._address_hinges()
+        self._clear()
+
+    def _set_control(
+        self,
+        control_frequency: float,
+        reset_noise_scale: float,
+        render_mode: str | None,
+        width: int,
+        height: int,
+    ) -> None:
+        """The control step, the start noise and the rendering's settings (and frame rate).
+
+        Raises:
+            ValueError: a control period that is no whole number of the resolved time
+                step (:func:`~modbot_gym.arguments.frame_skip`), or an unknown render mode.
+        """
         period = 1.0 / control_frequency
         frame_skip = control_frame_skip(control_frequency, self.physics.timestep)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -348,13 +273,31 @@ class ModBotEnv(gym.Env):
         self.reset_noise_scale = reset_noise_scale
         self.render_mode = render_mode
         self.width, self.height = width, height
+        self.metadata = {**self.metadata, "render_fps": control_frequency}
 
+    def _build(
+        self,
+        kp: float,
+        kv: float,
+        self_collision: bool,
+        camera_name: str | None,
+        camera_id: int | None,
+        default_camera_config: dict[str, Any] | None,
+    ) -> None:
+        """The MuJoCo model and its data, and the camera frames are drawn from.
+
+        Raises:
+            ValueError: a camera the model lacks.
+        """
         self.model = build_model(
             self.body, physics=self.physics, kp=kp, kv=kv, self_collision=self_collision
         )
         self.data = mujoco.MjData(self.model)
         self.default_camera_config = dict(default_camera_config or {})
         self.camera = self._camera(camera_name, camera_id)
+
+    def _address_hinges(self) -> None:
+        """The hinges' addresses in the state, the observation's parts and the spaces."""
         n = self.body.num_hinges
         self.num_hinges = n
         joint_ids = [self.model.joint(f"hinge{i}").id for i in range(n)]
@@ -364,14 +307,12 @@ class ModBotEnv(gym.Env):
         self.hinge_qveladr: np.ndarray = self.model.jnt_dofadr[joint_ids]
         #: The parts of the observation and their sizes, in order.
         self.observation_structure: dict[str, int] = observation_structure(n)
-        self.metadata = {**self.metadata, "render_fps": control_frequency}
+        self.action_space = action_space(n)
+        self.observation_space = observation_space(n)
 
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(n,), dtype=np.float32)
-        # Hinge angles stay within their +-60 degree range (soft limits: bounded by pi
-        # here), and a unit quaternion within [-1, 1].
-        high = np.concatenate([np.full(3 * n, np.pi), np.ones(4)])
-        self.observation_space = spaces.Box(-high, high, dtype=np.float64)
-
+    def _clear(self) -> None:
+        """The state before the first reset: no episode yet, no renderer, no viewer."""
+        n = self.num_hinges
         self._history = np.zeros((3, n))
         self._start_xy = np.zeros(2)
         self._xy = np.zeros(2)

@@ -28,7 +28,7 @@ from typing import TypeAlias
 import numpy as np
 
 from modbot_gym.batch import BatchStep, ModBotBatch
-from modbot_gym.env import observation_size
+from modbot_gym.spaces import observation_size
 from modbot_gym.task import MAX_EPISODE_STEPS
 
 __all__ = ["Control", "Rollout", "rollout"]
@@ -58,7 +58,7 @@ class Rollout:
         diverged: (B,) whether the simulation blew up.
         steps: (B,) control steps run: the episode's length, or up to and including
             the step it diverged on.
-        observation: (B, T + 1, 3N + 4) :func:`~modbot_gym.env.observation`.
+        observation: (B, T + 1, 3N + 4) :func:`~modbot_gym.spaces.observation`.
         ctrl: (B, T, N) the targets of each step as the simulation held them, rad.
         reward: (B, T) the reward of each step, m.
         velocity: (B, T, 2) the core's xy velocity over each step, m/s.

@@ -21,7 +21,8 @@ from gymnasium.vector.utils import batch_space
 
 from modbot_gym.batch import BatchStep, ModBotBatch
 from modbot_gym.body import Body
-from modbot_gym.env import ModBotEnv, step_info
+from modbot_gym.env import ModBotEnv
+from modbot_gym.spaces import step_info
 from modbot_gym.task import CONTROL_FREQUENCY
 
 __all__ = ["ModBotVectorEnv"]
@@ -280,27 +281,47 @@ class ModBotVectorEnv(VectorEnv):
         observations = self.core.observations()
         infos = self._infos(velocity, terminated)
         if ended.any() and self.autoreset_mode is AutoresetMode.SAME_STEP:
-            final_obs = np.full(n, None, dtype=object)
-            for i in np.flatnonzero(ended):
-                final_obs[i] = observations[i]
-            final_info = {
-                key: np.where(ended, value, np.zeros_like(value)) if key[0] != "_" else ended.copy()
-                for key, value in infos.items()
-            }
-            ids_ended = np.flatnonzero(ended)
-            self._reset_envs(ids_ended, [None] * len(ids_ended))
-            observations = self.core.observations()
-            reset_velocity = np.where(ended[:, None], 0.0, velocity)
-            infos = self._infos(reset_velocity, terminated & ~ended)
-            infos.update(
-                final_obs=final_obs,
-                _final_obs=ended.copy(),
-                final_info=final_info,
-                _final_info=ended.copy(),
+            observations, infos = self._autoreset_same_step(
+                ended, terminated, velocity, observations, infos
             )
         else:
             self._needs_reset = ended
         return observations, rewards, terminated, truncated, infos
+
+    def _autoreset_same_step(
+        self,
+        ended: np.ndarray,
+        terminated: np.ndarray,
+        velocity: np.ndarray,
+        observations: np.ndarray,
+        infos: dict[str, Any],
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """``SAME_STEP``'s autoreset: the environments that ended reset in this step.
+
+        Returns:
+            The observations and infos after the reset, the infos with ``final_obs`` and
+            ``final_info`` (the ended environments' last observation and info) added.
+        """
+        n = self.num_envs
+        final_obs = np.full(n, None, dtype=object)
+        for i in np.flatnonzero(ended):
+            final_obs[i] = observations[i]
+        final_info = {
+            key: np.where(ended, value, np.zeros_like(value)) if key[0] != "_" else ended.copy()
+            for key, value in infos.items()
+        }
+        ids_ended = np.flatnonzero(ended)
+        self._reset_envs(ids_ended, [None] * len(ids_ended))
+        observations = self.core.observations()
+        reset_velocity = np.where(ended[:, None], 0.0, velocity)
+        infos = self._infos(reset_velocity, terminated & ~ended)
+        infos.update(
+            final_obs=final_obs,
+            _final_obs=ended.copy(),
+            final_info=final_info,
+            _final_info=ended.copy(),
+        )
+        return observations, infos
 
     # ------------------------------------------------------------- rendering
     def render(self) -> tuple[np.ndarray | None, ...]:
