@@ -20,6 +20,9 @@ short where the budget ends. SB3 callbacks see one ``on_step`` per environment s
 with sb3-contrib's ARS (:meth:`BlackBoxAlgorithm.learn`). The policy always holds the
 best parameters found so far, and so ``predict`` uses them after learning.
 
+The evaluations as the callbacks see them are :mod:`baselines.black_box_steps`'s, the
+model file :mod:`baselines.black_box_saving`'s.
+
 Logged each generation (SB3 logger: stdout, CSV, TensorBoard alike):
 
 =========================  ===========================================================
@@ -39,7 +42,6 @@ key                        value
 
 from __future__ import annotations
 
-import copy
 import io
 import math
 import time
@@ -52,33 +54,22 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from baselines.archive import read_archive, write_archive
+from baselines.black_box_saving import MODEL_FORMAT as MODEL_FORMAT
+from baselines.black_box_saving import model_from_state, model_state
+from baselines.black_box_steps import StepwiseEvaluation
 from baselines.evaluation import BatchEvaluator, Evaluation
 from baselines.optimisers import Optimiser
 from baselines.policies.blackbox import AnnPolicy, BlackBoxPolicy, CpgPolicy, MlpPolicy
 from baselines.vec_env import ModBotVecEnv
-from modbot_gym.env import ModBotEnv, step_info
+from modbot_gym.env import ModBotEnv
 from modbot_gym.task import MAX_EPISODE_STEPS, speed_cm_s
 
 __all__ = ["BlackBoxAlgorithm"]
 
 SelfBlackBox = TypeVar("SelfBlackBox", bound="BlackBoxAlgorithm")
 
-#: The ``format`` of a saved black-box model (``state.json``): raised when it changes.
-MODEL_FORMAT = "modbot-gym black-box model 1"
 
-
-def _box_to_state(space: spaces.Space) -> dict[str, Any]:
-    if not isinstance(space, spaces.Box):
-        raise TypeError(f"only Box spaces can be saved, got {space}")
-    return {"low": space.low, "high": space.high, "dtype": space.dtype.str}
-
-
-def _box_from_state(state: dict[str, Any]) -> spaces.Box:
-    low, high = np.asarray(state["low"]), np.asarray(state["high"])
-    return spaces.Box(low, high, shape=low.shape, dtype=np.dtype(state["dtype"]))
-
-
-class BlackBoxAlgorithm(BaseAlgorithm):
+class BlackBoxAlgorithm(StepwiseEvaluation, BaseAlgorithm):
     """Base of :class:`~baselines.RevDE` and :class:`~baselines.CMAES`.
 
     Args:
@@ -236,32 +227,7 @@ class BlackBoxAlgorithm(BaseAlgorithm):
             raise TypeError("exclude/include are not supported: the model is saved whole")
         if isinstance(path, str | Path) and not Path(path).suffix:
             path = Path(path).with_suffix(".zip")  # as SB3 does
-        state = {
-            "format": MODEL_FORMAT,
-            "algorithm": type(self).__name__,
-            "policy": next(k for k, v in self.policy_aliases.items() if v is self.policy_class),
-            "policy_kwargs": self.policy_kwargs,
-            "hyperparameters": {
-                "n_eval_episodes": self.n_eval_episodes,
-                "batched": self.batched,
-                "nthread": self.nthread,
-                "seed": self.seed,
-                **{name: getattr(self, name) for name in self._constructor_arguments},
-            },
-            "observation_space": _box_to_state(self.observation_space),
-            "action_space": _box_to_state(self.action_space),
-            "counters": {
-                "num_timesteps": self.num_timesteps,
-                "num_evaluations": self.num_evaluations,
-                "num_generations": self.num_generations,
-                "episode_num": self._episode_num,
-                "best_fitness": self.best_fitness,
-            },
-            "policy_vector": self.policy.parameters_to_vector(),
-            "best_params": self.best_params,
-            "optimiser": self.optimiser.state_dict(),
-        }
-        write_archive(path, state)
+        write_archive(path, model_state(self))
 
     @classmethod
     def load(  # type: ignore[override]
@@ -292,45 +258,9 @@ class BlackBoxAlgorithm(BaseAlgorithm):
             path = Path(path).with_suffix(".zip")
         state = read_archive(path)
         try:
-            return cls._from_state(state, env, device, kwargs)
+            return model_from_state(cls, state, env, device, kwargs)
         except (KeyError, TypeError, ValueError, AttributeError, StopIteration) as exc:
             raise ValueError(f"{path}: not a valid {cls.__name__} model ({exc})") from None
-
-    @classmethod
-    def _from_state(
-        cls: type[SelfBlackBox], state: Any, env: Any, device: str, overrides: dict[str, Any]
-    ) -> SelfBlackBox:
-        if not isinstance(state, dict) or state.get("format") != MODEL_FORMAT:
-            raise ValueError(f"format is not {MODEL_FORMAT!r}")
-        if state["algorithm"] != cls.__name__:
-            raise ValueError(f"it holds a {state['algorithm']} model, not a {cls.__name__} one")
-        if state["policy"] not in cls.policy_aliases:
-            raise ValueError(f"unknown policy {state['policy']!r}")
-        observation_space = _box_from_state(state["observation_space"])
-        action_space = _box_from_state(state["action_space"])
-        settings = {**state["hyperparameters"], **overrides}
-        model = cls(state["policy"], env, device=device, _init_setup_model=False, **settings)
-        if env is None:
-            model.observation_space, model.action_space = observation_space, action_space
-        elif model.observation_space != observation_space or model.action_space != action_space:
-            raise ValueError(
-                "the environment's observation and action spaces, of shapes "
-                f"{model.observation_space.shape} and {model.action_space.shape}, are not the "
-                f"model's, {observation_space.shape} and {action_space.shape}"
-            )
-        model.policy_kwargs = dict(state["policy_kwargs"])
-        model._setup_model()
-        model.optimiser.load_state_dict(state["optimiser"])
-        counters = state["counters"]
-        model.num_timesteps = int(counters["num_timesteps"])
-        model.num_evaluations = int(counters["num_evaluations"])
-        model.num_generations = int(counters["num_generations"])
-        model._episode_num = int(counters["episode_num"])
-        model.best_fitness = float(counters["best_fitness"])
-        best = state["best_params"]
-        model.best_params = None if best is None else np.asarray(best, dtype=np.float64)
-        model.policy.load_from_vector(state["policy_vector"])
-        return model
 
     # --------------------------------------------------------------- evaluation
     @property
@@ -347,169 +277,6 @@ class BlackBoxAlgorithm(BaseAlgorithm):
     def evaluate_population(self, candidates: np.ndarray) -> Evaluation:
         """Fitness of every row of ``candidates`` (episode returns), without learning."""
         return self._evaluate(candidates, None)[0]
-
-    def _evaluate(self, candidates: np.ndarray, callback: Any) -> tuple[Evaluation, int]:
-        """Evaluate ``candidates``, calling ``callback.on_step()`` once per environment step.
-
-        Returns the evaluation and how many candidates (the first ones) finished before a
-        callback returned False; with ``callback=None`` nothing is called, and all do.
-        """
-        if self.evaluator is not None:
-            evaluation = self.evaluator.evaluate(
-                self.policy.batch_controller, candidates, record=callback is not None
-            )
-            if callback is None:
-                return evaluation, len(candidates)
-            return evaluation, self._replay_batch(candidates, evaluation, callback)
-        if self.env is None:
-            raise ValueError("this model has no environment: pass env= to load() to evaluate")
-        if self._scratch_policy is None:  # rolls out candidates; self.policy stays the best
-            self._scratch_policy = copy.deepcopy(self.policy)
-        fitness, steps = [], []
-        finished = 0
-        for index, candidate in enumerate(candidates):
-            self._scratch_policy.load_from_vector(candidate)
-            returns, lengths, keep_going = self._run_episodes(
-                self.n_eval_episodes, callback, candidates, index
-            )
-            fitness.append(float(np.mean(returns)) if returns else 0.0)
-            steps.append(int(np.sum(lengths)))
-            finished += len(returns) == self.n_eval_episodes
-            if not keep_going:
-                break
-        fitness = np.asarray(fitness)
-        return Evaluation(fitness, np.asarray(steps), ~np.isfinite(fitness)), finished
-
-    def _step_callback(self, callback: Any, steps: int, **step_locals: Any) -> bool:
-        """One VecEnv step's worth of SB3 callback, ``steps`` of them counted: advance
-        ``num_timesteps``, set ``locals``, call ``on_step``."""
-        self.num_timesteps += steps
-        callback.update_locals(step_locals)
-        return bool(callback.on_step())
-
-    def _finish_candidate(self, candidate: np.ndarray, fitness: float) -> None:
-        """Count one evaluated candidate; the policy keeps holding the best so far."""
-        self.num_evaluations += 1
-        if fitness > self.best_fitness:
-            self.best_fitness = float(fitness)
-            self.best_params = np.array(candidate, dtype=np.float64)
-            self.policy.load_from_vector(self.best_params)
-
-    def _replay_batch(self, candidates: np.ndarray, evaluation: Evaluation, callback: Any) -> int:
-        """The SB3 callback calls of a batched evaluation, after the batch has run.
-
-        MuJoCo steps the whole population at once; SB3's callbacks expect one
-        environment stepped at a time. So, after the batch, what it returned at each
-        control step (its :class:`~modbot_gym.rollout.Rollout` record) is replayed
-        candidate by candidate and, within a candidate, step by step: one ``on_step``
-        per step, ``num_timesteps`` one more each time, and ``locals`` holding what a
-        1-environment VecEnv would have returned
-        (``new_obs``, ``actions``, ``rewards``, ``dones``, ``infos``: the observation,
-        reward and info of :class:`~modbot_gym.ModBotEnv`, the info written by
-        :func:`~modbot_gym.env.step_info` as there; at an episode's last step the
-        reset observation, with ``terminal_observation`` and Monitor's ``episode`` in the
-        info), and ``candidate_fitness``, the candidate's fitness at its last step and
-        None before. A callback that returns False stops the replay there: the
-        candidates whose last step was replayed count as evaluated, the rest do not.
-        Returns how many do.
-        """
-        record = evaluation.record
-        for index, candidate in enumerate(candidates):
-            steps = int(evaluation.steps[index])
-            obs = record.observation[index]
-            diverged = bool(evaluation.diverged[index])
-            fitness = float(evaluation.fitness[index])
-            for t in range(steps):
-                last = t == steps - 1
-                info = step_info(
-                    record.xy[index, t + 1],
-                    record.velocity[index, t],
-                    record.distance_from_origin[index, t + 1],
-                    record.time[index, t + 1],
-                    diverged and last,
-                )
-                if last:
-                    info["episode"] = {"r": fitness, "l": steps, "t": 0.0}
-                    info["TimeLimit.truncated"] = not diverged
-                    info["terminal_observation"] = obs[t + 1].copy()
-                    self._finish_candidate(candidate, fitness)
-                if not self._step_callback(
-                    callback,
-                    1,
-                    # as a VecEnv: at the end the next episode's first observation
-                    new_obs=obs[0 if last else t + 1][None],
-                    actions=record.ctrl[index, t][None].astype(np.float32),
-                    rewards=np.array([record.reward[index, t]], dtype=np.float32),
-                    dones=np.array([last]),
-                    infos=[info],
-                    candidates=candidates,
-                    candidate=index,
-                    candidate_fitness=fitness if last else None,
-                ):
-                    return index + 1 if last else index
-        return len(candidates)
-
-    def _run_episodes(
-        self, n: int, callback: Any = None, candidates: np.ndarray | None = None, index: int = 0
-    ) -> tuple[list[float], list[int], bool]:
-        """Returns and lengths of ``n`` deterministic episodes of the scratch policy.
-
-        Like SB3's ``evaluate_policy``, each of the VecEnv's environments runs its share
-        of the episodes; unlike it, the returns are summed here rather than read from
-        the Monitor wrapper, which rounds them to 6 decimals. With a callback,
-        ``on_step`` runs after every ``env.step``, with the VecEnv's ``new_obs``,
-        ``actions``, ``rewards``, ``dones`` and ``infos`` in its locals, and
-        ``candidate_fitness`` at the step that finishes the candidate's evaluation; the
-        last value says whether learning goes on (False: a callback returned False).
-
-        ``num_timesteps`` advances by the environments whose episode counts (those
-        still short of their share), so a candidate is charged its episodes' steps on
-        any number of environments, as on one: with fewer episodes than environments
-        the others step along idle, neither counted nor used.
-        """
-        env = self.env
-        targets = np.array([(n + i) // env.num_envs for i in range(env.num_envs)])
-        done_counts = np.zeros(env.num_envs, dtype=int)
-        running = np.zeros(env.num_envs)
-        length = np.zeros(env.num_envs, dtype=int)
-        returns: list[float] = []
-        lengths: list[int] = []
-        obs, state = env.reset(), None
-        starts = np.ones(env.num_envs, dtype=bool)
-        while (done_counts < targets).any():
-            counting = done_counts < targets  # the envs whose episode counts
-            actions, state = self._scratch_policy.predict(obs, state, starts, deterministic=True)
-            obs, rewards, dones, infos = env.step(actions)
-            running += rewards
-            length += 1
-            for i in np.flatnonzero(dones):
-                if done_counts[i] < targets[i]:
-                    returns.append(float(running[i]))
-                    lengths.append(int(length[i]))
-                    done_counts[i] += 1
-                running[i], length[i] = 0.0, 0
-            starts = dones
-            if callback is None:
-                continue
-            counted = int(np.count_nonzero(counting))
-            fitness = None
-            if (done_counts >= targets).all():
-                fitness = float(np.mean(returns))
-                self._finish_candidate(candidates[index], fitness)
-            if not self._step_callback(
-                callback,
-                counted,
-                new_obs=obs,
-                actions=actions,
-                rewards=rewards,
-                dones=dones,
-                infos=infos,
-                candidates=candidates,
-                candidate=index,
-                candidate_fitness=fitness,
-            ):
-                return returns, lengths, False
-        return returns, lengths, True
 
     # ------------------------------------------------------------------ learning
     def learn(
@@ -532,7 +299,8 @@ class BlackBoxAlgorithm(BaseAlgorithm):
         ``DummyVecEnv`` and a :class:`~baselines.vec_env.ModBotVecEnv` of any size.
 
         Callbacks follow SB3's contract as sb3-contrib's ARS does: ``on_step()`` once
-        per environment step of the evaluations (see :meth:`_replay_batch` for how a
+        per environment step of the evaluations (see
+        :meth:`~baselines.black_box_steps.StepwiseEvaluation._replay_batch` for how a
         batched generation maps onto steps), with ``new_obs``, ``actions``,
         ``rewards``, ``dones`` and ``infos`` in ``locals``; so ``EvalCallback``,
         ``CheckpointCallback``, ``StopTrainingOnMaxEpisodes`` and
@@ -554,22 +322,8 @@ class BlackBoxAlgorithm(BaseAlgorithm):
         callback.on_training_start(locals(), globals())
         start_steps, start = self.num_timesteps, time.time_ns()
         while self.num_evaluations < target:
-            callback.on_rollout_start()
-            asked = self.optimiser.ask()
-            candidates = asked[: target - self.num_evaluations]
-            evaluation, finished = self._evaluate(candidates, callback)
-            stopped = finished < len(candidates)
-            candidates = candidates[:finished]
-            evaluation = Evaluation(
-                evaluation.fitness[:finished],
-                evaluation.steps[:finished],
-                evaluation.diverged[:finished],
-            )
-            self.optimiser.tell(candidates, evaluation.fitness)
-            self.num_generations += 1
-            callback.update_locals({"candidates": candidates, "evaluation": evaluation})
-            callback.on_rollout_end()
-            if finished:
+            evaluation, stopped = self._generation(target - self.num_evaluations, callback)
+            if len(evaluation.fitness):
                 self._log_generation(evaluation, start_steps, start)
                 if log_interval and self.num_generations % log_interval == 0:
                     self.logger.dump(step=self.num_timesteps)
@@ -577,6 +331,30 @@ class BlackBoxAlgorithm(BaseAlgorithm):
                 break
         callback.on_training_end()
         return self
+
+    def _generation(self, most: int, callback: Any) -> tuple[Evaluation, bool]:
+        """One generation of at most ``most`` candidates: ask, evaluate, tell.
+
+        Returns the evaluation of the candidates finished, which the optimiser is told,
+        and whether a callback stopped learning before the last of them finished.
+        ``on_rollout_start`` and ``on_rollout_end`` frame it, the latter with the
+        ``candidates`` and their ``evaluation`` in ``locals``.
+        """
+        callback.on_rollout_start()
+        candidates = self.optimiser.ask()[:most]
+        evaluation, finished = self._evaluate(candidates, callback)
+        stopped = finished < len(candidates)
+        candidates = candidates[:finished]
+        evaluation = Evaluation(
+            evaluation.fitness[:finished],
+            evaluation.steps[:finished],
+            evaluation.diverged[:finished],
+        )
+        self.optimiser.tell(candidates, evaluation.fitness)
+        self.num_generations += 1
+        callback.update_locals({"candidates": candidates, "evaluation": evaluation})
+        callback.on_rollout_end()
+        return evaluation, stopped
 
     def speed_cm_s(self, fitness: float | np.ndarray) -> float | np.ndarray:
         """A ModBot fitness (displacement, m) as the paper's speed, cm/s."""

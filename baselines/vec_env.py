@@ -280,26 +280,57 @@ def make_vec_env(
         "monitor_kwargs": monitor_kwargs,
         "wrapper_kwargs": wrapper_kwargs,
     }
+    if not _batchable(env_id, vec_env_cls) or _wants_sb3(wrappers, vec_env_cls):
+        return _sb3_vec_env(
+            env_id, n_envs, seed, start_index, env_kwargs, vec_env_cls, vec_env_kwargs, wrappers
+        )
+    venv = _batch(env_id, n_envs, dict(env_kwargs or {}), dict(vec_env_kwargs or {}))
+    return _seeded(venv, seed, start_index)
+
+
+def _batchable(env_id: Any, vec_env_cls: type[VecEnv] | None) -> bool:
+    """Whether ``env_id`` is a ModBot id, suite name, body spec or body (see make_vec_env).
+
+    Raises:
+        ValueError: ``vec_env_cls`` is :class:`ModBotVecEnv` and it is not.
+    """
     batchable = isinstance(env_id, str | Body) and is_modbot(env_id)
     if vec_env_cls is ModBotVecEnv and not batchable:
         raise ValueError(
             f"vec_env_cls=ModBotVecEnv batches ModBot environments only; {env_id!r} is not "
             "a ModBot id, suite name or body spec"
         )
-    if not batchable or _wants_sb3(wrappers, vec_env_cls):
-        if isinstance(env_id, str | Body):
-            env_id, env_kwargs = resolve_env(env_id, dict(env_kwargs or {}))
-        return sb3_make_vec_env(
-            env_id,
-            n_envs,
-            seed,
-            start_index,
-            env_kwargs=env_kwargs,
-            vec_env_cls=vec_env_cls,
-            vec_env_kwargs=vec_env_kwargs,
-            **wrappers,
-        )
-    venv = _batch(env_id, n_envs, dict(env_kwargs or {}), dict(vec_env_kwargs or {}))
+    return batchable
+
+
+def _sb3_vec_env(
+    env_id: str | Body | Callable[..., gym.Env],
+    n_envs: int,
+    seed: int | None,
+    start_index: int,
+    env_kwargs: dict[str, Any] | None,
+    vec_env_cls: type[VecEnv] | None,
+    vec_env_kwargs: dict[str, Any] | None,
+    wrappers: dict[str, Any],
+) -> VecEnv:
+    """SB3's ``make_vec_env`` of the same arguments, ModBot names resolved to their ids."""
+    if isinstance(env_id, str | Body):
+        env_id, env_kwargs = resolve_env(env_id, dict(env_kwargs or {}))
+    return sb3_make_vec_env(
+        env_id,
+        n_envs,
+        seed,
+        start_index,
+        env_kwargs=env_kwargs,
+        vec_env_cls=vec_env_cls,
+        vec_env_kwargs=vec_env_kwargs,
+        **wrappers,
+    )
+
+
+def _seeded(venv: ModBotVecEnv, seed: int | None, start_index: int) -> ModBotVecEnv:
+    """``venv`` with environment ``i`` reset with ``seed + i`` first and the action space
+    seeded with ``seed + start_index``, as SB3's ``make_vec_env`` does; None: unseeded."""
     if seed is not None:
         venv.seed(seed)
         venv.action_space.seed(seed + start_index)
