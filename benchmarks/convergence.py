@@ -66,6 +66,7 @@ from baselines.controllers import AnnController, CpgController, PeriodicControll
 from baselines.evaluation import BatchEvaluator
 from baselines.scoring import NOISE_RAD, start_offsets
 from baselines.study.stats import holm
+from benchmarks._machine import machine_line
 from modbot_gym import PHYSICS_PRESETS, SUITE, SUITE_SPECS, ModBotEnv
 from modbot_gym.cli import Parser, add_robots, command, parse_integration
 from modbot_gym.files import check_output, read_json, write_file
@@ -251,6 +252,8 @@ def run_robot(name: str, index: int, args, row: dict, save) -> dict:
                 "fitness": fitness.tolist(),
                 "diverged": diverged.tolist(),
                 "seconds": seconds,
+                # the date and load they were timed under (absent in entries before it)
+                "measured": machine_line("at the end"),
             }
             print(f"  {name} {kind} {setting}: {seconds:.2f} s per evaluation", flush=True)
             save()

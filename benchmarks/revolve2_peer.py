@@ -51,6 +51,7 @@ import numpy as np
 
 from baselines.controllers import CpgController
 from baselines.evaluation import BatchEvaluator
+from benchmarks._machine import machine_line
 from benchmarks.env_overhead import bare_episode
 from modbot_gym import SUITE_SPECS, ModBotEnv, build_model
 from modbot_gym.cli import NamesAction, Parser, command
@@ -417,6 +418,7 @@ def main(argv: list[str] | None = None) -> None:
                 f"state sampled at {standard['sampling_frequency']:g} Hz (kept in both settings)"
             )
             print(f"the paper's: {PAPER}")
+            print(machine_line(), flush=True)
             print()
             mass_check(info)
             results = []
@@ -437,6 +439,7 @@ def main(argv: list[str] | None = None) -> None:
         "build s (left out) is per evaluation"
     )
     print_table(results)
+    print(machine_line("at the end"))
 
 
 if __name__ == "__main__":
