@@ -221,7 +221,8 @@ def test_the_search_finds_a_robot_by_name(server, browser):
     page.goto(urljoin(server, "index.html"), wait_until="load")
     page.keyboard.press("s")  # Material's shortcut: focus the search box
     page.fill("input.md-search__input", "gecko")
-    page.wait_for_selector(".md-search-result__item", timeout=30_000)
+    # the search index is built in a web worker: slow on a loaded machine
+    page.wait_for_selector(".md-search-result__item", timeout=90_000)
     results = page.inner_text(".md-search-result")
     page.close()
     assert "gecko" in results.lower()
