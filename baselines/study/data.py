@@ -37,6 +37,7 @@ __all__ = [
     "StudyData",
     "checkpoints",
     "done_intervals",
+    "done_loads",
     "load",
     "load_checkpoint_scores",
     "load_replayed_runs",
@@ -238,6 +239,13 @@ def done_intervals(db_path: str | Path) -> list[tuple[float, float]]:
     """Each done run's (start, finish) on its worker's clock, where recorded."""
     with Database(db_path, readonly=True) as db:
         return db.done_intervals()
+
+
+def done_loads(db_path: str | Path) -> list[dict]:
+    """Each done run's worker load (cores, load averages at its start and end), where
+    recorded (:func:`baselines.study.worker.machine_load`)."""
+    with Database(db_path, readonly=True) as db:
+        return db.done_loads()
 
 
 @dataclass(frozen=True)

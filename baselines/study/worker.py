@@ -10,6 +10,7 @@ worker pools (:mod:`baselines.study.pools`) hold the BLAS libraries and OpenMP t
 from __future__ import annotations
 
 import importlib.metadata
+import os
 import platform
 import socket
 import time
@@ -29,6 +30,7 @@ __all__ = [
     "episode_seconds",
     "execute_run",
     "learned_vector",
+    "machine_load",
     "single_threaded",
     "versions",
 ]
@@ -68,6 +70,7 @@ class RunResult:
     controller: np.ndarray | None = None
     checkpoints: dict[int, np.ndarray] = field(default_factory=dict)
     population: tuple[np.ndarray, np.ndarray] | None = None
+    load: dict[str, Any] | None = None
 
 
 @contextmanager
@@ -93,6 +96,13 @@ def versions() -> dict[str, str]:
     return out
 
 
+def machine_load(start: list[float] | None = None) -> dict[str, Any]:
+    """The worker's cores and its load averages (1, 5 and 15 min): ``{"cores": 2,
+    "start": [...], "end": [...]}``, ``end`` read now, ``start`` as given (the reading at
+    the run's start). A run's seconds say little without the load they were taken under."""
+    return {"cores": os.cpu_count(), "start": start, "end": list(os.getloadavg())}
+
+
 def episode_seconds(model: Any, config: train.TrainConfig) -> float:
     return config.max_episode_steps * model.get_env().get_attr("control_period")[0]
 
@@ -113,6 +123,7 @@ def execute_run(spec: RunSpec) -> RunResult:
     from baselines.callbacks import FitnessLogger, checkpoint_evaluations
 
     started = time.time()
+    load_at_start = list(os.getloadavg())
     with single_threaded():
         model = train.build_model(spec.config)
         recorder = FitnessLogger(
@@ -138,4 +149,5 @@ def execute_run(spec: RunSpec) -> RunResult:
         controller=controller,
         checkpoints=recorder.checkpoints,
         population=population,
+        load=machine_load(load_at_start),
     )

@@ -175,6 +175,7 @@ def test_the_report_writes_every_file_and_its_efficacy_is_the_sql_mean_best(tmp_
         f: (12, 12 / 3600) for f in ("cpg-revde", "ann-revde", "drl-ppo")
     }
     assert "0.0 h, 36.00 runs at a time on average" in report  # all 36 ran from 0 s to 1 s
+    assert "The machine's load was not recorded" in report  # its runs stored none
     with open(out / "verdicts.csv") as f:
         found = list(csv.DictReader(f))
     assert [int(v["number"]) for v in found] == list(range(1, 9))
@@ -314,6 +315,26 @@ def test_a_run_stores_what_it_learned_and_the_best_controller_replays_its_best(t
     replayed = train.deterministic_speed(model, config, vectors["cpg-revde"])
     seconds = TINY_SETTINGS.max_episode_steps * CONTROL_PERIOD
     assert replayed == pytest.approx(speed_cm_s(runs["cpg-revde"].fitness.max(), seconds))
+
+
+def test_each_run_records_the_load_it_ran_under_and_the_report_gives_it(tmp_path):
+    db = tmp_path / "study.sqlite"
+    run_study(db, ["cpg-revde"], ["gecko"], 2, TINY_SETTINGS, workers=1, progress=False)
+    with Database(db, readonly=True) as opened:
+        loads = opened.done_loads()
+    assert len(loads) == 2
+    for load in loads:
+        assert load["cores"] == os.cpu_count()
+        assert len(load["start"]) == len(load["end"]) == 3
+        assert all(value >= 0 for value in load["start"] + load["end"])
+    out = tmp_path / "report"
+    assert cli.main(["report", "--db", str(db), "--out", str(out), "--bootstrap", "50"]) == 0
+    ends = sorted(load["end"][0] for load in loads)
+    assert (
+        f"on the workers ({os.cpu_count()} cores), recorded by 2 of the 2 runs"
+        in (out / "report.md").read_text()
+    )
+    assert f"({ends[0]:.2f}-{ends[1]:.2f})." in (out / "report.md").read_text()
 
 
 def test_a_database_with_other_settings_is_refused_in_one_line_with_status_2(tmp_path, capsys):

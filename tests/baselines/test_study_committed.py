@@ -40,6 +40,8 @@ def test_the_committed_study_reads_back(committed):
         key = ("drl-ppo", "spider", 3)
         controller = db.controller(key)
         table = db.run_table()
+        loads = db.done_loads()  # its runs were done before the load was recorded
+    assert loads == []
     assert settings["schema_version"] == SCHEMA_VERSION
     assert (settings["evaluations"], settings["physics"], settings["max_episode_steps"]) == (
         1000, "paper", 150,

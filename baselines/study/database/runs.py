@@ -27,6 +27,7 @@ import numpy as np
 
 from baselines.study.database.connection import Connection
 from baselines.study.database.learned import replace_learned
+from baselines.study.database.schema import has_column
 
 __all__ = ["RunRecord", "RunTable", "driver_id"]
 
@@ -176,10 +177,12 @@ class RunTable(Connection):
         controller: np.ndarray | None = None,
         checkpoints: dict[int, np.ndarray] | None = None,
         population: tuple[np.ndarray, np.ndarray] | None = None,
+        load: dict[str, Any] | None = None,
     ) -> bool:
         """Insert a run's evaluations (and what it learned: its controller, its controllers
         at the checkpoints, by evaluation, and its final population, members and fitness)
-        and mark it done, in one transaction.
+        and mark it done, in one transaction; ``load`` is the worker's load
+        (:func:`baselines.study.worker.machine_load`), stored as JSON.
 
         Returns False, storing nothing, when ``owner`` no longer holds the run's lease
         (it expired and another driver took the run over).
@@ -200,8 +203,8 @@ class RunTable(Connection):
             replace_learned(self.conn, run_id, controller, checkpoints, population)
             self.conn.execute(
                 "UPDATE runs SET status = 'done', num_params = ?, hyperparameters = ?, "
-                "versions = ?, host = ?, started_at = ?, finished_at = ?, lease_owner = NULL, "
-                "lease_expires = NULL WHERE id = ?",
+                "versions = ?, host = ?, started_at = ?, finished_at = ?, load = ?, "
+                "lease_owner = NULL, lease_expires = NULL WHERE id = ?",
                 (
                     int(num_params),
                     json.dumps(hyperparameters),
@@ -209,6 +212,7 @@ class RunTable(Connection):
                     host,
                     started_at,
                     finished_at,
+                    None if load is None else json.dumps(load),
                     run_id,
                 ),
             )
@@ -275,6 +279,16 @@ class RunTable(Connection):
             "AND started_at IS NOT NULL AND finished_at IS NOT NULL ORDER BY started_at"
         )
         return [tuple(row) for row in rows]
+
+    def done_loads(self) -> list[dict[str, Any]]:
+        """The load each done run recorded (:func:`baselines.study.worker.machine_load`),
+        in start order; runs done before the ``load`` column was added have none."""
+        if not has_column(self.conn, "runs", "load"):
+            return []
+        rows = self.conn.execute(
+            "SELECT load FROM runs WHERE status = 'done' AND load IS NOT NULL ORDER BY started_at"
+        )
+        return [json.loads(value) for (value,) in rows]
 
     def versions(self) -> list[dict[str, str]]:
         """The distinct version sets the done runs were made with."""

@@ -34,6 +34,9 @@ column             value
 ``started_at``     unix time (s) the worker started it (worker's clock)
 ``finished_at``    unix time (s) the worker finished it (worker's clock)
 ``error``          the traceback of the run's last failed attempt (kept once done)
+``load``           JSON, the worker's ``cores`` and its load averages (1, 5, 15 min)
+                   at the run's ``start`` and ``end``; NULL in runs done before the
+                   column was added (opening a database for writing adds it)
 =================  ==============================================================
 
 ``evaluations`` (run_id, evaluation) PRIMARY KEY: every evaluation of a done run,
@@ -195,7 +198,10 @@ CREATE VIEW IF NOT EXISTS evaluation_speeds AS
 
 #: Columns added to tables of databases made before them: table -> (name, type), NULL in
 #: the rows already there.
-ADDED_COLUMNS = {"replays": (("noise", "REAL"), ("seed", "INTEGER"))}
+ADDED_COLUMNS = {
+    "replays": (("noise", "REAL"), ("seed", "INTEGER")),
+    "runs": (("load", "TEXT"),),
+}
 
 
 def from_blob(blob: bytes) -> np.ndarray:

@@ -69,6 +69,7 @@ from baselines.study.data import (
     StudyData,
     checkpoints,
     done_intervals,
+    done_loads,
     load,
     load_checkpoint_scores,
     load_replayed_runs,
@@ -135,7 +136,7 @@ def write_report(
     scores = load_checkpoint_scores(db_path)
     if scores is not None:
         sections.append(prose.honest_checkpoints(w, scores))
-    cost = prose.cost(w, data, done_intervals(db_path))
+    cost = prose.cost(w, data, done_intervals(db_path), done_loads(db_path))
     if cost is not None:
         sections.append(cost)
     sections.insert(0, verdict_prose.at_a_glance(w, data, readings))

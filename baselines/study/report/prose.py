@@ -9,6 +9,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
+import numpy as np
+
 from baselines.study.data import (
     ALPHA,
     CheckpointScores,
@@ -190,9 +192,38 @@ def honest_checkpoints(w: Folder, scores: CheckpointScores) -> str:
     )
 
 
-def cost(w: Folder, data: StudyData, intervals: Sequence[tuple[float, float]]) -> str | None:
-    """Worker time per framework, and the wall time of ``intervals``; None where no done
-    run recorded its time."""
+def load_sentence(loads: Sequence[dict], runs: int) -> str:
+    """What the done runs' recorded ``loads`` (:func:`baselines.study.data.done_loads`)
+    say of the machine their seconds were taken on, in one sentence."""
+    if not loads:
+        return (
+            " The machine's load was not recorded (the runs were done before the study "
+            "stored it), so these seconds compare only with others taken beside them."
+        )
+    starts = [x["start"][0] for x in loads if x.get("start")]
+    ends = [x["end"][0] for x in loads]
+    cores = sorted({x["cores"] for x in loads})
+    on = " or ".join(str(c) for c in cores)
+    at_start = (
+        f"at their starts a median {np.median(starts):.2f} ({min(starts):.2f}-{max(starts):.2f}), "
+        if starts
+        else ""
+    )
+    return (
+        f" The load average over one minute on the workers ({on} cores), recorded by "
+        f"{len(loads)} of the {runs} runs: {at_start}at their ends a median "
+        f"{np.median(ends):.2f} ({min(ends):.2f}-{max(ends):.2f})."
+    )
+
+
+def cost(
+    w: Folder,
+    data: StudyData,
+    intervals: Sequence[tuple[float, float]],
+    loads: Sequence[dict] = (),
+) -> str | None:
+    """Worker time per framework, the wall time of ``intervals`` and the load the runs
+    recorded (``loads``); None where no done run recorded its time."""
     rows = numbers.costs(data)
     if not rows:
         return None
@@ -209,7 +240,8 @@ def cost(w: Folder, data: StudyData, intervals: Sequence[tuple[float, float]]) -
     return section(
         "Cost",
         "Worker time of every done run (its worker's clock, start to finish; one core "
-        f"each): {total:.1f} core-hours in all.{wall}\n",
+        f"each): {total:.1f} core-hours in all.{wall}"
+        f"{load_sentence(loads, sum(r.runs for r in rows))}\n",
         w.table(tables.cost_table(rows)),
     )
 
