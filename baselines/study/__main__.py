@@ -8,7 +8,9 @@ of what the library raises; how far a study has got and the estimate of its time
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+import time
 from pathlib import Path
 
 from baselines import study
@@ -212,6 +214,7 @@ def report(args: argparse.Namespace) -> int:
 
 def replay(args: argparse.Namespace) -> int:
     _existing_db(args)
+    started, load = time.monotonic(), os.getloadavg()[0]
     try:
         done = replay_study(
             args.db,
@@ -241,8 +244,18 @@ def replay(args: argparse.Namespace) -> int:
             if left and not args.relearn
             else ""
         )
+        + f"; {_took(started)}, load average {load:.2f} at the start and "
+        f"{os.getloadavg()[0]:.2f} at the end ({os.cpu_count()} cores)"
     )
     return 0
+
+
+def _took(started: float) -> str:
+    """``took 42 s`` since ``started`` (``time.monotonic()``), or 3.5 min, or 2.1 h."""
+    seconds = time.monotonic() - started
+    if seconds < 90:
+        return f"took {seconds:.0f} s"
+    return f"took {seconds / 60:.1f} min" if seconds < 5400 else f"took {seconds / 3600:.1f} h"
 
 
 def gallery(args: argparse.Namespace) -> int:

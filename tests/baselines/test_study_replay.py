@@ -3,6 +3,7 @@ replays resume, a run without a controller is learned again exactly, the report 
 the final-speed claims on the replays."""
 
 import csv
+import re
 import sqlite3
 from dataclasses import replace
 
@@ -99,6 +100,7 @@ def test_a_run_without_a_controller_is_left_out_or_learned_again_exactly(study, 
     assert cli.main(["replay", "--db", str(db), "--against", "rk4:0.001", "--quiet"]) == 0
     out = capsys.readouterr().out
     assert "replayed 5 run(s)" in out and "1 done run(s) stored no controller" in out
+    assert re.search(r"; took \d+ s, load average [\d.]+ at the start and [\d.]+ at the end", out)
     with Database(db, readonly=True) as opened, pytest.raises(DatabaseError, match="no control"):
         learned_model(opened, key)
     done = replay_study(db, AGAINST, relearn_missing=True, progress=False)
