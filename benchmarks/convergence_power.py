@@ -9,11 +9,12 @@ reference and a median difference of at most 10%, or as close as the paper's own
 On 15 gaits a rank correlation is a noisy figure, so this reads the stored results again
 (nothing is simulated) and resamples each robot's gaits with replacement
 (``--resamples`` bootstrap draws, the same gaits for the candidate, the reference, the
-paper step and the chaos floor), applying the benchmark's own rule
-(:func:`benchmarks.convergence.passes`) to every draw. A robot's verdict is *firm* where
-at least ``--firm`` of the draws agree with it (0.9 by default), else *undecided*: more
-gaits would be needed to tell. The distribution test is taken as the benchmark gives it
-(Holm-adjusted over the candidate's robots and families), not resampled.
+paper step and the chaos floor, and the same draws of a robot for every candidate),
+applying the benchmark's own rule (:func:`benchmarks.convergence.passes`) to every draw.
+A robot's verdict is *firm* where at least ``--firm`` of the draws agree with it (0.9 by
+default), else *undecided*: more gaits would be needed to tell. The distribution test
+is taken as the benchmark gives it (Holm-adjusted over the candidate's robots and
+families), not resampled.
 
 It prints, per candidate, the robots it passes and fails firmly and those undecided,
 each undecided one with the share of draws that pass, and per robot and family the 90%
@@ -40,6 +41,7 @@ from benchmarks.convergence import (
     stored_results,
     with_option,
 )
+from modbot_gym import SUITE
 from modbot_gym.cli import Parser, add_robots, command
 
 __all__ = ["bootstrap_agreements", "firmness", "main"]
@@ -134,7 +136,6 @@ def report(
     """The lines printed: per candidate its firm passes and fails and the undecided robots,
     then per robot and family the 90% intervals of rho (the candidate's, the paper step's)."""
     reference = results.get("reference", REFERENCE)
-    rng = np.random.default_rng(seed)
     lines = [
         f"model {results['model']!r}, reference {reference}, {resamples} resamples of "
         f"{results['controllers']} gaits per family; firm: >= {firm:.0%} of them agree"
@@ -154,6 +155,8 @@ def report(
         for name in robots:
             runs = results["robots"][name]
             n = len(runs[kinds[0]][reference]["fitness"])
+            # the same resamples of a robot for every candidate, whichever others are asked
+            rng = np.random.default_rng([seed, SUITE.index(name) if name in SUITE else 0])
             draws = rng.integers(0, n, size=(resamples, n))
             shares = [firmness(runs[k], setting, reference, ok[name, k], draws) for k in kinds]
             # a robot passes a resample when every family does; the families' gaits are
