@@ -110,6 +110,11 @@ def _add_run(sub: argparse._SubParsersAction) -> None:
     run.add_argument("--backend", choices=("local", "ray"), default="local")
     run.add_argument("--address", help="Ray cluster address (default: start a local Ray)")
     _add_quiet(run)
+    run.add_argument(
+        "--dry-run",
+        action="store_true",
+        help="print the estimate of the study's time and exit, writing no database",
+    )
     run.set_defaults(run_parser=run)  # whose flags name the fields of a FieldError
 
 
@@ -346,6 +351,8 @@ def run(args: argparse.Namespace) -> int:
             print(
                 estimate(frameworks, robots, args.repetitions, args.workers, settings), flush=True
             )
+            if args.dry_run:
+                return 0
             summary = run_study(
                 args.db,
                 frameworks,

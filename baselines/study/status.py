@@ -34,23 +34,26 @@ def estimate(
     workers: int | None,
     settings: StudySettings,
 ) -> str:
-    """The study's estimated wall time, from one timed control step per robot and physics
-    (under ``as-run`` the CPG's runs have a model and an integration of their own)."""
+    """The study's estimated wall time and each framework's worker time, from one timed
+    control step per robot and physics (under ``as-run`` the CPG's runs have a model and an
+    integration of their own)."""
     steps = settings.evaluations * settings.max_episode_steps
     timed: dict[tuple[str, str], float] = {}  # (physics, robot) -> s a control step
-    seconds = 0.0
+    seconds = dict.fromkeys(frameworks, 0.0)
     for framework in frameworks:
         for robot in robots:
             config = train_config(framework, robot, 0, settings)
             if (config.physics, robot) not in timed:
                 timed[config.physics, robot] = train.time_control_step(config)
-            seconds += timed[config.physics, robot]
+            seconds[framework] += timed[config.physics, robot] * steps * repetitions
     workers = workers or default_workers()
-    total = seconds * steps * repetitions / workers
+    total = sum(seconds.values()) / workers
+    each = ", ".join(f"{f} {s / 3600:.1f}" for f, s in seconds.items())
     return (
         f"estimated wall time: {train.duration(total)} for "
         f"{len(frameworks) * repetitions * len(robots)} runs on {workers} workers, if none is "
-        "done yet (simulation only, from one timed control step per robot and physics)"
+        f"done yet ({sum(seconds.values()) / 3600:.1f} core-hours: {each}; simulation only, "
+        "from one timed control step per robot and physics)"
     )
 
 

@@ -4,6 +4,7 @@ Ray gives the local fitness, a database with other settings is refused."""
 import csv
 import json
 import os
+import re
 import signal
 import socket
 import sqlite3
@@ -350,6 +351,20 @@ def test_a_database_with_other_settings_is_refused_in_one_line_with_status_2(tmp
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "other settings" in err and "evaluations" in err
     assert query(db, "SELECT COUNT(*) FROM runs") == [(0,)]  # refused before planning
+
+
+def test_a_dry_run_prints_each_frameworks_core_hours_and_writes_no_database(tmp_path, capsys):
+    db = tmp_path / "study.sqlite"
+    argv = ["run", "--frameworks", "cpg-revde,drl-ppo", "--robots", "gecko", "--repetitions",
+            "2", *TINY, "--workers", "1", "--db", str(db), "--dry-run"]  # fmt: skip
+    assert cli.main(argv) == 0
+    line = capsys.readouterr().out
+    assert line.startswith("estimated wall time: ") and "for 4 runs on 1 workers" in line
+    total, each = re.search(r"\(([\d.]+) core-hours: (.*?); simulation only", line).groups()
+    hours = dict(part.split() for part in each.split(", "))
+    assert list(hours) == ["cpg-revde", "drl-ppo"]
+    assert sum(map(float, hours.values())) == pytest.approx(float(total), abs=0.11)
+    assert not db.exists()
 
 
 def test_a_study_runs_on_a_generated_suite_folder(tmp_path, capsys):
