@@ -185,10 +185,14 @@ def test_the_committed_study_opens_reports_and_resumes(committed, tmp_path, caps
     )  # fmt: skip
     after = schema(committed)
     assert {"checkpoints", "populations", "checkpoint_replays"} <= set(after)
-    assert {k: v for k, v in after.items() if k != "replays"} == {
-        **{k: v for k, v in before.items() if k != "replays"},
+    assert {k: v for k, v in after.items() if k not in ("replays", "runs")} == {
+        **{k: v for k, v in before.items() if k not in ("replays", "runs")},
         **{k: after[k] for k in ("checkpoints", "populations", "checkpoint_replays")},
     }
+    # runs gains one column at the end, its worker's load: NULL in the rows already there
+    assert after["runs"] == before["runs"].replace(
+        "error TEXT, UNIQUE", "error TEXT, load TEXT, UNIQUE"
+    )
     again = load_replays(committed, "euler:0.001")
     for key in old.curves:  # old rows keep their meaning
         np.testing.assert_array_equal(again.curves[key], old.curves[key])
@@ -220,6 +224,7 @@ def test_a_database_of_the_schema_before_resumes_its_runs_with_checkpoints(
             conn.execute(f"DROP TABLE {table}")
         for column in ("noise", "seed"):
             conn.execute(f"ALTER TABLE replays DROP COLUMN {column}")
+        conn.execute("ALTER TABLE runs DROP COLUMN load")  # added after checkpoints
         (first,) = conn.execute("SELECT id FROM runs WHERE repetition = 0").fetchone()
         (second,) = conn.execute("SELECT id FROM runs WHERE repetition = 1").fetchone()
         conn.executemany(
