@@ -70,6 +70,10 @@ class StudyData:
             verdicts judge only what rests on final speeds.
         learned_for: the evaluations the runs learned for: ``budget`` for learning curves
             (the default), the replayed runs' budget for a replay reading.
+        evaluations: the evaluation each column of ``curves`` stands for, where the
+            curves are at checkpoints only (the honest checkpoint reading,
+            :func:`baselines.study.verdicts.checkpoint_reading`); empty (the default):
+            column i is evaluation i + 1.
     """
 
     frameworks: list[str]
@@ -85,6 +89,7 @@ class StudyData:
     measure: str = ""
     learning: bool = True
     learned_for: int = 0
+    evaluations: tuple[int, ...] = ()
 
     def __post_init__(self) -> None:
         if not self.measure:

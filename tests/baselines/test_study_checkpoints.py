@@ -148,6 +148,21 @@ def test_the_report_reads_the_honest_scores_at_the_checkpoints(replayed, study, 
     report = write_report(replayed, tmp_path / "report", n_boot=20).read_text()
     assert "## Honest scores at the checkpoints" in report
     assert (tmp_path / "report" / "checkpoint_scores.csv").exists()
+    # the claims judged on them: one more column of the verdicts at a glance
+    summary = (tmp_path / "report" / "verdicts_summary.md").read_text().splitlines()
+    assert summary[0].endswith("| replayed, implicitfast:0.002 | honest, at the checkpoints |")
+    # no ANN+RevDE runs: every claim needs them; 2, 3 and 4 no replay can judge
+    assert [row.split(" | ")[-2:] for row in summary[2:]] == [
+        [replayed, "cannot tell |"]
+        for replayed in ["cannot tell", "—", "—", "—", "cannot tell", "cannot tell",
+                         "cannot tell", "cannot tell"]
+    ]  # fmt: skip
+    assert "**2, honest at the checkpoints.** Verdict: **cannot tell**. — the study has no " in (
+        report
+    )
+    assert "each run's best-so-far controller at the checkpoints ([Honest scores" in report
+    verdicts = (tmp_path / "report" / "checkpoint_verdicts.csv").read_text().splitlines()
+    assert verdicts[0] == "number,measured,verdict,why" and len(verdicts) == 9
     # what the report calls, in one line
     text = Folder(tmp_path).table(table)
     assert "| honest score (3 starts ±0.01 rad) |" in text

@@ -272,9 +272,11 @@ def test_the_verdicts_are_the_same_for_the_same_seed():
 
 def test_an_outcome_reads_as_the_verdict_written():
     assert [str(o) for o in Outcome] == [
-        "holds", "does not hold", "cannot tell", "cannot tell (budget)"
+        "holds", "does not hold", "cannot tell", "cannot tell (budget)",
+        "cannot tell (checkpoints)",
     ]  # fmt: skip
     assert f"**{Outcome.CANNOT_TELL_BUDGET}**" == "**cannot tell (budget)**"
+    assert f"{Outcome.CANNOT_TELL_CHECKPOINTS}" == "cannot tell (checkpoints)"
     assert Outcome("does not hold") is Outcome.DOES_NOT_HOLD
 
 

@@ -43,7 +43,9 @@ file                             what it shows
                                  judged on those speeds (only once ``study replay`` has run)
 ``checkpoint_scores``            per checkpoint and framework: the best so far in learning
                                  and the honest score of the controller there (only for
-                                 runs that stored checkpoints, once replayed)
+                                 runs that stored checkpoints, once replayed);
+                                 ``checkpoint_verdicts``: the claims judged on those
+                                 scores (the reading "honest, at the checkpoints")
 ``cost``                         per framework: runs, worker hours, mean seconds per run
 ``report.md``                    all of the above
 ===============================  ===========================================================
@@ -135,7 +137,9 @@ def write_report(
         readings |= replayed
     scores = load_checkpoint_scores(db_path)
     if scores is not None:
-        sections.append(prose.honest_checkpoints(w, scores))
+        text, honest = verdict_prose.honest(w, data, scores, n_boot, seed)
+        sections.append(prose.honest_checkpoints(w, scores, text))
+        readings |= honest
     cost = prose.cost(w, data, done_intervals(db_path), done_loads(db_path))
     if cost is not None:
         sections.append(cost)

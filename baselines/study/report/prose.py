@@ -180,8 +180,9 @@ def replays(
     )
 
 
-def honest_checkpoints(w: Folder, scores: CheckpointScores) -> str:
-    """The checkpoints' honest scores beside the best so far."""
+def honest_checkpoints(w: Folder, scores: CheckpointScores, judged: str = "") -> str:
+    """The checkpoints' honest scores beside the best so far, and ``judged``: the claims
+    judged on them (:func:`~baselines.study.report.verdict_prose.honest`)."""
     rows = numbers.honest_scores(scores)
     return section(
         "Honest scores at the checkpoints",
@@ -189,6 +190,7 @@ def honest_checkpoints(w: Folder, scores: CheckpointScores) -> str:
         "its mean speed over perturbed starts (`python -m baselines.study replay`), beside "
         "the best speed so far in learning that the paper's curves plot (cm/s):\n",
         w.table(tables.honest_table(rows, scores.draws, scores.noise)),
+        *([judged] if judged else []),
     )
 
 

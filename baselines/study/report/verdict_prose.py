@@ -1,11 +1,12 @@
 """The report's verdicts on the paper's claims (:mod:`baselines.study.verdicts`) in words
 and tables: :func:`judged` on the learning's best speeds (and without the robots whose
-evaluations diverged often), :func:`replayed` on the learned controllers' replays, and
-:func:`at_a_glance`, every reading side by side, the report's first section.
+evaluations diverged often), :func:`replayed` on the learned controllers' replays,
+:func:`honest` on the honest scores at the checkpoints, and :func:`at_a_glance`, every
+reading side by side, the report's first section.
 
 A *reading* is one set of runs' final values the eight claims are judged on; readings
-map its name (:data:`LEARNED`, ``"without <robots>"``, ``"replayed, <integration>"``) to
-its verdicts.
+map its name (:data:`LEARNED`, ``"without <robots>"``, ``"replayed, <integration>"``,
+:data:`HONEST`) to its verdicts.
 """
 
 from __future__ import annotations
@@ -13,15 +14,17 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from baselines.study import verdicts
-from baselines.study.data import StudyData
+from baselines.study.data import CheckpointScores, StudyData
 from baselines.study.report.prose import section
 from baselines.study.report.tables import Folder, Table
 from baselines.study.verdicts import Verdict
 
-__all__ = ["FINAL", "LEARNED", "at_a_glance", "judged", "replayed"]
+__all__ = ["FINAL", "HONEST", "LEARNED", "at_a_glance", "honest", "judged", "replayed"]
 
 #: The reading of the verdicts on the paper's own measure.
 LEARNED = "learning's best"
+#: The reading of the verdicts on the honest scores at the checkpoints.
+HONEST = "honest, at the checkpoints"
 #: "1, 5, 6, 7 and 8 (its efficacy and robustness parts)": the claims a replay judges again
 _SHOWN = [f"{n} ({verdicts.FINAL_PARTS[n]})" if n in verdicts.FINAL_PARTS else str(n)
           for n in verdicts.FINAL_CLAIMS]  # fmt: skip
@@ -139,6 +142,34 @@ def replayed(
     return text, {f"replayed, {i}": found for i, found in judged.items()}
 
 
+def honest(
+    w: Folder, data: StudyData, scores: CheckpointScores, n_boot: int, seed: int
+) -> tuple[str, dict[str, list[Verdict]]]:
+    """The claims judged on the honest scores at the checkpoints
+    (:func:`~baselines.study.verdicts.checkpoint_reading`): their table
+    (``checkpoint_verdicts``), their text for the checkpoints' section, and the reading
+    :data:`HONEST` (none where no robot has scores of every framework)."""
+    reading = verdicts.checkpoint_reading(scores, data)
+    if not reading.robots:
+        return "", {}
+    found = verdicts.judge(reading, n_boot=n_boot, seed=seed)
+    w.table(Table("checkpoint_verdicts", ["number", "measured", "verdict", "why"],
+                  [[v.number, v.measured, v.verdict, v.why] for v in found]))  # fmt: skip
+    details = "\n".join(
+        f"**{v.number}, honest at the checkpoints.** Verdict: **{v.verdict}**. {v.measured} "
+        f"{v.why}\n"
+        for v in found
+    )
+    text = (
+        f"\nThe claims judged again on these honest scores ({len(reading.robots)} robots; "
+        f"checkpoints {', '.join(map(str, reading.evaluations))}), by the same rules read "
+        "at the checkpoints (`baselines.study.verdicts.at_checkpoints`; cannot tell "
+        "(checkpoints): the checkpoints are too coarse to place what the claim is about):\n"
+        "\n" + details + "\n([checkpoint_verdicts.csv](checkpoint_verdicts.csv))\n"
+    )
+    return text, {HONEST: found}
+
+
 def at_a_glance(w: Folder, data: StudyData, readings: dict[str, list[Verdict]]) -> str:
     """Every verdict of every reading in one table (``verdicts_summary.md``, which
     ``docs/paper-study.md`` shows too), and its section."""
@@ -163,6 +194,12 @@ def at_a_glance(w: Folder, data: StudyData, readings: dict[str, list[Verdict]]) 
             "each learned controller replayed from perturbed starts under each integration "
             "([Learned controllers replayed](#learned-controllers-replayed); —: a claim a "
             "replay cannot judge)"
+        )
+    if HONEST in readings:
+        others.append(
+            "the honest score (mean speed from perturbed starts) of each run's best-so-far "
+            "controller at the checkpoints ([Honest scores at the "
+            "checkpoints](#honest-scores-at-the-checkpoints))"
         )
     return (
         "## Verdicts at a glance\n\n"

@@ -5,7 +5,9 @@ Every claim gets a measurement with a 95% interval or a test, and one of three v
 - **holds**: the measurement says what the paper says, beyond its uncertainty;
 - **does not hold**: it says otherwise, beyond its uncertainty;
 - **cannot tell**: its uncertainty covers both; **cannot tell (budget)** where the
-  study's runs stop before the evaluations the claim is about.
+  study's runs stop before the evaluations the claim is about; **cannot tell
+  (checkpoints)** where a reading at the checkpoints is too coarse to place what the
+  claim is about (:mod:`~baselines.study.verdicts.at_checkpoints`).
 
 :func:`judge` returns them as :class:`Verdict` records, the verdict an :class:`Outcome`
 (:mod:`~baselines.study.verdicts.rules`, with the rules every judge applies); the claims'
@@ -52,6 +54,27 @@ dispute; the deciders of claims 1 and 6 are those fixed before:
   a longer study's curves are judged cut at 1000. (Before, the counts were scaled to a
   smaller budget, which judged a 20-evaluation study's "after 370" at evaluation 7.)
 
+Added with the checkpoints' honest scores (``study replay``), the reading "honest, at the
+checkpoints" (:func:`checkpoint_reading`, :mod:`~baselines.study.verdicts.at_checkpoints`):
+the same rules and resamples on the mean speed over 20 perturbed starts of each run's
+best-so-far controller at the checkpoints 100, 200, 600 and 1000, in place of the best
+speed so far:
+
+- Claims 1, 5, 6 and 7, and claim 8's efficacy and robustness, are judged on the scores
+  at checkpoint 1000; claim 3 at the checkpoints 200, 600 and 1000; claim 8's efficiency
+  ("within the budget") on the curve at the checkpoints.
+- Claim 2's first part at checkpoint 100; its "above 0 from 250 or earlier" holds where
+  the interval is above 0 at every checkpoint from 200 on, does not hold where it is not
+  above 0 at 600 (or lies below 0 at 1000), and cannot tell (checkpoints) where it is
+  above from 600 on but not at 200.
+- Claim 4's reach is bracketed by the first checkpoint at which it is reached and the
+  one before, across 95% of resamples: it holds where the bracket lies inside x ± 25%,
+  does not hold where it lies outside (or nothing is reached by 1000), and cannot tell
+  (checkpoints) otherwise; with these checkpoints it can never hold.
+- A claim whose checkpoints a study did not store cannot tell (checkpoints); a part
+  left open by the checkpoints alone leaves its claim so too
+  (:func:`~baselines.study.verdicts.rules.combine`).
+
 A study with fewer than 20 robots or fewer than 5 repetitions is judged by the same rules,
 its verdicts marked preliminary by :func:`preliminary`.
 """
@@ -64,6 +87,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from baselines.study.data import StudyData
+from baselines.study.verdicts import at_checkpoints
+from baselines.study.verdicts.at_checkpoints import checkpoint_reading
 from baselines.study.verdicts.claims_1_to_4 import claim_1, claim_2, claim_3, claim_4
 from baselines.study.verdicts.claims_5_to_8 import claim_5, claim_6, claim_7, claim_8
 from baselines.study.verdicts.rules import (
@@ -89,6 +114,7 @@ __all__ = [
     "FINAL_PARTS",
     "Outcome",
     "Verdict",
+    "checkpoint_reading",
     "judge",
     "preliminary",
     "without_diverging",
@@ -102,7 +128,9 @@ class _Claim:
     ``measure(data, curves)``; ``spread``: whether it is about the spread across
     repetitions (which needs two or more); ``stream``: for a judge that resamples the runs
     itself, ``measure(data, curves, n_boot, rng)``, its random stream: 0 the curves'
-    (continued), k the stream of ``(seed, k)``."""
+    (continued), k the stream of ``(seed, k)``; on a reading at checkpoints
+    (``data.evaluations``), ``checkpoints``: those it reads, and ``at_checkpoints``: its
+    judge there, where not ``measure``."""
 
     claim: str
     where: str
@@ -111,6 +139,8 @@ class _Claim:
     measure: Callable[..., Measurement]
     spread: bool = False
     stream: int | None = None
+    checkpoints: tuple[int, ...] = (PAPER_BUDGET,)
+    at_checkpoints: Callable[..., Measurement] | None = None
 
 
 _CLAIMS = [
@@ -128,6 +158,8 @@ _CLAIMS = [
         (ANN, PPO),
         (100, 200, 1000),
         claim_2,
+        checkpoints=(100, PAPER_BUDGET),
+        at_checkpoints=at_checkpoints.claim_2,
     ),
     _Claim(
         "At 200 evaluations DRL+PPO has the highest mean fitness; at 600 and 1000 "
@@ -136,6 +168,7 @@ _CLAIMS = [
         (ANN, PPO, CPG),
         (200, 600, 1000),
         claim_3,
+        checkpoints=(200, 600, 1000),
     ),
     _Claim(
         "ANN+RevDE reaches CPG+RevDE's final level after about 370 evaluations and "
@@ -144,6 +177,7 @@ _CLAIMS = [
         (ANN, PPO, CPG),
         (370, 730, 1000),
         claim_4,
+        at_checkpoints=at_checkpoints.claim_4,
     ),
     _Claim(
         "ANN+RevDE is significantly best on 16 of the 20 robots, DRL+PPO on 3.",
@@ -203,7 +237,15 @@ def _short(data: StudyData, claim: _Claim) -> str | None:
 def _at_paper_budget(data: StudyData) -> StudyData:
     """Learning curves longer than the paper's budget cut at it: the claims are about its
     evaluations (a study's own budget shows in the rest of its report)."""
-    if not data.learning or data.budget <= PAPER_BUDGET:
+    if data.evaluations and data.evaluations[-1] > PAPER_BUDGET:
+        keep = [i for i, e in enumerate(data.evaluations) if e <= PAPER_BUDGET]
+        return replace(
+            data,
+            budget=len(keep),
+            curves={key: c[:, keep] for key, c in data.curves.items()},
+            evaluations=tuple(data.evaluations[i] for i in keep),
+        )
+    if not data.learning or data.evaluations or data.budget <= PAPER_BUDGET:
         return data
     return replace(
         data,
@@ -223,6 +265,13 @@ def _cannot_judge(data: StudyData, number: int, claim: _Claim, single: bool) -> 
         missing = "it rests on the learning curves, which a replay does not give"
     if missing is None and _short(data, claim):
         missing, verdict = _short(data, claim), Outcome.CANNOT_TELL_BUDGET
+    absent = [str(e) for e in claim.checkpoints if e not in data.evaluations]
+    if missing is None and data.evaluations and absent:
+        missing, verdict = (
+            f"it reads checkpoint(s) {', '.join(absent)}; this study's runs have them at "
+            f"{', '.join(map(str, data.evaluations))}",
+            Outcome.CANNOT_TELL_CHECKPOINTS,
+        )
     if missing is None:
         return None
     return Verdict(number, claim.claim, claim.where, "—", verdict, missing + ".")
@@ -244,11 +293,14 @@ def judge(
         if unjudged is not None:
             out.append(unjudged)
             continue
+        measure = claim.measure
+        if data.evaluations and claim.at_checkpoints is not None:
+            measure = claim.at_checkpoints
         if claim.stream is None:
-            found = claim.measure(data, curves)
+            found = measure(data, curves)
         else:
             own = rng if claim.stream == 0 else np.random.default_rng((seed, claim.stream))
-            found = claim.measure(data, curves, n_boot, own)
+            found = measure(data, curves, n_boot, own)
         verdict, why = found.verdict, found.why
         if single:  # every interval would be a point
             verdict = CANNOT_TELL

@@ -26,7 +26,9 @@ from baselines.study.verdicts.rules import (
     about,
     ahead,
     ci,
+    column,
     combine,
+    curve_value,
     interval95,
     label,
     reach,
@@ -142,10 +144,11 @@ def claim_2(data: StudyData, c: Curves) -> Measurement:
 
 
 def claim_3(data: StudyData, c: Curves) -> Measurement:
-    early, middle, end = checkpoints(data.budget)
+    """Claim 3 at the boxplots' evaluations, which a curve at checkpoints has too."""
+    early, middle, end = checkpoints(data.evaluations[-1] if data.evaluations else data.budget)
     parts, shown = [], []
     for mark, leader in ((early, PPO), (middle, ANN), (end, ANN)):
-        means = {f: c.point[f][mark - 1] for f in data.frameworks}
+        means = {f: c.point[f][column(data.evaluations, mark)] for f in data.frameworks}
         order = " > ".join(label(f) for f in sorted(means, key=means.get, reverse=True))
         diffs = []
         for other in (CPG, ANN, PPO):
@@ -155,7 +158,7 @@ def claim_3(data: StudyData, c: Curves) -> Measurement:
             parts.append(ahead(low, high))
             diffs.append(f"{label(leader)} − {label(other)} {ci(point, low, high)}")
         shown.append(f"at {mark}: {order}; " + ", ".join(diffs))
-    measured = "Mean best speed over robots (cm/s), " + "; ".join(shown) + "."
+    measured = f"Mean {curve_value(data)} over robots (cm/s), " + "; ".join(shown) + "."
     why = f"Each difference must lie above 0: {', '.join(parts)} (in the order shown)."
     return Measurement(measured, combine(parts), why)
 

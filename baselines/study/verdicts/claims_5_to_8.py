@@ -301,7 +301,9 @@ def _reaches_within(
     data: StudyData, c: Curves, others: Sequence[str]
 ) -> tuple[list[Outcome], list[str]]:
     """Claim 8's efficiency: whether ANN+RevDE's curve reaches each of ``others``' final
-    level within the budget in 97.5% of resamples; the verdicts, and what was found."""
+    level within the budget in 97.5% of resamples; the verdicts, and what was found. A
+    curve at checkpoints (``data.evaluations``) is within the budget where it is at its
+    last checkpoint, so the rule reads it unchanged; it shows the checkpoints."""
     parts, shown = [], []
     for f in others:
         point = reach(c.point[ANN], np.array([c.point[f][-1]]), data.budget)[0]
@@ -310,11 +312,25 @@ def _reaches_within(
         parts.append(
             DOES_NOT_HOLD if point > data.budget else HOLDS if high <= data.budget else CANNOT_TELL
         )
+        if data.evaluations:
+            shown.append(
+                f"reaches {label(f)}'s final level by checkpoint "
+                f"{_checkpoint(data.evaluations, point)} "
+                f"(95% by {_checkpoint(data.evaluations, high)})"
+            )
+            continue
         shown.append(
             f"reaches {label(f)}'s final level after {shown_evaluations(point, data.budget)} "
             f"(95% up to {shown_evaluations(high, data.budget)})"
         )
     return parts, shown
+
+
+def _checkpoint(evaluations: Sequence[int], reached: float) -> str:
+    """The checkpoint of a column (from 1) that :func:`reach` found, "> the last" where
+    none reached."""
+    k = int(reached)
+    return str(evaluations[k - 1]) if k <= len(evaluations) else f"> {evaluations[-1]}"
 
 
 def _robust_across_bodies(data: StudyData, others: Sequence[str]) -> tuple[Outcome, str]:

@@ -33,6 +33,9 @@ class Outcome(str, Enum):
     CANNOT_TELL = "cannot tell"
     #: a claim about more evaluations than the study's runs learned for
     CANNOT_TELL_BUDGET = "cannot tell (budget)"
+    #: a claim that the checkpoints' curve (``StudyData.evaluations``) is too coarse to
+    #: place, or whose evaluations are not among the checkpoints
+    CANNOT_TELL_CHECKPOINTS = "cannot tell (checkpoints)"
 
     def __str__(self) -> str:
         return self.value
@@ -76,9 +79,15 @@ class Measurement:
 
 
 def combine(parts: Sequence[Outcome]) -> Outcome:
+    """A claim of several parts: does not hold where any does not, holds where all hold,
+    cannot tell (checkpoints) where only the checkpoints leave some parts open, else
+    cannot tell."""
     if DOES_NOT_HOLD in parts:
         return DOES_NOT_HOLD
-    return HOLDS if all(p == HOLDS for p in parts) else CANNOT_TELL
+    if all(p == HOLDS for p in parts):
+        return HOLDS
+    coarse = Outcome.CANNOT_TELL_CHECKPOINTS
+    return coarse if all(p in (HOLDS, coarse) for p in parts) else CANNOT_TELL
 
 
 def ahead(low: float, high: float) -> Outcome:
@@ -103,12 +112,30 @@ def ci(point: float, low: float, high: float, digits: int = 2) -> str:
     return f"{point:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]"
 
 
+def column(evaluations: Sequence[int], evaluation: int) -> int:
+    """The curves' column (from 0) of an evaluation (from 1): ``evaluations`` are those
+    the columns stand for (:attr:`StudyData.evaluations`), empty for every one."""
+    if not evaluations:
+        return evaluation - 1
+    if evaluation not in evaluations:
+        raise ValueError(f"evaluation {evaluation} is not among the checkpoints {evaluations}")
+    return list(evaluations).index(evaluation)
+
+
+def curve_value(data: StudyData) -> str:
+    """What the curves' values are, in words: the best speed so far, or at checkpoints
+    the honest score (the checkpoint reading, :mod:`~baselines.study.verdicts.at_checkpoints`)."""
+    return "honest score" if data.evaluations else "best speed"
+
+
 class Curves:
     """Each framework's mean-over-robots best-so-far curve and its bootstrap resamples;
     from the same resamples, ``robots``: each robot's mean final value, (n_boot, robots)
-    in ``data.robots`` order."""
+    in ``data.robots`` order. For a curve at checkpoints, ``evaluations`` are those its
+    columns stand for (:attr:`StudyData.evaluations`)."""
 
     def __init__(self, data: StudyData, n_boot: int, rng: np.random.Generator):
+        self.evaluations = data.evaluations
         self.point: dict[str, np.ndarray] = {}
         self.boot: dict[str, np.ndarray] = {}
         self.robots: dict[str, np.ndarray] = {}
@@ -125,8 +152,9 @@ class Curves:
             self.boot[f] = total / len(per_robot)
 
     def difference(self, a: str, b: str, evaluation: int) -> tuple[float, float, float]:
-        """A − B at an evaluation (from 1): the point and its interval."""
-        i = evaluation - 1
+        """A − B at an evaluation (from 1; for a curve at checkpoints, one of them): the
+        point and its interval."""
+        i = column(self.evaluations, evaluation)
         low, high = interval95(self.boot[a][:, i] - self.boot[b][:, i])
         return float(self.point[a][i] - self.point[b][i]), float(low), float(high)
 
