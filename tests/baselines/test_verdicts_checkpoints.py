@@ -10,7 +10,16 @@ import numpy as np
 import pytest
 
 from baselines.study import verdicts
-from baselines.study.data import CheckpointScores, StudyData
+from baselines.study.data import (
+    CheckpointScores,
+    StudyData,
+    load,
+    load_checkpoint_scores,
+    load_replays,
+)
+from baselines.study.replay import replay_study
+from baselines.study.report import write_report
+from baselines.study.runner import StudySettings, run_study
 from baselines.study.verdicts import Outcome
 from baselines.study.verdicts.rules import combine
 
@@ -92,7 +101,7 @@ def test_claim_4_brackets_the_reach_between_checkpoints():
     early = verdict(reading({CPG: cpg, ANN: [4, 6, 8, 10], PPO: ppo}), 4)
     assert early.verdict == DOES_NOT_HOLD
     assert early.why.endswith("does not hold (sooner) and cannot tell (checkpoints).")
-    assert "(6.50 cm/s) after 100, by 200 [95% after 100, by 200] (paper: 370)" in early.measured
+    assert "(6.50 cm/s) after 100, by 200 [95% from 101 to 200] (paper: 370)" in early.measured
     # 5 at 600 and 7 at 1000: (200, 600] and (600, 1000] both reach across the bands
     coarse = verdict(reading({CPG: cpg, ANN: [1, 2, 6, 10], PPO: ppo}), 4)
     assert coarse.verdict == COARSE and "(paper: 730)" in coarse.measured
@@ -103,11 +112,11 @@ def test_claim_4_brackets_the_reach_between_checkpoints():
     values = {CPG: [1] * 6 + [5], ANN: [1, 2, 6, 6, 6, 8, 9], PPO: [1] * 6 + [7]}
     found = verdict(reading(values, finer), 4)
     assert found.verdict == HOLDS, found.measured
-    assert "after 300, by 400 [95% after 300, by 400]" in found.measured
+    assert "after 300, by 400 [95% from 301 to 400]" in found.measured
     # ANN 0.05 under CPG's level at 300: some resamples reach it there, the bracket (100, 400]
     values[ANN] = [1, 4.95, 6, 6, 6, 8, 9]
     close = verdict(reading(values, finer), 4)
-    assert "[95% after 100, by 400]" in close.measured
+    assert "[95% from 101 to 400]" in close.measured
     assert close.verdict == COARSE
 
 
@@ -160,3 +169,43 @@ def test_the_reading_is_made_of_the_scores_up_to_1000():
     )
     with pytest.raises(ValueError, match=r"scores\.evaluations"):
         verdicts.checkpoint_reading(CheckpointScores("e", (2000,), 2, 0.01, 0, {}, {}, {}), learned)
+
+
+# ------------------------------------------------------------------ a real tiny study
+OWN = "implicitfast:0.002"  # the fast preset's integration
+
+
+@pytest.fixture(scope="module")
+def full(tmp_path_factory):
+    """Every framework learning for the paper's 1000 evaluations (5 control steps each)
+    on one robot, twice; replayed (3 starts) and reported."""
+    db = tmp_path_factory.mktemp("full") / "study.sqlite"
+    settings = StudySettings(evaluations=1000, physics="fast", max_episode_steps=5)
+    run_study(db, ["cpg-revde", "ann-revde", "drl-ppo"], ["snake"], 2, settings, workers=2,
+              progress=False)  # fmt: skip
+    replay_study(db, [], draws=3, progress=False)
+    write_report(db, db.parent / "report", n_boot=50)
+    return db
+
+
+def test_a_real_studys_report_judges_the_claims_at_the_checkpoints(full):
+    scores = load_checkpoint_scores(full)
+    assert scores.evaluations == CHECKPOINTS
+    found = verdicts.checkpoint_reading(scores, load(full))
+    # the budget's checkpoint is the learned controller, its replay reused
+    replayed = load_replays(full, OWN)
+    for key in found.curves:
+        np.testing.assert_array_equal(found.final(*key), replayed.final(*key))
+    summary = (full.parent / "report" / "verdicts_summary.md").read_text().splitlines()
+    header = f"| learning's best | replayed, {OWN} | honest, at the checkpoints |"
+    assert summary[0].endswith(header)
+    rows = [row.split(" | ") for row in summary[2:]]
+    assert [row[-1] != "— |" for row in rows] == [True] * 8  # every claim judged
+    for number in (1, 5, 6, 7):  # on final speeds: as the replays judge them
+        assert rows[number - 1][-1] == rows[number - 1][-2] + " |"
+    # claim 3's differences at 200, by hand from the honest scores
+    at_200 = {f: scores.honest[f, "snake"][:, 1].mean() for f in found.frameworks}
+    report = (full.parent / "report" / "report.md").read_text()
+    claim_3 = next(line for line in report.splitlines() if line.startswith("**3, honest"))
+    assert f"DRL+PPO − CPG+RevDE {at_200[PPO] - at_200[CPG]:.2f} [" in claim_3
+    assert f"DRL+PPO − ANN+RevDE {at_200[PPO] - at_200[ANN]:.2f} [" in claim_3

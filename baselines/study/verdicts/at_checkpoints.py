@@ -39,6 +39,7 @@ from baselines.study.verdicts.rules import (
     ci,
     combine,
     reach,
+    shown_evaluations,
 )
 
 CANNOT_TELL, COARSE = Outcome.CANNOT_TELL, Outcome.CANNOT_TELL_CHECKPOINTS
@@ -130,6 +131,14 @@ def _bracket(evaluations: tuple[int, ...], low: float, high: float) -> tuple[int
     return earliest, latest
 
 
+def _shown(earliest: int, latest: float, last: int) -> str:
+    """The reach's bracket of :func:`_bracket` in words: "after a, by b"; "by b" from
+    the start; "not by" the ``last`` checkpoint where not reached."""
+    if latest > last:
+        return f"not by {last}"
+    return (f"after {earliest - 1}, " if earliest > 1 else "") + f"by {latest:.0f}"
+
+
 def claim_4(data: StudyData, c: Curves) -> Measurement:
     """Claim 4 at the checkpoints: the first checkpoint at which ANN+RevDE's mean honest
     score over robots reaches each other framework's at the last checkpoint brackets the
@@ -152,12 +161,10 @@ def claim_4(data: StudyData, c: Curves) -> Measurement:
         parts.append(part)
         sooner = "sooner" if latest < target else "later"
         said.append(f"{part} ({sooner})" if part == DOES_NOT_HOLD else str(part))
-        at = _bracket(marks, point, point)
-        found = f"after {at[0] - 1}, by {at[1]:.0f}" if point <= n else f"not by {marks[-1]}"
         shown.append(
-            f"{label(other)}'s final level ({c.point[other][-1]:.2f} cm/s) {found} [95% "
-            f"after {earliest - 1}, by {'> ' + str(marks[-1]) if latest > marks[-1] else latest}]"
-            f" (paper: {target:.0f})"
+            f"{label(other)}'s final level ({c.point[other][-1]:.2f} cm/s) "
+            f"{_shown(*_bracket(marks, point, point), marks[-1])} [95% from {earliest} to "
+            f"{shown_evaluations(latest, marks[-1])}] (paper: {target:.0f})"
         )
     measured = (
         f"{label(ANN)}'s mean honest score over robots at checkpoints "
