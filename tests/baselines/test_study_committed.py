@@ -1,7 +1,7 @@
 """The paper's study as committed (``docs/study/study.sqlite.gz``, 300 runs) still loads,
 reports and resumes with this version of the study: its settings, its runs and what they
-learned read back, ``study status`` counts it, its report's efficacy table comes out as
-committed, and ``study run`` with its settings finds every run done."""
+learned read back, ``study status`` counts it, its report's efficacy table and verdicts
+come out as committed, and ``study run`` with its settings finds every run done."""
 
 import csv
 import gzip
@@ -15,6 +15,7 @@ from baselines.frameworks import DEFAULT_FRAMEWORKS
 from baselines.study import __main__ as cli
 from baselines.study.data import load, load_replays
 from baselines.study.database import SCHEMA_VERSION, Database
+from baselines.study.report import write_report
 from baselines.study.runner import StudySettings, run_study
 from modbot_gym import SUITE
 
@@ -82,6 +83,17 @@ def test_the_committed_study_reports_its_committed_efficacy(committed):
         )
     replayed = load_replays(committed, "rk4:0.0005")
     assert replayed is not None and replayed.robots == list(SUITE)
+
+
+def test_the_committed_studys_verdicts_come_out_as_committed(committed, tmp_path):
+    """It stored no checkpoints, so its verdicts at a glance have no column "honest, at
+    the checkpoints", and every reading's verdicts are those committed."""
+    report = write_report(committed, tmp_path / "report")  # the committed n_boot and seed
+    for name in ("verdicts_summary", "verdicts", "verdicts_without", "replay_verdicts"):
+        for ext in ("md", "csv"):
+            made = (report.parent / f"{name}.{ext}").read_text()
+            assert made == (DOCS / f"{name}.{ext}").read_text(), f"{name}.{ext}"
+    assert "honest, at the checkpoints" not in report.read_text()
 
 
 def test_the_committed_study_resumes_with_every_run_done(committed):

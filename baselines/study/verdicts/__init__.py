@@ -56,9 +56,9 @@ dispute; the deciders of claims 1 and 6 are those fixed before:
 
 Added with the checkpoints' honest scores (``study replay``), the reading "honest, at the
 checkpoints" (:func:`checkpoint_reading`, :mod:`~baselines.study.verdicts.at_checkpoints`):
-the same rules and resamples on the mean speed over 20 perturbed starts of each run's
-best-so-far controller at the checkpoints 100, 200, 600 and 1000, in place of the best
-speed so far:
+the same rules and resamples on the mean speed over perturbed starts (20 by default) of
+each run's best-so-far controller at the checkpoints 100, 200, 600 and 1000, in place of
+the best speed so far:
 
 - Claims 1, 5, 6 and 7, and claim 8's efficacy and robustness, are judged on the scores
   at checkpoint 1000; claim 3 at the checkpoints 200, 600 and 1000; claim 8's efficiency

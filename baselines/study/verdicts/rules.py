@@ -113,8 +113,16 @@ def ci(point: float, low: float, high: float, digits: int = 2) -> str:
 
 
 def column(evaluations: Sequence[int], evaluation: int) -> int:
-    """The curves' column (from 0) of an evaluation (from 1): ``evaluations`` are those
-    the columns stand for (:attr:`StudyData.evaluations`), empty for every one."""
+    """The curves' column (from 0) of an evaluation (from 1).
+
+    Args:
+        evaluations: those the columns stand for (:attr:`StudyData.evaluations`), empty
+            for every evaluation.
+        evaluation: the evaluation.
+
+    Raises:
+        ValueError: where ``evaluations`` are checkpoints and ``evaluation`` is not one.
+    """
     if not evaluations:
         return evaluation - 1
     if evaluation not in evaluations:
