@@ -48,6 +48,8 @@ ANNs are chaotic on most robots; random CPGs on none. All controllers of one kin
 setting are one batched call on ``--threads`` cores; the seconds per evaluation of each
 setting are measured in the same run. Results are stored per robot as they finish (``--out``), so an
 interrupted run resumes where it stopped, and new candidates reuse the stored references.
+How firm each verdict is on ``--controllers`` gaits, :mod:`benchmarks.convergence_power`
+tells from the stored results.
 """
 
 from __future__ import annotations
