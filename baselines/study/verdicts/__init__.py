@@ -305,7 +305,9 @@ def judge(
         if single:  # every interval would be a point
             verdict = CANNOT_TELL
             why += " But one repetition per robot gives no interval, so it cannot be told yet."
-        out.append(Verdict(number, claim.claim, claim.where, found.measured, verdict, why))
+        out.append(
+            Verdict(number, claim.claim, claim.where, found.measured, verdict, why, found.figure)
+        )
     return out
 
 

@@ -32,6 +32,7 @@ from baselines.study.verdicts.rules import (
     HOLDS,
     PAPER_BUDGET,
     PPO,
+    SHORT,
     Curves,
     Measurement,
     Outcome,
@@ -103,6 +104,7 @@ def claim_2(data: StudyData, c: Curves) -> Measurement:
     if found[marks[-1]][1] <= 0:
         later = DOES_NOT_HOLD if found[marks[-1]][2] < 0 else CANNOT_TELL
         where = "Its interval is not above 0 at the last checkpoint."
+        figure = f"not above 0 at {marks[-1]}"
     else:
         last_not = max((m for m in marks if found[m][1] <= 0), default=0)
         by = min(m for m in marks if m > last_not)
@@ -110,6 +112,7 @@ def claim_2(data: StudyData, c: Curves) -> Measurement:
         where = f"Its interval lies above 0 at every checkpoint from {by} to the end" + (
             f", not at {last_not}." if last_not else "."
         )
+        figure = f"above 0 from checkpoint {by}"
     measured = (
         f"{label(ANN)} − {label(PPO)}, mean honest score over robots (cm/s): {shown}. {where}"
     )
@@ -119,7 +122,8 @@ def claim_2(data: StudyData, c: Curves) -> Measurement:
         f"{latest:.0f} or earlier to the end, which the checkpoints place between the last "
         f"one where it is not above 0 and the next): {later}."
     )
-    return Measurement(measured, combine([at_first, later]), why)
+    figure = f"at {first}: {ci(*found[first])}; {figure}"
+    return Measurement(measured, combine([at_first, later]), why, figure)
 
 
 def _bracket(evaluations: tuple[int, ...], low: float, high: float) -> tuple[int, float]:
@@ -149,7 +153,7 @@ def claim_4(data: StudyData, c: Curves) -> Measurement:
     checkpoint, as on the full curve), and otherwise cannot be told from the checkpoints.
     What it cannot tell: where between two checkpoints the reach lies, and whether the
     score reached the level between two earlier checkpoints and fell back."""
-    parts, said, shown = [], [], []
+    parts, said, shown, figure = [], [], [], []
     marks, n = data.evaluations, data.budget
     for other, target in ((CPG, 370), (PPO, 730)):
         point = reach(c.point[ANN], np.array([c.point[other][-1]]), n)[0]
@@ -161,11 +165,13 @@ def claim_4(data: StudyData, c: Curves) -> Measurement:
         parts.append(part)
         sooner = "sooner" if latest < target else "later"
         said.append(f"{part} ({sooner})" if part == DOES_NOT_HOLD else str(part))
+        reached = _shown(*_bracket(marks, point, point), marks[-1])
+        by = shown_evaluations(latest, marks[-1])
         shown.append(
             f"{label(other)}'s final level ({c.point[other][-1]:.2f} cm/s) "
-            f"{_shown(*_bracket(marks, point, point), marks[-1])} [95% from {earliest} to "
-            f"{shown_evaluations(latest, marks[-1])}] (paper: {target:.0f})"
+            f"{reached} [95% from {earliest} to {by}] (paper: {target:.0f})"
         )
+        figure.append(f"{SHORT[other]}'s level {reached} [{earliest}, {by}] (paper {target})")
     measured = (
         f"{label(ANN)}'s mean honest score over robots at checkpoints "
         f"{', '.join(map(str, marks))} reaches " + "; ".join(shown) + "."
@@ -175,4 +181,4 @@ def claim_4(data: StudyData, c: Curves) -> Measurement:
         f"across 95% of resamples) must lie within ± 25% of the paper's: {said[0]} and "
         f"{said[1]}."
     )
-    return Measurement(measured, combine(parts), why)
+    return Measurement(measured, combine(parts), why, "; ".join(figure))

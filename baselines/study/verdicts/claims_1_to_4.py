@@ -20,6 +20,7 @@ from baselines.study.verdicts.rules import (
     DOES_NOT_HOLD,
     HOLDS,
     PPO,
+    SHORT,
     Curves,
     Measurement,
     Outcome,
@@ -96,7 +97,7 @@ def claim_1(data: StudyData, c: Curves) -> Measurement:
             "ratios are undefined."
         )
     )
-    _, _, verdict, low = readings[0]
+    _, figure, verdict, low = readings[0]
     why = (
         "The ratio of the means decides, as the paper's mean-fitness figure plots the mean "
         f"over robots: its interval {_twice(verdict, low)}"
@@ -114,7 +115,7 @@ def claim_1(data: StudyData, c: Curves) -> Measurement:
                 else "; the readings disagree, so the verdict rests on how the robots are weighed."
             )
         )
-    return Measurement(measured, verdict, why)
+    return Measurement(measured, verdict, why, figure)
 
 
 def claim_2(data: StudyData, c: Curves) -> Measurement:
@@ -123,8 +124,8 @@ def claim_2(data: StudyData, c: Curves) -> Measurement:
     above = low > 0
     below = np.flatnonzero(~above)
     separated = None if not above[-1] else int(below[-1] + 2) if below.size else 1
-    marks = sorted({first, *checkpoints(data.budget)})
-    shown = "; ".join(f"at {m}: {ci(*c.difference(ANN, PPO, m))}" for m in marks)
+    found = {m: c.difference(ANN, PPO, m) for m in sorted({first, *checkpoints(data.budget)})}
+    shown = "; ".join(f"at {m}: {ci(*d)}" for m, d in found.items())
     measured = f"{label(ANN)} − {label(PPO)}, mean best speed over robots (cm/s): {shown}. " + (
         f"Its interval lies above 0 from evaluation {separated} to the end."
         if separated
@@ -140,31 +141,38 @@ def claim_2(data: StudyData, c: Curves) -> Measurement:
         f"clearly higher after about 200 (the interval above 0 from "
         f"evaluation {latest:.0f} or earlier to the end): {later}."
     )
-    return Measurement(measured, combine([at_first, later]), why)
+    figure = f"at {first}: {ci(*found[first])}; " + (
+        f"above 0 from {separated}" if separated else "not above 0 to the end"
+    )
+    return Measurement(measured, combine([at_first, later]), why, figure)
 
 
 def claim_3(data: StudyData, c: Curves) -> Measurement:
     """Claim 3 at the boxplots' evaluations, which a curve at checkpoints has too."""
     early, middle, end = checkpoints(data.evaluations[-1] if data.evaluations else data.budget)
-    parts, shown = [], []
+    parts, shown, deciding = [], [], []
     for mark, leader in ((early, PPO), (middle, ANN), (end, ANN)):
         means = {f: c.point[f][column(data.evaluations, mark)] for f in data.frameworks}
         order = " > ".join(label(f) for f in sorted(means, key=means.get, reverse=True))
-        diffs = []
+        diffs, closest = [], None
         for other in (CPG, ANN, PPO):
             if other == leader:
                 continue
             point, low, high = c.difference(leader, other, mark)
             parts.append(ahead(low, high))
             diffs.append(f"{label(leader)} − {label(other)} {ci(point, low, high)}")
+            if closest is None or low < closest[1]:
+                closest = (other, low, f"{SHORT[leader]} − {SHORT[other]} {ci(point, low, high)}")
         shown.append(f"at {mark}: {order}; " + ", ".join(diffs))
+        deciding.append(f"{mark}: {closest[2]}")
     measured = f"Mean {curve_value(data)} over robots (cm/s), " + "; ".join(shown) + "."
     why = f"Each difference must lie above 0: {', '.join(parts)} (in the order shown)."
-    return Measurement(measured, combine(parts), why)
+    # the figure: at each evaluation the leader's difference from its closest rival
+    return Measurement(measured, combine(parts), why, "; ".join(deciding))
 
 
 def claim_4(data: StudyData, c: Curves) -> Measurement:
-    parts, said, shown = [], [], []
+    parts, said, shown, figure = [], [], [], []
     for other, target in ((CPG, 370), (PPO, 730)):
         point = reach(c.point[ANN], np.array([c.point[other][-1]]), data.budget)[0]
         boot = reach(c.boot[ANN], c.boot[other][:, -1], data.budget)
@@ -173,14 +181,14 @@ def claim_4(data: StudyData, c: Curves) -> Measurement:
         parts.append(part)
         sooner = "sooner" if high < target else "later"
         said.append(f"{part} ({sooner})" if part == DOES_NOT_HOLD else str(part))
+        at, first, last = (shown_evaluations(e, data.budget) for e in (point, low, high))
         shown.append(
             f"{label(other)}'s final level ({c.point[other][-1]:.2f} cm/s) after "
-            f"{shown_evaluations(point, data.budget)} evaluations [95% "
-            f"{shown_evaluations(low, data.budget)}, {shown_evaluations(high, data.budget)}] "
-            f"(paper: {target:.0f})"
+            f"{at} evaluations [95% {first}, {last}] (paper: {target:.0f})"
         )
+        figure.append(f"{SHORT[other]}'s level after {at} [{first}, {last}] (paper {target})")
     measured = (
         f"{label(ANN)}'s mean best-so-far curve over robots reaches " + "; ".join(shown) + "."
     )
     why = f"Each count's interval must lie within ± 25% of the paper's: {said[0]} and {said[1]}."
-    return Measurement(measured, combine(parts), why)
+    return Measurement(measured, combine(parts), why, "; ".join(figure))

@@ -25,10 +25,12 @@ from baselines.study.verdicts.rules import (
     ANN,
     CANNOT_TELL,
     CPG,
+    CURVES_ONLY,
     DOES_NOT_HOLD,
     HOLDS,
     PAPER_ROBOTS,
     PPO,
+    SHORT,
     Curves,
     Measurement,
     Outcome,
@@ -131,7 +133,10 @@ def claim_5(data: StudyData, c: Curves, n_boot: int, rng: np.random.Generator) -
         "elsewhere more repetitions could lift it (cannot tell); the paper had 20 "
         "repetitions per robot."
     ) + _out_of_reach(data, "this verdict rests on the best in the means until")
-    return Measurement(measured, combine([ann, ppo]), why)
+    figure = ", ".join(
+        f"{SHORT[f]} {significant[f]} [{interval[f][0]}, {interval[f][1]}]" for f in (ANN, PPO)
+    )
+    return Measurement(measured, combine([ann, ppo]), why, f"{figure} of {n} robots")
 
 
 def _out_of_reach(data: StudyData, then: str) -> str:
@@ -240,11 +245,11 @@ def _scale_effect(sd: Outcome, cv: Outcome) -> str:
 
 def claim_6(data: StudyData, c: Curves) -> Measurement:
     others = [f for f in data.frameworks if f != CPG]
-    shown, found = [], {}
+    shown, found, figure = [], {}, {}
     for measure, spread in _spreads(data).items():
         if not spread:
             shown.append(f"{measure}: undefined (a robot's mean is not above 0)")
-            found[measure] = CANNOT_TELL
+            found[measure], figure[measure] = CANNOT_TELL, f"{measure} undefined"
             continue
         pvalues, parts, narrowest = _lowest(spread)
         digits = 2 if measure == "SD" else 3
@@ -256,6 +261,9 @@ def claim_6(data: StudyData, c: Curves) -> Measurement:
             + f" ({', '.join(parts)})"
         )
         found[measure] = combine(parts)
+        figure[measure] = f"{measure} signed-rank p (Holm) " + ", ".join(
+            f"vs {SHORT[f]} {p:.2g}" for f, p in zip(others, pvalues)
+        )
     measured = (
         f"Spread of the {data.measure} across repetitions, per robot, median over robots: "
         "the SD (cm/s) and the CV (the SD over the robot's mean). " + ". ".join(shown) + "."
@@ -266,17 +274,18 @@ def claim_6(data: StudyData, c: Curves) -> Measurement:
         "decides, as the paper's claim and its bands are absolute (± 1.96 SE, equal "
         "repetitions, so proportional to the SD). " + _scale_effect(found["SD"], found["CV"])
     )
-    return Measurement(measured, found["SD"], why)
+    return Measurement(measured, found["SD"], why, figure["SD"])
 
 
 def claim_7(data: StudyData, c: Curves) -> Measurement:
-    parts, shown = [], []
+    parts, shown, figure = [], [], []
     for f, sign in ((ANN, -1), (PPO, -1), (CPG, +1)):
         x = np.array([data.num_params[f, r] for r in data.robots], float)
         y = np.array([data.efficacy(f, r) for r in data.robots])
         if len(x) < 3 or np.ptp(x) == 0:
             parts.append(CANNOT_TELL)
             shown.append(f"{label(f)}: too few robots for a slope")
+            figure.append(f"{SHORT[f]} no slope")
             continue
         fit = scipy_stats.linregress(x, y)
         claimed = np.sign(fit.slope) == sign
@@ -285,6 +294,7 @@ def claim_7(data: StudyData, c: Curves) -> Measurement:
             f"{label(f)} slope {fit.slope:.3g} cm/s per parameter, r {fit.rvalue:.2f}, "
             f"p {fit.pvalue:.2g}"
         )
+        figure.append(f"{SHORT[f]} {fit.slope:.3g} (p {fit.pvalue:.2g})")
     measured = (
         f"Least-squares line of efficacy against controller parameters over "
         f"{len(data.robots)} robots: " + "; ".join(shown) + "."
@@ -294,7 +304,7 @@ def claim_7(data: StudyData, c: Curves) -> Measurement:
         f"{', '.join(parts)}. The parameter count grows with the hinge count, so a slope "
         "here is also a slope in body size."
     )
-    return Measurement(measured, combine(parts), why)
+    return Measurement(measured, combine(parts), why, "slopes " + ", ".join(figure))
 
 
 def _reaches_within(
@@ -378,6 +388,8 @@ def claim_8(data: StudyData, c: Curves, n_boot: int, rng: np.random.Generator) -
             f"the budget in 97.5% of resamples): {parts[-1]}"
         )
     parts.append(robust)
+    figure = [f"efficacy {parts[0]}", f"efficiency {parts[1] if data.learning else CURVES_ONLY}"]
+    figure.append(f"robustness {robust}")
     rules.append(
         "robustness across bodies in the paper's sense (significantly best on more robots "
         f"than any other): {robust}"
@@ -393,4 +405,4 @@ def claim_8(data: StudyData, c: Curves, n_boot: int, rng: np.random.Generator) -
             "and robustness parts only."
         )
     )
-    return Measurement(measured, combine(parts), why)
+    return Measurement(measured, combine(parts), why, ", ".join(figure))

@@ -20,6 +20,10 @@ from baselines.study.data import (
 ABOUT = 0.25  # "about x" is x ± 25%
 PAPER_BUDGET, PAPER_ROBOTS = 1000, 20
 CPG, ANN, PPO = "cpg-revde", "ann-revde", "drl-ppo"
+#: The frameworks' names in a verdict's :attr:`Verdict.figure`, where space is short.
+SHORT = {CPG: "CPG", ANN: "ANN", PPO: "PPO"}
+#: A claim part on the learning curves, in a figure of a reading of final controllers.
+CURVES_ONLY = "not measurable (final controllers only)"
 #: A robot on which more than this share of some framework's evaluations diverged (and
 #: scored 0) is left out of the verdicts' second reading (:func:`without_diverging`).
 DIVERGED_LIMIT = 0.01
@@ -59,6 +63,9 @@ class Verdict:
         measured: what this study measured, with its intervals or tests.
         verdict: where the measurement puts the claim.
         why: the rule that decided it, on these figures.
+        figure: the figure that decided it, in a few characters: the deciding number(s)
+            with their 95% interval, or the deciding parts' tests or verdicts; empty
+            where nothing was measured.
     """
 
     number: int
@@ -67,15 +74,18 @@ class Verdict:
     measured: str
     verdict: Outcome
     why: str
+    figure: str = ""
 
 
 @dataclass(frozen=True)
 class Measurement:
-    """What a claim's judge found: the ``measured`` text, the ``verdict`` and ``why``."""
+    """What a claim's judge found: the ``measured`` text, the ``verdict``, ``why``, and
+    the ``figure`` that decided it (:attr:`Verdict.figure`)."""
 
     measured: str
     verdict: Outcome
     why: str
+    figure: str = ""
 
 
 def combine(parts: Sequence[Outcome]) -> Outcome:
