@@ -1,8 +1,10 @@
-"""``python -m baselines.study run|status|replay|gaits|report``: see :mod:`baselines.study`.
+"""``python -m baselines.study run|status|replay|gaits|report|compare``: see
+:mod:`baselines.study`.
 
 The command line only: each subcommand's options, and the one-line errors (exit status 2)
-of what the library raises; how far a study has got and the estimate of its time are
-:mod:`baselines.study.status`.
+of what the library raises; ``report`` and ``compare`` are
+:mod:`baselines.study.report_commands`; how far a study has got and the estimate of its
+time are :mod:`baselines.study.status`.
 """
 
 from __future__ import annotations
@@ -20,6 +22,13 @@ from baselines.study.gaits import GAIT_DRAWS, gait_figure, gait_video, trace_gai
 from baselines.study.gallery import write_gallery
 from baselines.study.pools import default_workers
 from baselines.study.replay import AGAINST, DRAWS, NOISE_RAD, replay_study
+from baselines.study.report_commands import (
+    MAX_BOOTSTRAP,
+    add_compare,
+    add_report,
+    compare,
+    report,
+)
 from baselines.study.runner import run_study
 from baselines.study.settings import StudySettings, check_study
 from baselines.study.status import estimate, progress
@@ -40,9 +49,6 @@ from modbot_gym.cli import (
 from modbot_gym.files import save_figure
 
 __all__ = ["MAX_BOOTSTRAP", "build_parser", "estimate", "main", "progress"]
-
-#: The most bootstrap resamples of a report (the default is 2000): a bound on its time.
-MAX_BOOTSTRAP = 1_000_000
 
 
 def _error(message: str) -> ArgumentError:
@@ -77,11 +83,8 @@ def build_parser() -> Parser:
     )
     _add_replay(sub)
     _add_gaits(sub)
-    report = sub.add_parser("report", help="write figures, tables and report.md")
-    _add_db(report)
-    report.add_argument("--out", default="report", help="folder (report)")
-    report.add_argument("--bootstrap", type=int, default=2000, help="bootstrap resamples")
-    report.add_argument("--seed", type=int, default=0, help="the bootstrap's seed")
+    add_report(sub)
+    add_compare(sub)
     return p
 
 
@@ -190,31 +193,6 @@ def _add_gaits(sub: argparse._SubParsersAction) -> None:
     )
     _add_quiet(gaits)
     gaits.set_defaults(gaits_parser=gaits)
-
-
-def report(args: argparse.Namespace) -> int:
-    _existing_db(args)
-    if not 1 <= args.bootstrap <= MAX_BOOTSTRAP:
-        raise _error(f"--bootstrap must be in [1, {MAX_BOOTSTRAP}] resamples, got {args.bootstrap}")
-    if args.seed < 0:
-        raise _error(f"--seed must be >= 0, got {args.seed}")
-    if not args.out.strip():
-        raise _error(f"--out {args.out!r} names no folder")
-    if Path(args.out).is_symlink():
-        raise _error(f"--out: {args.out} is a symbolic link: not written through")
-    if Path(args.out).exists() and not Path(args.out).is_dir():
-        raise _error(f"--out {args.out} is a file, not a folder")
-    output_path("--out", Path(args.out) / "report.md")
-    from baselines.study.report import write_report  # matplotlib and scipy: when asked
-
-    try:
-        written = write_report(args.db, args.out, n_boot=args.bootstrap, seed=args.seed)
-    except (ValueError, DatabaseError) as exc:
-        raise _error(str(exc)) from None
-    except OSError as exc:
-        raise _error(f"--out {args.out}: {exc.strerror or exc}") from None
-    print(f"report: {written}")
-    return 0
 
 
 def replay(args: argparse.Namespace) -> int:
@@ -386,7 +364,14 @@ def run(args: argparse.Namespace) -> int:
 
 
 #: Each subcommand's handler: its exit status, or an ArgumentError (one line, status 2).
-COMMANDS = {"run": run, "status": status, "replay": replay, "gaits": gaits, "report": report}
+COMMANDS = {
+    "run": run,
+    "status": status,
+    "replay": replay,
+    "gaits": gaits,
+    "report": report,
+    "compare": compare,
+}
 
 
 @command

@@ -60,7 +60,12 @@ The report's jobs are modules of their own: the database is read by
 rows as named records, :mod:`~baselines.study.report.figures` draws the figures (importing
 matplotlib when it does), :mod:`~baselines.study.report.tables` writes the CSV and
 Markdown, and :mod:`~baselines.study.report.prose` and
-:mod:`~baselines.study.report.verdict_prose` write report.md's text around them.
+:mod:`~baselines.study.report.verdict_prose` write report.md's text around them; the
+readings the verdicts are judged on are :mod:`~baselines.study.report.readings`.
+
+``compare_studies(dbs)`` (:mod:`~baselines.study.report.compare`, ``study compare``) sets
+the verdicts of two or more studies side by side: for each, on the paper's measure and
+on its honest score, each verdict with the figure that decided it.
 """
 
 from __future__ import annotations
@@ -75,28 +80,27 @@ from baselines.study.data import (
     load,
     load_checkpoint_scores,
     load_replayed_runs,
-    load_replays,
-    replayed_integrations,
 )
 from baselines.study.replay import own_integration
 from baselines.study.report import numbers, prose, verdict_prose
+from baselines.study.report import readings as computed
+from baselines.study.report.compare import compare_studies
 from baselines.study.report.tables import Folder
 from baselines.study.verdicts import Verdict
 from modbot_gym.files import write_file
 
-__all__ = ["StudyData", "checkpoints", "load", "write_report"]
+__all__ = ["StudyData", "checkpoints", "compare_studies", "load", "write_report"]
 
 
 def _replay_section(
-    w: Folder, db_path: str | Path, data: StudyData, integrations: list[str], n_boot: int,
-    seed: int,
+    w: Folder, db_path: str | Path, data: StudyData, readings: dict[str, StudyData | None],
+    n_boot: int, seed: int,
 ) -> tuple[str, dict[str, list[Verdict]]]:  # fmt: skip
-    """The replays under ``integrations`` (the study's own first) and the claims on final
-    speeds judged on them, per reading (``"replayed, <integration>"``)."""
-    own = own_integration(data.settings)
-    integrations = sorted(integrations, key=lambda i: (i != own, i))
+    """The replays of :func:`~baselines.study.report.readings.replays` (the study's own
+    integration first) and the claims on final speeds judged on them, per reading
+    (``"replayed, <integration>"``)."""
+    own, integrations = own_integration(data.settings), list(readings)
     runs = load_replayed_runs(db_path, integrations, data.budget)
-    readings = {i: load_replays(db_path, i) for i in integrations}
     starts = "; ".join(f"{r.measure}" for r in readings.values() if r is not None)
     text, judged = verdict_prose.replayed(w, readings, integrations, n_boot, seed)
     return prose.replays(w, data, runs, integrations, own, starts, text), judged
@@ -118,8 +122,8 @@ def write_report(
         raise ValueError(f"{db_path}: no robot has done runs of every framework")
     w = Folder(Path(out))
     aggregate = numbers.aggregate_curves(data)
-    integrations = replayed_integrations(db_path)
-    text, readings = verdict_prose.judged(w, data, n_boot, seed, replayed=bool(integrations))
+    replays = computed.replays(db_path, data)
+    text, readings = verdict_prose.judged(w, data, n_boot, seed, replayed=bool(replays))
     sections = [
         text,
         prose.curves(w, data, aggregate),
@@ -131,8 +135,8 @@ def write_report(
         prose.robustness(w, data),
         prose.parameters(w, data),
     ]
-    if integrations:
-        text, replayed = _replay_section(w, db_path, data, integrations, n_boot, seed)
+    if replays:
+        text, replayed = _replay_section(w, db_path, data, replays, n_boot, seed)
         sections.append(text)
         readings |= replayed
     scores = load_checkpoint_scores(db_path)

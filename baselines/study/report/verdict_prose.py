@@ -6,7 +6,7 @@ reading side by side, the report's first section.
 
 A *reading* is one set of runs' final values the eight claims are judged on; readings
 map its name (:data:`LEARNED`, ``"without <robots>"``, ``"replayed, <integration>"``,
-:data:`HONEST`) to its verdicts.
+:data:`HONEST`) to its verdicts, which :mod:`~baselines.study.report.readings` computes.
 """
 
 from __future__ import annotations
@@ -15,16 +15,13 @@ from collections.abc import Sequence
 
 from baselines.study import verdicts
 from baselines.study.data import CheckpointScores, StudyData
+from baselines.study.report import readings as computed
 from baselines.study.report.prose import section
+from baselines.study.report.readings import HONEST, LEARNED
 from baselines.study.report.tables import Folder, Table
 from baselines.study.verdicts import Verdict
 
 __all__ = ["FINAL", "HONEST", "LEARNED", "at_a_glance", "honest", "judged", "replayed"]
-
-#: The reading of the verdicts on the paper's own measure.
-LEARNED = "learning's best"
-#: The reading of the verdicts on the honest scores at the checkpoints.
-HONEST = "honest, at the checkpoints"
 #: "1, 5, 6, 7 and 8 (its efficacy and robustness parts)": the claims a replay judges again
 _SHOWN = [f"{n} ({verdicts.FINAL_PARTS[n]})" if n in verdicts.FINAL_PARTS else str(n)
           for n in verdicts.FINAL_CLAIMS]  # fmt: skip
@@ -70,7 +67,7 @@ def judged(
     """The verdicts' section, and its readings: the verdicts on the learning's best
     speeds under :data:`LEARNED`, and without the robots whose evaluations diverged often
     (if any) under ``"without <robots>"``."""
-    found = verdicts.judge(data, n_boot=n_boot, seed=seed)
+    found = computed.learned(data, n_boot, seed)
     partial = verdicts.preliminary(data)
     kept, flagged = verdicts.without_diverging(data)
     second = verdicts.judge(kept, n_boot=n_boot, seed=seed) if flagged and kept.robots else []
@@ -114,11 +111,7 @@ def replayed(
     """The claims on final speeds judged on each integration's replays (``readings``:
     :func:`~baselines.study.data.load_replays` by integration): their table, their text
     for the replays' section, and the readings ``"replayed, <integration>"``."""
-    judged = {
-        i: verdicts.judge(r, n_boot=n_boot, seed=seed, claims=verdicts.FINAL_CLAIMS)
-        for i, r in readings.items()
-        if r is not None and r.robots
-    }
+    judged = computed.replayed(readings, n_boot, seed)
     rows = [
         [v.number, i, v.measured, v.verdict, v.why]
         for number in verdicts.FINAL_CLAIMS
@@ -149,10 +142,10 @@ def honest(
     (:func:`~baselines.study.verdicts.checkpoint_reading`): their table
     (``checkpoint_verdicts``), their text for the checkpoints' section, and the reading
     :data:`HONEST` (none where no robot has scores of every framework)."""
-    reading = verdicts.checkpoint_reading(scores, data)
-    if not reading.robots:
+    judged = computed.honest(scores, data, n_boot, seed)
+    if judged is None:
         return "", {}
-    found = verdicts.judge(reading, n_boot=n_boot, seed=seed)
+    reading, found = judged
     w.table(Table("checkpoint_verdicts", ["number", "measured", "verdict", "why"],
                   [[v.number, v.measured, v.verdict, v.why] for v in found]))  # fmt: skip
     details = "\n".join(
