@@ -22,6 +22,7 @@ from baselines.study.report.tables import Folder, Table
 from baselines.study.verdicts import Verdict
 
 __all__ = ["FINAL", "HONEST", "LEARNED", "at_a_glance", "honest", "judged", "replayed"]
+
 #: "1, 5, 6, 7 and 8 (its efficacy and robustness parts)": the claims a replay judges again
 _SHOWN = [f"{n} ({verdicts.FINAL_PARTS[n]})" if n in verdicts.FINAL_PARTS else str(n)
           for n in verdicts.FINAL_CLAIMS]  # fmt: skip
