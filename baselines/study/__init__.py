@@ -7,6 +7,7 @@
     python -m baselines.study replay --db study.sqlite     # learned controllers, under RK4 too
     python -m baselines.study gaits --db study.sqlite --robot spider   # one robot's gaits
     python -m baselines.study report --db study.sqlite --out report/
+    python -m baselines.study compare --db a.sqlite --db b.sqlite --out compared/
 
 ``run`` makes one learning run per (framework, robot, repetition), each one ``learn()``
 of ``baselines.train``'s model of the framework, seeded by
@@ -27,7 +28,10 @@ controllers take from such starts (:mod:`baselines.study.gaits`).
 ``report`` writes
 the paper's figures and tables, the KPIs and a verdict on each of the paper's claims
 (:mod:`baselines.study.report`, :mod:`baselines.study.verdicts`), reading the database
-without writing to it, so it can run while the study does.
+without writing to it, so it can run while the study does. ``compare`` sets the verdicts
+of two or more studies side by side, each on the paper's measure and on its honest
+score, each verdict with the figure that decided it
+(:func:`baselines.study.report.compare_studies`).
 
 ====================  =====================================================================
 option of ``run``     meaning

@@ -10,8 +10,12 @@ Every claim gets a measurement with a 95% interval or a test, and one of three v
   claim is about (:mod:`~baselines.study.verdicts.at_checkpoints`).
 
 :func:`judge` returns them as :class:`Verdict` records, the verdict an :class:`Outcome`
-(:mod:`~baselines.study.verdicts.rules`, with the rules every judge applies); the claims'
-judges are :mod:`~baselines.study.verdicts.claims_1_to_4` and
+(:mod:`~baselines.study.verdicts.rules`, with the rules every judge applies) and its
+``figure`` the number(s) that decided it with their interval, in a few characters (claim
+1: the ratio of the means; 2: the difference at 100 and where it stays above 0; 3: at
+each evaluation the leader's difference from its closest rival; 4: the reaches; 5: the
+counts; 6: the SD's tests; 7: the slopes and p values; 8: its parts' verdicts); the
+claims' judges are :mod:`~baselines.study.verdicts.claims_1_to_4` and
 :mod:`~baselines.study.verdicts.claims_5_to_8`.
 
 The rules, fixed when 10 of the study's 300 runs were done (one repetition of four
