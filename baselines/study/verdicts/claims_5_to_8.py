@@ -2,6 +2,9 @@
 framework is significantly best (5), the spread across repetitions (6), the trend with
 controller parameters (7) and ANN+RevDE as best overall (8). Each returns a
 :class:`~baselines.study.verdicts.rules.Measurement`.
+
+Somewhat over 400 lines: the four judges read the same per-robot final speeds and
+significance tests, and claim 8 re-reads claims 5 and 6's parts, so they stay together.
 """
 
 from __future__ import annotations
