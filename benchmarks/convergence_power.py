@@ -23,11 +23,12 @@ bootstrap interval of the candidate's and the paper step's rank correlation.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-from scipy.stats import rankdata
+from scipy.stats import ConstantInputWarning, rankdata
 
 from baselines.study.stats import holm
 from benchmarks.convergence import (
@@ -117,9 +118,13 @@ def _adjusted_ok(results: dict, names: Sequence[str], kinds: Sequence[str], sett
 
 
 def _interval(runs: dict, setting: str, reference: str, draws: np.ndarray) -> str:
+    """The 90% bootstrap interval of ``setting``'s rho against ``reference``; "undefined"
+    where every resample's is (a setting that diverged on every gait scores all 0)."""
     rho = _spearman_rows(
         np.asarray(runs[setting]["fitness"])[draws], np.asarray(runs[reference]["fitness"])[draws]
     )
+    if np.isnan(rho).all():
+        return "undefined"
     low, high = np.nanpercentile(rho, [5, 95])
     return f"{low:.2f}-{high:.2f}"
 
@@ -149,7 +154,9 @@ def report(
         ]
         if not robots:
             continue
-        ok = _adjusted_ok(results, robots, kinds, setting)
+        with warnings.catch_warnings():  # a setting that diverged on every gait: constant
+            warnings.simplefilter("ignore", ConstantInputWarning)
+            ok = _adjusted_ok(results, robots, kinds, setting)
         counts = {"passes": [], "fails": [], "undecided": []}
         intervals = []
         for name in robots:
