@@ -23,6 +23,7 @@ from baselines.study.replay import (
     trace_controller,
 )
 from baselines.study.report import write_report
+from baselines.study.report.readings import HONEST
 from baselines.study.runner import StudySettings, run_study
 from modbot_gym import speed_cm_s
 from modbot_gym.env import ModBotEnv
@@ -156,7 +157,8 @@ def test_the_report_judges_the_final_speed_claims_on_the_replays(replayed, tmp_p
     with open(tmp_path / "report" / "verdicts_summary.csv") as f:
         glance = list(csv.DictReader(f))
     readings = [f"replayed, {i}" for i in [OWN, *AGAINST]]
-    assert list(glance[0])[2:] == ["learning's best", *readings]
+    # its checkpoints were replayed too: their honest scores are the last reading
+    assert list(glance[0])[2:] == ["learning's best", *readings, HONEST]
     by_claim = {(int(r["number"]), i): r[f"replayed, {i}"] for r in glance for i in [OWN, *AGAINST]}
     replay_verdicts = {(int(r["number"]), r["replayed under"]): r["verdict"] for r in judged}
     assert by_claim == {
