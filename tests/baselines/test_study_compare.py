@@ -13,7 +13,7 @@ from baselines.study import verdicts
 from baselines.study.data import load
 from baselines.study.replay import replay_study
 from baselines.study.report import compare_studies, write_report
-from baselines.study.report.compare import NOT_MEASURABLE
+from baselines.study.report.compare import NO_HONEST, NOT_MEASURABLE
 from baselines.study.runner import StudySettings, run_study
 
 FRAMEWORKS = ["cpg-revde", "ann-revde", "drl-ppo"]
@@ -128,3 +128,15 @@ def test_a_bad_compare_ends_in_one_line_with_status_2(studies, tmp_path, argv, m
     assert exit_info.value.code == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and message.format(**names) in err, err
+
+
+def test_a_study_without_an_honest_score_gets_a_column_that_says_so(studies, tmp_path):
+    checkpointed, final = studies
+    bare = tmp_path / "bare.sqlite"
+    bare.write_bytes(final.read_bytes())
+    with sqlite3.connect(bare) as conn:  # neither checkpoints nor replays of its own
+        conn.execute("DELETE FROM replays")
+    table = compare_studies({"a": checkpointed, "bare": bare}, n_boot=N_BOOT)
+    assert list(table.header)[-2:] == ["bare: learning's best", "bare: honest score (none)"]
+    assert {row[-1] for row in table.rows} == {NO_HONEST}
+    assert all(row[-2] != NO_HONEST for row in table.rows)  # its learning is judged all the same
