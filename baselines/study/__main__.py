@@ -15,7 +15,7 @@ import sys
 import time
 from pathlib import Path
 
-from baselines import study
+from baselines import study, train
 from baselines.frameworks import DEFAULT_FRAMEWORKS, FRAMEWORKS
 from baselines.study.database import DatabaseError, SettingsMismatch
 from baselines.study.gaits import GAIT_DRAWS, gait_figure, gait_video, trace_gaits
@@ -227,18 +227,10 @@ def replay(args: argparse.Namespace) -> int:
             if left and not args.relearn
             else ""
         )
-        + f"; {_took(started)}, load average {load:.2f} at the start and "
-        f"{os.getloadavg()[0]:.2f} at the end ({os.cpu_count()} cores)"
+        + f"; took {train.duration(time.monotonic() - started)}, load average {load:.2f} "
+        f"at the start and {os.getloadavg()[0]:.2f} at the end ({os.cpu_count()} cores)"
     )
     return 0
-
-
-def _took(started: float) -> str:
-    """``took 42 s`` since ``started`` (``time.monotonic()``), or 3.5 min, or 2.1 h."""
-    seconds = time.monotonic() - started
-    if seconds < 90:
-        return f"took {seconds:.0f} s"
-    return f"took {seconds / 60:.1f} min" if seconds < 5400 else f"took {seconds / 3600:.1f} h"
 
 
 def gallery(args: argparse.Namespace) -> int:

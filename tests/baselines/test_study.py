@@ -355,14 +355,16 @@ def test_a_database_with_other_settings_is_refused_in_one_line_with_status_2(tmp
 
 def test_a_dry_run_prints_each_frameworks_core_hours_and_writes_no_database(tmp_path, capsys):
     db = tmp_path / "study.sqlite"
+    # the paper's budget, so that the hours are not all 0.0 (only one step is timed)
     argv = ["run", "--frameworks", "cpg-revde,drl-ppo", "--robots", "gecko", "--repetitions",
-            "2", *TINY, "--workers", "1", "--db", str(db), "--dry-run"]  # fmt: skip
+            "2", "--physics", "fast", "--workers", "1", "--db", str(db), "--dry-run"]  # fmt: skip
     assert cli.main(argv) == 0
     line = capsys.readouterr().out
     assert line.startswith("estimated wall time: ") and "for 4 runs on 1 workers" in line
     total, each = re.search(r"\(([\d.]+) core-hours: (.*?); simulation only", line).groups()
     hours = dict(part.split() for part in each.split(", "))
     assert list(hours) == ["cpg-revde", "drl-ppo"]
+    assert all(float(h) > 0 for h in hours.values())
     assert sum(map(float, hours.values())) == pytest.approx(float(total), abs=0.11)
     assert not db.exists()
 
