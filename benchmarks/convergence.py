@@ -15,7 +15,11 @@ optimiser finds. Each family is evaluated under:
 
 - the **reference**: RK4 at half the paper's step (0.25 ms) of the same model, or where
   RK4 blows up at that step (under the damping of the paper's CPG runs, ``as-run-cpg``)
-  the largest step at which it holds (``--reference rk4:0.0001``);
+  the largest step at which it holds (``--reference rk4:0.0001``). Finer steps after the
+  first (``--reference rk4:0.0001 rk4:0.00005``) are fallbacks: a family of a robot on
+  which a reference diverges on any gait is evaluated at the next one, and judged against
+  the first that holds every gait; where none holds, the robot is not judged (a reference
+  that blows up scores every gait 0, and a candidate would fail against it for holding);
 - the **paper step**: RK4 at 0.5 ms, the step the paper ran, against the reference (the
   discretisation error the paper's own runs carried; no floor where it blows up);
 - the **chaos floor** of every candidate: the same integration with the core's mass
@@ -232,33 +236,54 @@ def judge(setting: str, names: list[str], kinds: Sequence[str], score) -> list[s
     return failed
 
 
+def references_of(results: dict) -> list[str]:
+    """The stored file's reference and its fallbacks, coarsest first."""
+    return [results.get("reference", REFERENCE), *results.get("fallback_references", [])]
+
+
+def held_reference(runs: dict, references: Sequence[str]) -> str | None:
+    """The first of ``references`` stored in ``runs`` (one family of one robot) that held
+    every gait, or None where none stored did."""
+    for reference in references:
+        if reference in runs and not any(runs[reference]["diverged"]):
+            return reference
+    return None
+
+
 def run_robot(name: str, index: int, args, row: dict, save) -> dict:
-    """Fill ``row`` (the stored results of one robot) with what is missing."""
+    """Fill ``row`` (the stored results of one robot) with what is missing: the references
+    in order until one holds every gait of a family, then the paper step, the candidates
+    and their chaos floors."""
     spec = SUITE_SPECS[name]
     body = ModBotEnv(spec, physics=args.model).body
+
+    def measure(results: dict, kind: str, params: np.ndarray, setting: str) -> None:
+        if setting in results:
+            return
+        fitness, diverged, seconds = evaluate(spec, args.model, kind, params, setting, args.threads)
+        results[setting] = {
+            "fitness": fitness.tolist(),
+            "diverged": diverged.tolist(),
+            "seconds": seconds,
+            # the date and load they were timed under (absent in entries before it)
+            "measured": machine_line("at the end"),
+        }
+        print(f"  {name} {kind} {setting}: {seconds:.2f} s per evaluation", flush=True)
+        save()
+
     for kind in args.kinds:
         controller = KINDS[kind].from_body(body)
         params = controller.sample_initial_population(
             np.random.default_rng(index), args.controllers
         )
         results = row.setdefault(kind, {})
+        for reference in args.reference:  # a fallback only where the one before diverged
+            measure(results, kind, params, reference)
+            if not any(results[reference]["diverged"]):
+                break
         chaos = [with_option(setting, CHAOS) for setting in args.chaos]
-        settings = [args.reference, PAPER, *args.candidates, *args.chaos, *chaos]
-        for setting in settings:
-            if setting in results:
-                continue
-            fitness, diverged, seconds = evaluate(
-                spec, args.model, kind, params, setting, args.threads
-            )
-            results[setting] = {
-                "fitness": fitness.tolist(),
-                "diverged": diverged.tolist(),
-                "seconds": seconds,
-                # the date and load they were timed under (absent in entries before it)
-                "measured": machine_line("at the end"),
-            }
-            print(f"  {name} {kind} {setting}: {seconds:.2f} s per evaluation", flush=True)
-            save()
+        for setting in [PAPER, *args.candidates, *args.chaos, *chaos]:
+            measure(results, kind, params, setting)
     return row
 
 
@@ -271,23 +296,32 @@ def summarise(
 ) -> list[str]:
     """The report's lines: floors per robot, then each candidate's pass count and cost.
 
-    Only robots of ``names`` whose reference and paper step are stored for every family of
-    ``kinds`` are summarised, and a candidate passes a robot when it passes every family.
+    Only robots of ``names`` whose paper step and a reference that held every gait
+    (:func:`held_reference`) are stored for every family of ``kinds`` are summarised, and
+    a candidate passes a robot when it passes every family. Robots on which every stored
+    reference diverged are named, not judged.
     """
-    reference = results.get("reference", REFERENCE)
+    references = references_of(results)
     lines = []
-    robots = {
-        name: results["robots"][name]
-        for name in names
-        if all(
-            setting in results["robots"].get(name, {}).get(kind, {})
-            for kind in kinds
-            for setting in (reference, PAPER)
-        )
+    robots, unheld = {}, []
+    for name in names:
+        row = results["robots"].get(name, {})
+        if not all(PAPER in row.get(kind, {}) for kind in kinds):
+            continue
+        held = [held_reference(row[kind], references) for kind in kinds]
+        if None in held:
+            if all(any(r in row[kind] for r in references) for kind in kinds):
+                unheld.append(name)
+            continue
+        robots[name] = row
+    used = {
+        (name, kind): held_reference(robots[name][kind], references)
+        for name in robots
+        for kind in kinds
     }
 
     def score(name: str, kind: str, setting: str, against: str | None = None) -> dict:
-        against = against or reference
+        against = against or used[name, kind]
         runs = results["robots"][name][kind]
         return agreement(
             runs[setting]["fitness"], runs[against]["fitness"], runs[setting]["diverged"]
@@ -298,13 +332,21 @@ def summarise(
 
     lines.append(
         f"model {results['model']!r}, {results['controllers']} controllers per family "
-        f"({', '.join(kinds)}) and robot, reference {reference}"
+        f"({', '.join(kinds)}) and robot, reference {' then '.join(references)}"
     )
+    for reference in references[1:]:
+        at = sorted({f"{n} {k}" for (n, k), r in used.items() if r == reference})
+        if at:
+            lines.append(
+                f"judged against {reference}, the references before it diverging: " + ", ".join(at)
+            )
+    if unheld:
+        lines.append(f"not judged, every reference stored diverged: {' '.join(unheld)}")
     lines.append("")
     lines.append(f"floors: rho / median difference, {' | '.join(kinds)}")
     preset = PHYSICS_PRESETS[results["model"]]
     own = f"{preset.integrator}:{preset.timestep}"
-    pairs = [(PAPER, reference, "paper step vs reference")]
+    pairs = [(PAPER, None, "paper step vs reference")]
     if all(with_option(own, CHAOS) in robots[n][k] for n in robots for k in kinds):
         pairs.append((with_option(own, CHAOS), own, f"chaos at {own}"))
     # backlash floors: an integration's gaits from the honest score's starts, against
@@ -326,7 +368,6 @@ def summarise(
                 )
             )
         lines.append(f"{name:<11}" + "".join(f"{cell:>{width}}" for cell in cells))
-    reference_cost = cost(reference)
     lines.append("")
     lines.append(f"{'candidate':<40}{'s/eval':>8}{'vs paper':>10}{'passes':>8}  fails on")
     for setting in candidates:
@@ -339,7 +380,12 @@ def summarise(
             f"{setting:<40}{cost(setting):8.3f}{speedup:9.1f}x"
             f"{len(robots) - len(failed):>5}/{len(robots)}  {' '.join(failed)}"
         )
-    lines.append(f"(reference {reference}: {reference_cost:.3f} s per evaluation)")
+    for reference in references:
+        seconds = [
+            robots[n][k][reference]["seconds"] for (n, k), r in used.items() if r == reference
+        ]
+        if seconds:
+            lines.append(f"(reference {reference}: {np.mean(seconds):.3f} s per evaluation)")
     return lines
 
 
@@ -367,19 +413,29 @@ def stored_results(out: Path, parser: Parser) -> dict:
 
 
 def load_results(
-    out: Path, model: str, controllers: int, parser: Parser, reference: str = REFERENCE
+    out: Path,
+    model: str,
+    controllers: int,
+    parser: Parser,
+    reference: str | Sequence[str] = REFERENCE,
 ) -> dict:
     """The stored results of ``out`` to resume, or new ones; another model's, count's or
-    reference's file is refused (exit 2). A file without a reference has the default's."""
+    (first) reference's file is refused (exit 2). A file without a reference has the
+    default's. Fallback references (``reference``'s after the first) join the file's,
+    coarsest first."""
+    primary, *fallbacks = [reference] if isinstance(reference, str) else reference
     results = stored_results(out, parser)
     if not results:
-        return {"model": model, "controllers": controllers, "reference": reference, "robots": {}}
+        results = {"model": model, "controllers": controllers, "reference": primary, "robots": {}}
     stored = (results["model"], results["controllers"], results.get("reference", REFERENCE))
-    if stored != (model, controllers, reference):
+    if stored != (model, controllers, primary):
         parser.error(
             f"{out} holds model {stored[0]!r} with {stored[1]} controllers per kind against "
             f"{stored[2]}: pass the same, or another --out"
         )
+    merged = dict.fromkeys([*results.get("fallback_references", []), *fallbacks])
+    if merged:
+        results["fallback_references"] = sorted(merged, key=lambda s: -parse_integration(s)[1])
     return results
 
 
@@ -419,17 +475,20 @@ def main(argv: list[str] | None = None) -> dict:
     )
     parser.add_argument(
         "--reference",
-        default=REFERENCE,
+        nargs="+",
+        default=[REFERENCE],
         metavar="INTEGRATOR:TIMESTEP",
         help=f"what every setting is judged against (default {REFERENCE}, half the paper's "
-        "step; as-run-cpg needs rk4:0.0001, RK4 blowing up under its damping at 0.25 ms)",
+        "step; as-run-cpg needs rk4:0.0001, RK4 blowing up under its damping at 0.25 ms), "
+        "then finer fallbacks for a family on which the one before diverged "
+        "(rk4:0.0001 rk4:0.00005)",
     )
     parser.add_argument("--out", help="default benchmarks/results/convergence_<model>.json")
     parser.add_argument("--report", action="store_true", help="print the stored results only")
     args = parser.parse_args(argv)
     args.chaos = args.candidates if args.chaos is None else args.chaos
     settings = (("--candidates", args.candidates), ("--chaos", args.chaos))
-    for flag, candidates in (*settings, ("--reference", [args.reference])):
+    for flag, candidates in (*settings, ("--reference", args.reference)):
         for candidate in candidates:
             try:
                 parse_integration(candidate)
@@ -437,6 +496,7 @@ def main(argv: list[str] | None = None) -> dict:
                 parser.error(f"{flag}: {error}")
     out = Path(args.out or f"benchmarks/results/convergence_{args.model}.json")
     results = load_results(out, args.model, args.controllers, parser, args.reference)
+    args.reference = references_of(results)  # the file's fallbacks too, coarsest first
     if not args.report:
         for name in args.robots:
             print(f"{name}:", flush=True)

@@ -36,9 +36,10 @@ from benchmarks.convergence import (
     MIN_DISTANCE,
     MIN_MANN_WHITNEY_P,
     PAPER,
-    REFERENCE,
     agreement,
+    held_reference,
     passes,
+    references_of,
     stored_results,
     with_option,
 )
@@ -102,14 +103,16 @@ def firmness(
     return float(np.mean([passes(c, p, x) for c, p, x in zip(candidate, paper, chaos)]))
 
 
-def _adjusted_ok(results: dict, names: Sequence[str], kinds: Sequence[str], setting: str):
-    """Whether the benchmark's Holm-adjusted distribution test passes each (robot, kind)."""
-    reference = results.get("reference", REFERENCE)
+def _adjusted_ok(
+    results: dict, names: Sequence[str], kinds: Sequence[str], setting: str, used: dict
+):
+    """Whether the benchmark's Holm-adjusted distribution test passes each (robot, kind),
+    against its reference ``used[robot, kind]``."""
     pairs = [(n, k) for n in names for k in kinds]
     p = [
         agreement(
             results["robots"][n][k][setting]["fitness"],
-            results["robots"][n][k][reference]["fitness"],
+            results["robots"][n][k][used[n, k]]["fitness"],
             results["robots"][n][k][setting]["diverged"],
         )["mann_whitney_p"]
         for n, k in pairs
@@ -140,32 +143,41 @@ def report(
 ) -> list[str]:
     """The lines printed: per candidate its firm passes and fails and the undecided robots,
     then per robot and family the 90% intervals of rho (the candidate's, the paper step's)."""
-    reference = results.get("reference", REFERENCE)
+    references = references_of(results)
     lines = [
-        f"model {results['model']!r}, reference {reference}, {resamples} resamples of "
-        f"{results['controllers']} gaits per family; firm: >= {firm:.0%} of them agree"
+        f"model {results['model']!r}, reference {' then '.join(references)}, {resamples} "
+        f"resamples of {results['controllers']} gaits per family; firm: >= {firm:.0%} of "
+        "them agree"
     ]
+    # each family judged against the first reference that held its every gait, as the
+    # benchmark judges it; robots where none held are not judged
+    used = {
+        (n, k): held_reference(results["robots"].get(n, {}).get(k, {}), references)
+        for n in names
+        for k in kinds
+    }
     for setting in candidates:
-        needs = (reference, PAPER, setting, with_option(setting, CHAOS))
+        needs = (PAPER, setting, with_option(setting, CHAOS))
         robots = [
             n
             for n in names
-            if all(s in results["robots"].get(n, {}).get(k, {}) for k in kinds for s in needs)
+            if all(used[n, k] for k in kinds)
+            and all(s in results["robots"][n][k] for k in kinds for s in needs)
         ]
         if not robots:
             continue
         with warnings.catch_warnings():  # a setting that diverged on every gait: constant
             warnings.simplefilter("ignore", ConstantInputWarning)
-            ok = _adjusted_ok(results, robots, kinds, setting)
+            ok = _adjusted_ok(results, robots, kinds, setting, used)
         counts = {"passes": [], "fails": [], "undecided": []}
         intervals = []
         for name in robots:
             runs = results["robots"][name]
-            n = len(runs[kinds[0]][reference]["fitness"])
+            n = len(runs[kinds[0]][used[name, kinds[0]]]["fitness"])
             # the same resamples of a robot for every candidate, whichever others are asked
             rng = np.random.default_rng([seed, SUITE.index(name) if name in SUITE else 0])
             draws = rng.integers(0, n, size=(resamples, n))
-            shares = [firmness(runs[k], setting, reference, ok[name, k], draws) for k in kinds]
+            shares = [firmness(runs[k], setting, used[name, k], ok[name, k], draws) for k in kinds]
             # a robot passes a resample when every family does; the families' gaits are
             # different controllers, so their resamples are independent
             share = float(np.prod(shares))
@@ -174,8 +186,8 @@ def report(
             intervals.append(
                 f"  {name:<11}"
                 + " | ".join(
-                    f"{k} {_interval(runs[k], setting, reference, draws)}"
-                    f" (paper step {_interval(runs[k], PAPER, reference, draws)})"
+                    f"{k} {_interval(runs[k], setting, used[name, k], draws)}"
+                    f" (paper step {_interval(runs[k], PAPER, used[name, k], draws)})"
                     for k in kinds
                 )
             )

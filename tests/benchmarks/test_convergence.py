@@ -98,3 +98,39 @@ def test_the_distribution_test_is_holm_adjusted_over_the_robots_and_families():
 
     assert convergence.judge("candidate", names, ["ann"], score) == []
     assert convergence.judge("candidate", names[:1], ["ann"], score)  # alone it fails
+
+
+def test_a_reference_that_diverges_falls_back_to_the_next_and_none_is_not_judged(
+    tmp_path, monkeypatch, capsys
+):
+    import numpy as np
+
+    from modbot_gym import SUITE_SPECS
+
+    # a fake simulator: the coarse reference blows up on gecko (every gait scores 0),
+    # the fine one holds; on spider both blow up
+    def evaluate(spec, model, kind, params, setting, threads=0):
+        n, spider = len(params), spec == SUITE_SPECS["spider"]
+        blown = setting.startswith("rk4:0.0001") or (setting.startswith("rk4:") and spider)
+        if blown:
+            return np.zeros(n), np.ones(n, bool), 0.1
+        fitness = np.linspace(0.5, 2.0, n) * (1.001 if "euler" in setting else 1.0)
+        return fitness, np.zeros(n, bool), 0.2
+
+    monkeypatch.setattr(convergence, "evaluate", evaluate)
+    out = tmp_path / "c.json"
+    argv = ["--model", "as-run-cpg", "--robots", "gecko", "spider", "--controllers", "4",
+            "--kinds", "cpg", "--candidates", "euler:0.0005", "--chaos", "euler:0.0005",
+            "--reference", "rk4:0.0001", "rk4:0.00005", "--out", str(out)]  # fmt: skip
+    results = convergence.main(argv)
+    gecko = results["robots"]["gecko"]["cpg"]
+    assert "rk4:0.00005" in gecko  # evaluated because rk4:0.0001 diverged
+    assert results["fallback_references"] == ["rk4:0.00005"]
+    report = capsys.readouterr().out
+    assert "judged against rk4:0.00005, the references before it diverging: gecko cpg" in report
+    assert "not judged, every reference stored diverged: spider" in report
+    assert "euler:0.0005" in report and "1/1" in report  # gecko passes against the fallback
+    # the fallbacks are the file's: a resume naming only the first reference keeps them
+    again = convergence.main([*argv[:-5], "--reference", "rk4:0.0001", "--out", str(out),
+                              "--report"])  # fmt: skip
+    assert again["fallback_references"] == ["rk4:0.00005"]

@@ -62,3 +62,23 @@ def test_the_same_seed_gives_the_same_shares_and_bad_flags_are_refused(tmp_path,
     with pytest.raises(SystemExit):
         convergence_power.main(["--out", str(tmp_path / "none.json"), "--candidates", "x:1"])
     assert "no stored results" in capsys.readouterr().err
+
+
+def test_a_family_whose_reference_diverged_is_judged_against_the_fallback(tmp_path):
+    rng = np.random.default_rng(3)
+    _, reference = _results(tmp_path, {})
+    out, _ = _results(tmp_path, {"euler:0.0005": reference * rng.normal(1, 0.01, 15)})
+    results = json.loads(out.read_text())
+    runs = results["robots"]["gecko"]["cpg"]
+    runs["rk4:0.0001"] = runs[REFERENCE]  # the fine step holds: the same gaits
+    runs[REFERENCE] = {"fitness": [0.0] * 15, "diverged": [True] * 15}  # the coarse blew up
+    results["fallback_references"] = ["rk4:0.0001"]
+    out.write_text(json.dumps(results))
+    argv = ["--out", str(out), "--robots", "gecko", "--kinds", "cpg",
+            "--candidates", "euler:0.0005", "--resamples", "100"]  # fmt: skip
+    text = "\n".join(convergence_power.main(argv))
+    assert f"reference {REFERENCE} then rk4:0.0001" in text
+    assert "passes firmly 1, fails firmly 0" in text
+    results["fallback_references"] = []  # no reference held: the robot is not judged
+    out.write_text(json.dumps(results))
+    assert "euler:0.0005: of" not in "\n".join(convergence_power.main(argv))
