@@ -370,14 +370,16 @@ def summarise(
         lines.append(f"{name:<11}" + "".join(f"{cell:>{width}}" for cell in cells))
     lines.append("")
     lines.append(f"{'candidate':<40}{'s/eval':>8}{'vs paper':>10}{'passes':>8}  fails on")
+    paper_held = not any(any(robots[n][k][PAPER]["diverged"]) for n in robots for k in kinds)
     for setting in candidates:
         needs = (setting, with_option(setting, CHAOS))
         if not all(s in robots[n][k] for n in robots for k in kinds for s in needs):
             continue
         failed = judge(setting, list(robots), kinds, score)
-        speedup = cost(PAPER) / cost(setting)
+        # a paper step that blew up stopped early: its seconds are no cost to compare
+        speedup = f"{cost(PAPER) / cost(setting):9.1f}x" if paper_held else f"{'-':>10}"
         lines.append(
-            f"{setting:<40}{cost(setting):8.3f}{speedup:9.1f}x"
+            f"{setting:<40}{cost(setting):8.3f}{speedup}"
             f"{len(robots) - len(failed):>5}/{len(robots)}  {' '.join(failed)}"
         )
     for reference in references:
