@@ -1,5 +1,6 @@
 """A study's done runs as arrays: every read of a study database that the report and the
-verdicts make, opened read-only, with the records it returns.
+verdicts make (but for the reviewer's checks', :mod:`baselines.study.report.reviewer`),
+opened read-only, with the records it returns.
 
 :func:`load` reads a database into :class:`StudyData`: best-so-far speed curves (cm/s) per
 framework and robot; :func:`load_replays` the replayed speeds as such a study.

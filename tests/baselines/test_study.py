@@ -96,16 +96,17 @@ def test_a_killed_study_resumes_with_every_run_done_exactly_once(tmp_path):
     assert set(kept) <= set(after)  # the runs done before the kill were kept, not redone
 
 
-def make_database(path, budget=30):
-    """3 frameworks x 3 robots x 4 repetitions of invented fitness; one run overshoots the
-    budget, one diverged once, one failed run has none."""
+def make_database(path, budget=30, frameworks=("cpg-revde", "ann-revde", "drl-ppo")):
+    """3 frameworks (or those of ``frameworks``) x 3 robots x 4 repetitions of invented
+    fitness; one run overshoots the budget, one diverged once, one failed run has none."""
     rng = np.random.default_rng(1)
     with Database(path) as db:
         db.check_settings(
             {"evaluations": budget, "physics": "fast", "max_episode_steps": 5,
              "episode_seconds": 1.0}
         )  # fmt: skip
-        frameworks = {"cpg-revde": 0.05, "ann-revde": 0.15, "drl-ppo": 0.1}
+        scales = {"cpg-revde": 0.05, "ann-revde": 0.15, "drl-ppo": 0.1}
+        frameworks = {f: scales[f] for f in frameworks}
         robots = ["gecko", "snake", "spider"]
         db.plan(
             (f, r, k, run_seed(f, r, k), "{}") for f in frameworks for r in robots for k in range(5)

@@ -165,12 +165,47 @@ def test_the_report_judges_the_final_speed_claims_on_the_replays(replayed, tmp_p
         (n, i): replay_verdicts.get((n, i), "—") for n in range(1, 9) for i in [OWN, *AGAINST]
     }
     assert report.index("## Verdicts at a glance") < report.index("## Verdicts on the paper")
+    reviewer_checks(replayed, tmp_path / "report", report, means)
+
+
+def reviewer_checks(db, out, report, means):
+    """The section "What a reviewer would check" of a report of the replayed study: its
+    kept shares are the replay summary's, its PPO action SD the stored policies'."""
+    text = report[report.index("## What a reviewer would check") : report.index("## Cost")]
+    assert "Not reached: this study's runs have 10 evaluations, fewer than the 580" in text
+    assert "1–10: initial policy's episodes (its first update after n_steps × n_envs = " in text
+    assert "1–10: random initial population" in text
+    assert "the order at evaluation 10 is set by initialisation, not by learning" in text
+    with open(out / "reviewer_luck.csv") as f:
+        luck = {r["framework"]: r for r in csv.DictReader(f)}
+    with open(out / "checkpoint_scores.csv") as f:
+        last = {r["framework"]: r for r in csv.DictReader(f) if r["evaluation"] == "10"}
+    for framework, row in luck.items():
+        assert float(row["kept"]) == pytest.approx(float(means[framework][f"{OWN} kept"]))
+        assert float(row["honest_cm_s"]) == pytest.approx(
+            float(means[framework][f"{OWN} replayed_cm_s"])
+        )
+        kept = float(last[framework]["honest_cm_s"]) / float(last[framework]["learned_cm_s"])
+        assert row["checkpoint"] == "10" and float(row["checkpoint_kept"]) == pytest.approx(kept)
+    assert "(#learned-controllers-replayed)" in text
+    with Database(db, readonly=True) as opened:
+        sds = []
+        for repetition in (0, 1):
+            _, model = learned_model(opened, ("drl-ppo", "gecko", repetition))
+            sds.append(float(model.policy.log_std.detach().exp().mean()))
+    assert "final action SD of its 2 stored policies" in text
+    assert f"median over runs of {np.median(sds):.2f} rad (range {min(sds):.2f}–" in text
+    assert "±1.047 rad" in text and "`python -m benchmarks.ppo_sampling --db <database>`" in text
 
 
 def test_a_report_without_replays_has_no_replay_section(study, tmp_path):
     report = write_report(study, tmp_path / "report", n_boot=50).read_text()
     assert "## Learned controllers replayed" not in report and "judged again" not in report
     assert not (tmp_path / "report" / "replays.csv").exists()
+    assert (
+        "no learned controller of this study is replayed yet; `python -m baselines.study "
+        "replay --db <database>` replays them" in report
+    )
 
 
 @pytest.mark.parametrize(

@@ -46,6 +46,12 @@ file                             what it shows
                                  runs that stored checkpoints, once replayed);
                                  ``checkpoint_verdicts``: the claims judged on those
                                  scores (the reading "honest, at the checkpoints")
+``reviewer_scale``,              "What a reviewer would check"
+``reviewer_early``,              (:mod:`~baselines.study.report.reviewer`): the mean best so
+``reviewer_luck``                far at evaluation 580 beside the authors' early plots; at
+                                 evaluation 10 and the mean of evaluations 1-10, with the
+                                 evaluations that are initialisation alone; the best in
+                                 learning against the honest score (once replayed)
 ``cost``                         per framework: runs, worker hours, mean seconds per run
 ``report.md``                    all of the above
 ===============================  ===========================================================
@@ -61,7 +67,10 @@ rows as named records, :mod:`~baselines.study.report.figures` draws the figures 
 matplotlib when it does), :mod:`~baselines.study.report.tables` writes the CSV and
 Markdown, and :mod:`~baselines.study.report.prose` and
 :mod:`~baselines.study.report.verdict_prose` write report.md's text around them; the
-readings the verdicts are judged on are :mod:`~baselines.study.report.readings`.
+readings the verdicts are judged on are :mod:`~baselines.study.report.readings`. The
+section "What a reviewer would check" has its numbers in
+:mod:`~baselines.study.report.reviewer` and its text in
+:mod:`~baselines.study.report.reviewer_prose`.
 
 ``compare_studies(dbs)`` (:mod:`~baselines.study.report.compare`, ``study compare``) sets
 the verdicts of two or more studies side by side: for each, on the paper's measure and
@@ -82,7 +91,7 @@ from baselines.study.data import (
     load_replayed_runs,
 )
 from baselines.study.replay import own_integration
-from baselines.study.report import numbers, prose, verdict_prose
+from baselines.study.report import numbers, prose, reviewer_prose, verdict_prose
 from baselines.study.report import readings as computed
 from baselines.study.report.compare import compare_studies
 from baselines.study.report.tables import Folder
@@ -144,6 +153,7 @@ def write_report(
         text, honest = verdict_prose.honest(w, data, scores, n_boot, seed)
         sections.append(prose.honest_checkpoints(w, scores, text))
         readings |= honest
+    sections.append(reviewer_prose.section(w, db_path, data, aggregate, list(replays)))
     cost = prose.cost(w, data, done_intervals(db_path), done_loads(db_path))
     if cost is not None:
         sections.append(cost)
