@@ -80,6 +80,7 @@ nav:
   - The study:
       - The comparison study: study.md
       - The paper's study: paper-study.md
+      - The paper's study in its own set-up: as-run-study.md
       - Robot by robot: robots.md
       - A gallery of gaits: gallery.md
       - Every run, replayed: replays.md
