@@ -27,11 +27,11 @@ Parameters, in ``policy.parameters()`` order (paper widths):
 =======================================================  ==========  ===========
 block                                                    shape       values
 =======================================================  ==========  ===========
+``log_std``                                              (N,)        N
 ``mlp_extractor.actor_encoder.hinge_encoder``            (32, 3N)    96 N + 32
 ``mlp_extractor.actor_encoder.orientation_encoder``      (32, 4)     160
 ``mlp_extractor.actor_encoder.hidden``                   (32, 64)    2080
 ``mlp_extractor.critic_encoder`` (the same three)                    96 N + 2272
-``log_std``                                              (N,)        N
 ``action_net`` (mean head)                               (N, 32)     33 N
 ``value_net`` (value head)                               (1, 32)     33
 =======================================================  ==========  ===========
