@@ -303,22 +303,17 @@ def summarise(
     """
     references = references_of(results)
     lines = []
-    robots, unheld = {}, []
+    robots, unheld, used = {}, [], {}
     for name in names:
         row = results["robots"].get(name, {})
         if not all(PAPER in row.get(kind, {}) for kind in kinds):
-            continue
-        held = [held_reference(row[kind], references) for kind in kinds]
-        if None in held:
-            if all(any(r in row[kind] for r in references) for kind in kinds):
-                unheld.append(name)
+            continue  # the references come first, so a robot with its paper step has them
+        held = {(name, kind): held_reference(row[kind], references) for kind in kinds}
+        if None in held.values():
+            unheld.append(name)
             continue
         robots[name] = row
-    used = {
-        (name, kind): held_reference(robots[name][kind], references)
-        for name in robots
-        for kind in kinds
-    }
+        used |= held
 
     def score(name: str, kind: str, setting: str, against: str | None = None) -> dict:
         against = against or used[name, kind]

@@ -102,14 +102,13 @@ __all__ = ["StudyData", "checkpoints", "compare_studies", "load", "write_report"
 
 
 def _replay_section(
-    w: Folder, db_path: str | Path, data: StudyData, readings: dict[str, StudyData | None],
+    w: Folder, data: StudyData, readings: dict[str, StudyData | None], runs: list,
     n_boot: int, seed: int,
 ) -> tuple[str, dict[str, list[Verdict]]]:  # fmt: skip
     """The replays of :func:`~baselines.study.report.readings.replays` (the study's own
-    integration first) and the claims on final speeds judged on them, per reading
-    (``"replayed, <integration>"``)."""
+    integration first; ``runs``, their replayed runs) and the claims on final speeds
+    judged on them, per reading (``"replayed, <integration>"``)."""
     own, integrations = own_integration(data.settings), list(readings)
-    runs = load_replayed_runs(db_path, integrations, data.budget)
     starts = "; ".join(f"{r.measure}" for r in readings.values() if r is not None)
     text, judged = verdict_prose.replayed(w, readings, integrations, n_boot, seed)
     return prose.replays(w, data, runs, integrations, own, starts, text), judged
@@ -144,8 +143,9 @@ def write_report(
         prose.robustness(w, data),
         prose.parameters(w, data),
     ]
+    runs = load_replayed_runs(db_path, list(replays), data.budget) if replays else []
     if replays:
-        text, replayed = _replay_section(w, db_path, data, replays, n_boot, seed)
+        text, replayed = _replay_section(w, data, replays, runs, n_boot, seed)
         sections.append(text)
         readings |= replayed
     scores = load_checkpoint_scores(db_path)
@@ -153,7 +153,9 @@ def write_report(
         text, honest = verdict_prose.honest(w, data, scores, n_boot, seed)
         sections.append(prose.honest_checkpoints(w, scores, text))
         readings |= honest
-    sections.append(reviewer_prose.section(w, db_path, data, aggregate, list(replays)))
+    sections.append(
+        reviewer_prose.section(w, db_path, data, aggregate, list(replays), runs, scores)
+    )
     cost = prose.cost(w, data, done_intervals(db_path), done_loads(db_path))
     if cost is not None:
         sections.append(cost)

@@ -31,7 +31,7 @@ import numpy as np
 
 import modbot_gym
 from baselines.frameworks import FRAMEWORKS
-from baselines.study.data import StudyData, load_checkpoint_scores, load_replayed_runs
+from baselines.study.data import CheckpointScores, ReplayedRun, StudyData
 from baselines.study.database import Database
 from baselines.study.episodes import own_integration, policy_model, run_config
 from baselines.study.report import numbers
@@ -195,15 +195,19 @@ class Luck:
     checkpoint_kept: float | None = None
 
 
-def luck(db_path: str | Path, data: StudyData, integrations: Sequence[str]) -> list[Luck]:
-    """A :class:`Luck` per framework with replayed runs (``integrations``: those of the
-    "Learned controllers replayed" section, the study's own first); empty: none."""
+def luck(
+    data: StudyData,
+    runs: Sequence[ReplayedRun],
+    integrations: Sequence[str],
+    scores: CheckpointScores | None,
+) -> list[Luck]:
+    """A :class:`Luck` per framework with replayed runs (``runs`` under ``integrations``,
+    those of the "Learned controllers replayed" section, the study's own first; empty:
+    none), with the checkpoints' honest ``scores`` where they are stored."""
     if not integrations:
         return []
     own = own_integration(data.settings)
-    runs = load_replayed_runs(db_path, integrations, data.budget)
     summary = numbers.replay_summaries(data.frameworks, runs, integrations)
-    scores = load_checkpoint_scores(db_path)
     last: dict[str, numbers.HonestScore] = {}
     if scores is not None:
         for row in numbers.honest_scores(scores):

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from baselines.frameworks import label
-from baselines.study.data import StudyData
+from baselines.study.data import CheckpointScores, ReplayedRun, StudyData
 from baselines.study.episodes import own_integration
 from baselines.study.report import reviewer
 from baselines.study.report.reviewer import AUTHORS_EARLY, EARLY, Early
@@ -136,9 +136,16 @@ def _share(kept: float) -> str:
     return f"{100 * kept:.0f}%" if np.isfinite(kept) else "—"
 
 
-def _luck_text(w: Folder, db_path: str | Path, data: StudyData, integrations: Sequence[str]):
+def _luck_text(
+    w: Folder,
+    db_path: str | Path,
+    data: StudyData,
+    integrations: Sequence[str],
+    runs: Sequence[ReplayedRun],
+    scores: CheckpointScores | None,
+) -> str:
     head = "**How much of each framework's best is luck.**"
-    rows = reviewer.luck(db_path, data, integrations)
+    rows = reviewer.luck(data, runs, integrations, scores)
     if not rows:
         return (
             f"{head} Not recorded: no learned controller of this study is replayed yet; "
@@ -211,16 +218,25 @@ def _noise_text(db_path: str | Path, data: StudyData) -> str:
 
 
 def section(
-    w: Folder, db_path: str | Path, data: StudyData, aggregate: dict, integrations: Sequence[str]
+    w: Folder,
+    db_path: str | Path,
+    data: StudyData,
+    aggregate: dict,
+    integrations: Sequence[str],
+    runs: Sequence[ReplayedRun],
+    scores: CheckpointScores | None,
 ) -> str:
     """The section's Markdown: the four checks (module docstring); ``aggregate``:
     :func:`~baselines.study.report.numbers.aggregate_curves`; ``integrations``: those
-    replayed, the study's own first (empty: none)."""
+    replayed, the study's own first (empty: none), and ``runs`` the replayed runs
+    (:func:`~baselines.study.data.load_replayed_runs`); ``scores``: the checkpoints'
+    honest scores (:func:`~baselines.study.data.load_checkpoint_scores`, None: none), as
+    the report has loaded them for its other sections."""
     checks = [
         "Four checks of this study's figures, each from its database alone.\n",
         _scale_text(w, data, aggregate),
         _early_text(w, db_path, data, aggregate),
-        _luck_text(w, db_path, data, integrations),
+        _luck_text(w, db_path, data, integrations, runs, scores),
         _noise_text(db_path, data),
     ]
     return "## What a reviewer would check\n\n" + "\n".join(checks).rstrip() + "\n"
