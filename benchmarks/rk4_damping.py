@@ -62,7 +62,7 @@ print(json.dumps(out))
 
 def portable_mjcf(robot: str) -> str:
     """The robot's ``as-run-cpg`` model as MJCF that MuJoCo 2.3 reads (RK4 at 0.5 ms)."""
-    spec = build_spec(SUITE_SPECS[robot], physics="as-run-cpg", integrator="rk4")
+    spec = build_spec(SUITE_SPECS[robot], physics="as-run-cpg", integrator="rk4", timestep=0.0005)
     xml = spec.to_xml()
     xml = re.sub(r"<asset>.*?</asset>", "", xml, flags=re.S)
     xml = re.sub(r"<(light|camera)[^>]*/>", "", xml)

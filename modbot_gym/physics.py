@@ -197,7 +197,9 @@ _AS_RUN = {
 #:   the core's rigid body weighed at 1000 kg/m³ (:data:`AS_RUN_DENSITY`).
 #: - ``"as-run-cpg"``: the model of its CPG runs: ``"as-run"`` with a damping of 1 on
 #:   every joint, the free joint included. RK4 blows up under that damping (``docs/paper-setup.md``
-#:   says why), so it is integrated by Euler, whose damping is implicit.
+#:   says why), so it is integrated by Euler, whose damping is implicit, at 0.25 ms: the
+#:   cheapest integration measured that converges on all 20 robots under this model
+#:   (``docs/convergence.md``; Euler at 0.5 ms fails 7 of them on violent gaits).
 #: - ``"revolve2"``: the standard model of Revolve2 1.2.4 (the framework the paper ran
 #:   in): armature, no torque limit, RK4 at 1 ms.
 PHYSICS_PRESETS: dict[str, Physics] = {
@@ -208,7 +210,7 @@ PHYSICS_PRESETS: dict[str, Physics] = {
     "as-run": Physics("rk4", 0.0005, **_AS_RUN),
     "as-run-cpg": Physics(
         "euler",
-        0.0005,
+        0.00025,
         damping=AS_RUN_CPG_DAMPING,
         root_damping=AS_RUN_CPG_DAMPING,
         **_AS_RUN,

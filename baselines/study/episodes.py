@@ -41,8 +41,14 @@ __all__ = [
 ]
 
 
-def own_integration(settings: dict) -> str:
-    """The study's integration as ``integrator:timestep``, from its meta table."""
+def own_integration(settings: dict, framework: str | None = None) -> str:
+    """The study's integration as ``integrator:timestep``, from its meta table; with
+    ``framework``, that framework's runs' (under ``as-run`` the CPG's runs have a model
+    of their own, and ``study run --integration`` gives one framework a step of its own).
+    """
+    own = settings.get(f"physics_settings/{framework}") if framework else None
+    if own and own.get("integrator") and own.get("timestep"):
+        return f"{own['integrator']}:{float(own['timestep']):g}"
     resolved = settings.get("physics_settings") or {}
     integrator = settings.get("integrator") or resolved.get("integrator")
     timestep = settings.get("timestep") or resolved.get("timestep")

@@ -113,6 +113,7 @@ def train_config(
         FieldError: a setting that the framework's runs cannot take.
     """
     fw = FRAMEWORKS[framework]
+    integrator, timestep = settings.integration(framework)
     return train.make_config(
         algo=fw.algo,
         policy=fw.policy,
@@ -121,8 +122,8 @@ def train_config(
         evaluations=settings.evaluations,
         seed=seed,
         physics=settings.physics,
-        timestep=settings.timestep,
-        integrator=settings.integrator,
+        timestep=timestep,
+        integrator=integrator,
         max_episode_steps=settings.max_episode_steps,
         # one MuJoCo thread per run: the black-box evaluator's batch, PPO's batched VecEnv
         params={"nthread": 1},
@@ -163,13 +164,15 @@ def study_settings(frameworks: Sequence[str], robot: str, settings: StudySetting
     for name in ("timestep", "integrator"):
         if getattr(settings, name) is not None:
             out[name] = getattr(settings, name)
+    if settings.integrations:
+        out["integrations"] = dict(settings.integrations)
     with single_threaded():
         for name in frameworks:
             config = train_config(name, robot, 0, settings)
-            if config.preset != settings.physics:  # as-run: the CPG's runs have their own
-                own = resolve_physics(
-                    config.preset, timestep=settings.timestep, integrator=settings.integrator
-                )
+            # as-run: the CPG's runs have a model of their own; --integration, its step
+            if config.preset != settings.physics or name in settings.integrations:
+                integrator, timestep = settings.integration(name)
+                own = resolve_physics(config.preset, timestep=timestep, integrator=integrator)
                 out[f"physics_settings/{name}"] = own.to_dict()
             model = train.build_model(config)
             hyperparameters = train.hyperparameters(model)

@@ -23,6 +23,7 @@ from modbot_gym.cli import (
     integer,
     integrator_option,
     option,
+    parse_integration,
     physics_option,
     timestep_option,
 )
@@ -54,6 +55,11 @@ class StudySettings:
             ``baselines.train --env-kwargs`` does (a sequence of such strings is parsed
             here too).
         timestep, integrator: overrides of the preset's integration (None: the preset's).
+        integrations: one framework's integration, ``integrator:timestep``, by framework
+            name (``{"cpg-revde": "euler:0.00025"}``): its runs go at it, whatever
+            ``timestep`` and ``integrator`` say; ``study run --integration`` parses them
+            from ``framework=integrator:timestep`` strings (a sequence of such strings is
+            parsed here too).
 
     Raises:
         FieldError: a setting no study can take, named.
@@ -76,15 +82,32 @@ class StudySettings:
     )
     timestep: float | None = timestep_option()
     integrator: str | None = integrator_option()
+    integrations: dict[str, str] = option(
+        factory=dict,
+        flag="--integration",
+        metavar="FRAMEWORK=INTEGRATOR:TIMESTEP",
+        help="one framework's integration, over --integrator and --timestep "
+        "(cpg-revde=euler:0.00025)",
+        group="physics",
+    )
 
     def __post_init__(self) -> None:
         integer("evaluations", self.evaluations, 1, train.MAX_EVALUATIONS + 1)
         integer("max_episode_steps", self.max_episode_steps, 1, train.LONGEST_EPISODE + 1)
         check_physics(self.physics, self.timestep, self.integrator)
+        object.__setattr__(self, "integrations", _integrations(self.physics, self.integrations))
         object.__setattr__(self, "env_kwargs", _environment_arguments(self.env_kwargs))
         if self.suite is not None:
             object.__setattr__(self, "suite", str(Path(self.suite).resolve()))
             self.robots()
+
+    def integration(self, framework: str) -> tuple[str | None, float | None]:
+        """The ``(integrator, timestep)`` overrides of ``framework``'s runs: its own of
+        ``integrations`` where it has one, else ``integrator`` and ``timestep``."""
+        if framework in self.integrations:
+            integrator, timestep, _ = parse_integration(self.integrations[framework])
+            return integrator, timestep
+        return self.integrator, self.timestep
 
     def environment_arguments(self) -> dict[str, Any]:
         """A copy of ``env_kwargs``, for a run's configuration."""
@@ -98,6 +121,59 @@ class StudySettings:
             return list(modbot_gym.load_suite(self.suite))
         except (FileNotFoundError, ValueError) as exc:  # BodySpecError is a ValueError
             raise FieldError(f"{{suite}}: {exc}", "suite") from None
+
+
+def _integrations(physics: str, value: Any) -> dict[str, str]:
+    """``integrations`` as a dict of ``integrator:timestep`` by framework, each checked
+    and written the one way (``euler:0.00025``): a mapping, or ``framework=integration``
+    strings parsed.
+
+    Raises:
+        FieldError: of ``integrations``: an item not of that form, an unknown framework,
+            one named twice, or an integration no run can take.
+    """
+    where = "{integrations}"
+    if isinstance(value, Mapping):
+        items = list(value.items())
+    elif isinstance(value, str) or not isinstance(value, Sequence):
+        raise FieldError(
+            f"{where} must be a dict, or a sequence of framework=integrator:timestep strings",
+            "integrations",
+        )
+    else:
+        items = []
+        for item in value:
+            framework, sep, integration = str(item).partition("=")
+            if not sep:
+                raise FieldError(
+                    f"{where} {item!r}: write framework=integrator:timestep", "integrations"
+                )
+            items.append((framework, integration))
+    out: dict[str, str] = {}
+    for framework, integration in items:
+        if framework not in FRAMEWORKS:
+            raise FieldError(
+                f"{where}: unknown framework {framework!r}; choose one of {', '.join(FRAMEWORKS)}",
+                "integrations",
+            )
+        if framework in out:
+            raise FieldError(f"{where}: {framework} is named twice", "integrations")
+        try:
+            integrator, timestep, options = parse_integration(str(integration))
+        except ValueError as error:
+            raise FieldError(f"{where} {framework}: {error}", "integrations") from None
+        if options:
+            raise FieldError(
+                f"{where} {framework}={integration}: integrator:timestep only, no options",
+                "integrations",
+            )
+        try:
+            check_physics(physics, timestep, integrator)
+        except FieldError as error:
+            message = f"{where} {framework}={integration}: {error}"
+            raise FieldError(message, "integrations") from None
+        out[framework] = f"{integrator}:{timestep:g}"
+    return out
 
 
 def _environment_arguments(value: Any) -> dict[str, Any]:
@@ -137,6 +213,14 @@ def check_study(
     """
     frameworks = choose_all(frameworks, list(FRAMEWORKS), "framework", "frameworks")
     robots = choose_all(robots, settings.robots(), "robot", "robots")
+    for name in settings.integrations:
+        if name not in frameworks:
+            raise FieldError(
+                f"{{integrations}} names {name}, which the study does not run "
+                f"(its frameworks: {', '.join(frameworks)})",
+                "integrations",
+                "frameworks",
+            )
     integer("repetitions", repetitions, 1, MAX_REPETITIONS + 1)
     if workers is not None:
         integer("workers", workers, 1, MAX_WORKERS + 1)

@@ -22,6 +22,7 @@ from baselines.study import __main__ as cli
 from baselines.study import report as report_module
 from baselines.study import stats
 from baselines.study.database import Database, driver_id
+from baselines.study.episodes import own_integration
 from baselines.study.report.numbers import busy_seconds
 from baselines.study.runner import (
     StudySettings,
@@ -649,6 +650,49 @@ def test_the_integration_overrides_are_recorded_in_the_settings_only_when_given(
     assert spec.config.physics == resolve_physics("fast", timestep=0.004, integrator="euler")
 
 
+def test_one_framework_gets_an_integration_of_its_own_over_the_studys():
+    # the as-run study: ANN and PPO at Euler 0.5 ms, the CPG at its model's Euler 0.25 ms
+    args = cli.build_parser().parse_args(
+        ["run", *TINY, "--integrator", "euler", "--timestep", "0.0005",
+         "--integration", "cpg-revde=euler:0.00025"]
+    )  # fmt: skip
+    settings = cli.from_args(StudySettings, args, args.run_parser)
+    assert settings.integrations == {"cpg-revde": "euler:0.00025"}
+    assert settings == StudySettings(10, "fast", 5, timestep=0.0005, integrator="euler",
+                                     integrations={"cpg-revde": "euler:2.5e-4"})  # fmt: skip
+    cpg, ann = plan_runs(["cpg-revde", "ann-revde"], ["spider"], 1, settings)
+    assert (cpg.config.physics.integrator, cpg.config.physics.timestep) == ("euler", 0.00025)
+    assert (ann.config.physics.integrator, ann.config.physics.timestep) == ("euler", 0.0005)
+    meta = study_settings(["cpg-revde", "ann-revde"], "spider", settings)
+    assert meta["integrations"] == {"cpg-revde": "euler:0.00025"}
+    assert meta["physics_settings"]["timestep"] == 0.0005
+    assert meta["physics_settings/cpg-revde"]["timestep"] == 0.00025
+    assert "physics_settings/ann-revde" not in meta
+    assert own_integration(meta, "cpg-revde") == "euler:0.00025"
+    assert own_integration(meta, "ann-revde") == own_integration(meta) == "euler:0.0005"
+    # no --integration: nothing recorded, so a study made before the flag still matches
+    assert "integrations" not in study_settings(["cpg-revde"], "spider", TINY_SETTINGS)
+
+
+def test_a_bad_integration_of_one_framework_is_refused_naming_it(tmp_path):
+    for bad, message in (
+        (("cpg-revde:euler:0.001",), "write framework=integrator:timestep"),
+        (("cpg-revd=euler:0.001",), "unknown framework 'cpg-revd'"),
+        (("cpg-revde=euler:0.001", "cpg-revde=rk4:0.001"), "cpg-revde is named twice"),
+        (("cpg-revde=euler",), "write integrator:timestep"),
+        (("cpg-revde=verlet:0.001",), "unknown integrator 'verlet'"),
+        (("cpg-revde=euler:0.001:iterations=5",), "integrator:timestep only, no options"),
+        ("cpg-revde=euler:0.001", "must be a dict, or a sequence"),
+    ):
+        with pytest.raises(ValueError, match=f"^integrations.*{message}"):
+            StudySettings(integrations=bad)
+    settings = StudySettings(10, "fast", 5, integrations={"drl-ppo": "euler:0.001"})
+    with pytest.raises(ValueError, match="names drl-ppo, which the study does not run"):
+        run_study(tmp_path / "study.sqlite", ["cpg-revde"], ["spider"], 1, settings,
+                  progress=False)  # fmt: skip
+    assert not (tmp_path / "study.sqlite").exists()
+
+
 def test_the_report_says_what_the_verdicts_without_the_diverging_robots_measured(tmp_path):
     db = make_database(tmp_path / "study.sqlite", budget=1000)  # the claims' budget
     with sqlite3.connect(db) as conn:  # 49 more zeros: 50 of gecko's 4000 CPG evaluations
@@ -695,4 +739,8 @@ def test_as_run_gives_each_framework_the_model_and_cpg_of_its_own_runs(tmp_path)
     # the study's settings hold the CPG's own model beside the study's preset
     assert stored["physics_settings"]["root_stiffness"] == 1.0
     assert stored["physics_settings/cpg-revde"]["root_damping"] == 1.0
+    # and its own integration, the one that converged under that model: Euler at 0.25 ms
+    assert stored["physics_settings/cpg-revde"]["timestep"] == 0.00025
+    assert own_integration(stored, "cpg-revde") == "euler:0.00025"
+    assert own_integration(stored, "ann-revde") == "rk4:0.0005"
     assert "physics_settings/ann-revde" not in stored
