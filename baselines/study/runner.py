@@ -45,7 +45,7 @@ from typing import Any
 
 from baselines import train
 from baselines.frameworks import DEFAULT_FRAMEWORKS, FRAMEWORKS
-from baselines.study.database import Database, driver_id
+from baselines.study.database import Database, SettingsMismatch, driver_id
 from baselines.study.driver import LEASE_RENEW_S, LEASE_S, MAX_ATTEMPTS, POLL_S, drive
 from baselines.study.pools import (
     LEARNERS,
@@ -256,6 +256,27 @@ def run_study(
     return StudySummary(planned=len(specs), **summary)
 
 
+def _check_integrations(db: Database, settings: StudySettings) -> None:
+    """Refuse ``settings.integrations`` other than those of the study the database holds.
+
+    The settings' check compares only the keys both hold, and ``integrations`` (as the
+    ``physics_settings/<framework>`` it adds) is recorded only when given: without this,
+    a study resumed with ``--integration`` dropped or added would plan its new runs at
+    another integration than its first ones.
+
+    Raises:
+        SettingsMismatch: the database holds a study with other per-framework integrations.
+    """
+    stored = db.settings()
+    if stored and stored.get("integrations", {}) != dict(settings.integrations):
+        raise SettingsMismatch(
+            f"{db.path} holds a study with other settings (integrations "
+            f"{json.dumps(stored.get('integrations', {}))} there, "
+            f"{json.dumps(dict(settings.integrations))} now); use another --db or the same "
+            "settings"
+        )
+
+
 def _open_plan(
     db: Database,
     specs: list[RunSpec],
@@ -270,6 +291,7 @@ def _open_plan(
         SettingsMismatch: the database holds a study with other settings.
     """
     bodies = {f"body/{s.robot}": str(s.config.body) for s in specs}
+    _check_integrations(db, settings)
     db.check_settings({**study_settings(frameworks, robot, settings), **bodies})
     db.plan(
         (s.framework, s.robot, s.repetition, s.config.seed, json.dumps(s.config.to_dict()))

@@ -355,6 +355,23 @@ def test_a_database_with_other_settings_is_refused_in_one_line_with_status_2(tmp
     assert query(db, "SELECT COUNT(*) FROM runs") == [(0,)]  # refused before planning
 
 
+def test_a_study_resumed_with_another_integration_of_one_framework_is_refused(tmp_path, capsys):
+    base = ["run", "--frameworks", "cpg-revde", "ann-revde", "--robots", "spider", *TINY]
+    own = ["--integration", "cpg-revde=euler:0.001"]
+    for made, resumed in ((own, []), ([], own), (own, ["--integration", "cpg-revde=euler:0.002"])):
+        db = tmp_path / f"study{len(made)}{len(resumed)}{resumed[-1:]}.sqlite".replace("=", "")
+        made_args = cli.build_parser().parse_args([*base, *made, "--db", str(db)])
+        settings = cli.from_args(StudySettings, made_args, made_args.run_parser)
+        with Database(db) as opened:
+            opened.check_settings(study_settings(["cpg-revde", "ann-revde"], "spider", settings))
+        with pytest.raises(SystemExit) as exit_info:
+            cli.main([*base, *resumed, "--db", str(db)])
+        assert exit_info.value.code == 2
+        err = capsys.readouterr().err
+        assert "other settings (integrations" in err and len(err.strip().splitlines()) == 1
+        assert query(db, "SELECT COUNT(*) FROM runs") == [(0,)]  # refused before planning
+
+
 def test_a_dry_run_prints_each_frameworks_core_hours_and_writes_no_database(tmp_path, capsys):
     db = tmp_path / "study.sqlite"
     # the paper's budget, so that the hours are not all 0.0 (only one step is timed)
