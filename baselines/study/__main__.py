@@ -31,7 +31,7 @@ from baselines.study.report_commands import (
 )
 from baselines.study.runner import run_study
 from baselines.study.settings import StudySettings, check_study
-from baselines.study.status import estimate, progress
+from baselines.study.status import estimate, progress, project, projection_record
 from baselines.video import VIDEO_SUFFIXES, write_video
 from modbot_gym.cli import (
     ArgumentError,
@@ -318,9 +318,9 @@ def run(args: argparse.Namespace) -> int:
             args.frameworks, args.robots, args.repetitions, settings, **backend
         )
         with sigterm_as_ctrl_c():
-            print(
-                estimate(frameworks, robots, args.repetitions, args.workers, settings), flush=True
-            )
+            seconds = project(frameworks, robots, args.repetitions, settings)
+            shown = estimate(frameworks, robots, args.repetitions, args.workers, settings, seconds)
+            print(shown, flush=True)
             if args.dry_run:
                 return 0
             summary = run_study(
@@ -331,6 +331,7 @@ def run(args: argparse.Namespace) -> int:
                 settings,
                 **backend,
                 progress=not args.quiet,
+                projection=projection_record(seconds, robots, args.repetitions, args.workers),
             )
     except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM: the runs done are in the database
         raise Interrupted(

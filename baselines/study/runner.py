@@ -208,6 +208,7 @@ def run_study(
     progress: bool = True,
     max_attempts: int = MAX_ATTEMPTS,
     lease_s: float = LEASE_S,
+    projection: dict[str, Any] | None = None,
 ) -> StudySummary:
     """Run every run of the study that the database at ``db_path`` does not hold yet.
 
@@ -227,6 +228,10 @@ def run_study(
         max_attempts: tries of a run whose worker fails or dies, in this call.
         lease_s: how long this driver's claim on a run lasts unless renewed, s (renewed
             every :data:`LEASE_RENEW_S`); another driver takes the run over after that.
+        projection: what ``study run`` projected the study to cost
+            (:func:`baselines.study.status.projection_record`), kept in the database's
+            ``projection`` entry if it holds none yet (its first start's), for the
+            report's cost to be set against.
 
     Runs that another live driver holds are waited for (they end done, or their lease
     expires and this driver takes them over), so when this returns with nothing failed
@@ -247,6 +252,8 @@ def run_study(
     owner = driver_id()
     with Database(db_path) as db:
         queue = _open_plan(db, specs, frameworks, robots[0], settings)
+        if projection is not None:
+            db.keep_projection(projection)
         summary = {"done_before": len(specs) - len(queue), "done_now": 0, "failed": 0}
         summary["done_elsewhere"] = 0
         if queue:

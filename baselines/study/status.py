@@ -9,8 +9,11 @@ physics (:func:`baselines.train.time_control_step`).
 
 from __future__ import annotations
 
+import os
+import time
 from collections import Counter
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -20,23 +23,20 @@ from baselines.study.pools import default_workers
 from baselines.study.runner import train_config
 from baselines.study.settings import StudySettings
 
-__all__ = ["estimate", "progress"]
+__all__ = ["estimate", "progress", "project", "projection_record"]
 
 #: A row of :meth:`~baselines.study.database.Database.run_table`: framework, robot,
 #: repetition, status, and the seconds its worker took where it is done.
 Row = tuple[str, str, int, str, float | None]
 
 
-def estimate(
-    frameworks: list[str],
-    robots: list[str],
-    repetitions: int,
-    workers: int | None,
-    settings: StudySettings,
-) -> str:
-    """The study's estimated wall time and each framework's worker time, from one timed
-    control step per robot and physics (under ``as-run`` the CPG's runs have a model and an
-    integration of their own)."""
+def project(
+    frameworks: list[str], robots: list[str], repetitions: int, settings: StudySettings
+) -> dict[str, float]:
+    """Each framework's projected worker seconds for the whole plan, from one timed control
+    step per robot and physics (under ``as-run`` the CPG's runs have a model and an
+    integration of their own, and ``settings.integrations`` may give one framework its own
+    step)."""
     steps = settings.evaluations * settings.max_episode_steps
     timed: dict[tuple[str, str], float] = {}  # (physics, robot) -> s a control step
     seconds = dict.fromkeys(frameworks, 0.0)
@@ -46,6 +46,36 @@ def estimate(
             if (config.physics, robot) not in timed:
                 timed[config.physics, robot] = train.time_control_step(config)
             seconds[framework] += timed[config.physics, robot] * steps * repetitions
+    return seconds
+
+
+def projection_record(
+    seconds: dict[str, float], robots: list[str], repetitions: int, workers: int | None
+) -> dict[str, Any]:
+    """What a study's ``projection`` meta entry holds (:func:`project`'s seconds, and when,
+    where and for what they were made), for its report to set its cost against."""
+    return {
+        "core_hours": {f: s / 3600 for f, s in seconds.items()},
+        "runs": {f: len(robots) * repetitions for f in seconds},
+        "workers": workers or default_workers(),
+        "cores": os.cpu_count(),
+        "load": [round(x, 2) for x in os.getloadavg()],
+        "made_at": time.time(),
+    }
+
+
+def estimate(
+    frameworks: list[str],
+    robots: list[str],
+    repetitions: int,
+    workers: int | None,
+    settings: StudySettings,
+    seconds: dict[str, float] | None = None,
+) -> str:
+    """The study's estimated wall time and each framework's worker time: :func:`project`'s
+    (or ``seconds``, made by it before)."""
+    if seconds is None:
+        seconds = project(frameworks, robots, repetitions, settings)
     workers = workers or default_workers()
     total = sum(seconds.values()) / workers
     each = ", ".join(f"{f} {s / 3600:.1f}" for f, s in seconds.items())

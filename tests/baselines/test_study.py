@@ -320,6 +320,35 @@ def test_a_run_stores_what_it_learned_and_the_best_controller_replays_its_best(t
     assert replayed == pytest.approx(speed_cm_s(runs["cpg-revde"].fitness.max(), seconds))
 
 
+def test_the_first_starts_projection_is_kept_and_the_reports_cost_is_set_against_it(
+    tmp_path, capsys
+):
+    db = tmp_path / "study.sqlite"
+    argv = ["run", "--frameworks", "cpg-revde", "--robots", "gecko", "--repetitions", "2",
+            *TINY, "--workers", "1", "--quiet", "--db", str(db)]  # fmt: skip
+    assert cli.main(argv) == 0
+    with Database(db, readonly=True) as opened:
+        first = opened.settings()["projection"]
+    assert first["runs"] == {"cpg-revde": 2} and first["workers"] == 1
+    assert first["core_hours"]["cpg-revde"] > 0 and len(first["load"]) == 3
+    printed = capsys.readouterr().out.splitlines()[0]
+    assert f"cpg-revde {first['core_hours']['cpg-revde']:.1f};" in printed
+    assert cli.main(argv) == 0  # a later start keeps the first start's projection
+    with Database(db, readonly=True) as opened:
+        assert opened.settings()["projection"] == first
+    out = tmp_path / "report"
+    assert cli.main(["report", "--db", str(db), "--out", str(out), "--bootstrap", "50"]) == 0
+    text = (out / "report.md").read_text()
+    assert "`study run` projected" in text and "for its 2 runs at its first start" in text
+    with open(out / "cost.csv", newline="") as f:
+        (row,) = list(csv.DictReader(f))
+    projected = first["core_hours"]["cpg-revde"] * 3600 / 2
+    assert float(row["projected_s"]) == pytest.approx(projected)
+    ratio = float(row["mean_s"]) / projected
+    assert float(row["taken_over_projected"]) == pytest.approx(ratio)
+    assert f"took {ratio:.2f} times their projected time" in text
+
+
 def test_each_run_records_the_load_it_ran_under_and_the_report_gives_it(tmp_path):
     db = tmp_path / "study.sqlite"
     run_study(db, ["cpg-revde"], ["gecko"], 2, TINY_SETTINGS, workers=1, progress=False)

@@ -75,6 +75,16 @@ class Database(RunTable, LearnedTables):
         rows = self.conn.execute("SELECT key, value FROM meta ORDER BY key")
         return {key: json.loads(value) for key, value in rows}
 
+    def keep_projection(self, projection: dict[str, Any]) -> None:
+        """Store ``projection`` as the ``projection`` meta entry unless one is there (the
+        study's first start made it). Not a setting: no later start is checked
+        against it."""
+        with self.transaction():
+            self.conn.execute(
+                "INSERT OR IGNORE INTO meta (key, value) VALUES ('projection', ?)",
+                (json.dumps(projection),),
+            )
+
     def check_settings(self, settings: dict[str, Any]) -> None:
         """Refuse other settings than the stored ones; store the keys not there yet.
 

@@ -6,7 +6,10 @@
 ``evaluations``, ``physics``, ``max_episode_steps``, ``episode_seconds`` (s, for the
 speed), ``hyperparameters/<framework>`` (the resolved hyperparameters of every framework
 ever run into it), ``body/<robot>`` (the body spec of every robot, its text: a suite file
-edited after the study started is refused) and ``schema_version``. Opening a database
+edited after the study started is refused) and ``schema_version``; and, not a setting
+(no later start is checked against it), ``projection``: what ``study run`` projected the
+study to cost at its first start (:func:`baselines.study.status.projection_record`), which
+the report's cost is set against. Opening a database
 whose settings differ from the requested ones raises :class:`SettingsMismatch`; keys the
 database lacks (a framework or robot run for the first time) are added.
 

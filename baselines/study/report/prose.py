@@ -7,6 +7,7 @@ Markdown, and :func:`heading`, the report's opening lines. The verdicts' section
 from __future__ import annotations
 
 from collections.abc import Sequence
+from datetime import datetime, timezone
 from pathlib import Path
 
 import numpy as np
@@ -239,12 +240,36 @@ def cost(
             f"{busy:.1f} h, {total / busy:.2f} runs at a time on average; from the first "
             f"start to the last finish {(last - first) / 3600:.1f} h."
         )
+    projected, against = _projection(data.settings.get("projection"), rows)
     return section(
         "Cost",
         "Worker time of every done run (its worker's clock, start to finish; one core "
         f"each): {total:.1f} core-hours in all.{wall}"
-        f"{load_sentence(loads, sum(r.runs for r in rows))}\n",
-        w.table(tables.cost_table(rows)),
+        f"{load_sentence(loads, sum(r.runs for r in rows))}{against}\n",
+        w.table(tables.cost_table(rows, projected)),
+    )
+
+
+def _projection(record: dict | None, rows: Sequence[numbers.Cost]) -> tuple[dict, str]:
+    """``study run``'s projection (the ``projection`` meta entry of its first start) as s
+    per run by framework, and a sentence setting the done runs' time against it; empty
+    where the study has none (it started before projections were kept)."""
+    if not record:
+        return {}, ""
+    per_run = {f: h * 3600 / record["runs"][f] for f, h in record["core_hours"].items()}
+    made = datetime.fromtimestamp(record["made_at"], tz=timezone.utc)
+    known = [r for r in rows if r.framework in per_run]
+    if not known:
+        return per_run, ""
+    spent = sum(r.runs * r.mean_s for r in known)
+    taken = spent / sum(r.runs * per_run[r.framework] for r in known)
+    return per_run, (
+        f" `study run` projected {sum(record['core_hours'].values()):.1f} core-hours for "
+        f"its {sum(record['runs'].values())} runs at its first start ("
+        + ", ".join(f"{label(f)} {h:.1f}" for f, h in record["core_hours"].items())
+        + f"; {made:%Y-%m-%d %H:%M} UTC, from one timed control step per robot and physics, "
+        f"load average {record['load'][0]:.2f} on {record['cores']} cores); the done runs "
+        f"took {taken:.2f} times their projected time (the table's last columns)."
     )
 
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import csv
 import io
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -260,22 +260,29 @@ def regression_table(rows: Sequence[numbers.Fit]) -> Table:
     )
 
 
-def cost_table(rows: Sequence[numbers.Cost]) -> Table:
-    return Table(
-        "cost",
-        ["framework", "runs", "core_hours", "mean_s", "min_s", "max_s"],
-        [values(r) for r in rows],
-        ["framework", "runs", "core-hours", "mean s per run", "fastest s", "slowest s"],
+def cost_table(rows: Sequence[numbers.Cost], projected: Mapping[str, float] | None = None) -> Table:
+    """``cost``: each framework's done runs and their worker time; with ``projected``
+    (s per run by framework, ``study run``'s projection) that too, and the ratio."""
+    header = ["framework", "runs", "core_hours", "mean_s", "min_s", "max_s"]
+    shown = ["framework", "runs", "core-hours", "mean s per run", "fastest s", "slowest s"]
+    data = [values(r) for r in rows]
+    cells = [
         [
-            [
-                label(r.framework),
-                r.runs,
-                fmt(r.core_hours),
-                *(f"{v:.0f}" for v in (r.mean_s, r.min_s, r.max_s)),
-            ]
-            for r in rows
-        ],
-    )
+            label(r.framework),
+            r.runs,
+            fmt(r.core_hours),
+            *(f"{v:.0f}" for v in (r.mean_s, r.min_s, r.max_s)),
+        ]
+        for r in rows
+    ]
+    if projected:
+        header += ["projected_s", "taken_over_projected"]
+        shown += ["projected s per run", "taken / projected"]
+        for r, row, cell in zip(rows, data, cells, strict=True):
+            ahead = projected.get(r.framework, math.nan)
+            row += [ahead, r.mean_s / ahead]
+            cell += [f"{ahead:.0f}", f"{r.mean_s / ahead:.2f}"]
+    return Table("cost", header, data, shown, cells)
 
 
 def replays_table(runs: Sequence[ReplayedRun], integrations: Sequence[str]) -> Table:
