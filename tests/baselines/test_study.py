@@ -339,7 +339,7 @@ def test_the_first_starts_projection_is_kept_and_the_reports_cost_is_set_against
     out = tmp_path / "report"
     assert cli.main(["report", "--db", str(db), "--out", str(out), "--bootstrap", "50"]) == 0
     text = (out / "report.md").read_text()
-    assert "`study run` projected" in text and "for its 2 runs at its first start" in text
+    assert "`study run` projected" in text and "for its 2 runs when started on " in text
     with open(out / "cost.csv", newline="") as f:
         (row,) = list(csv.DictReader(f))
     projected = first["core_hours"]["cpg-revde"] * 3600 / 2

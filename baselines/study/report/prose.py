@@ -265,10 +265,11 @@ def _projection(record: dict | None, rows: Sequence[numbers.Cost]) -> tuple[dict
     taken = spent / sum(r.runs * per_run[r.framework] for r in known)
     return per_run, (
         f" `study run` projected {sum(record['core_hours'].values()):.1f} core-hours for "
-        f"its {sum(record['runs'].values())} runs at its first start ("
+        f"its {sum(record['runs'].values())} runs when started on {made:%Y-%m-%d %H:%M} UTC "
+        "(the first start to keep its projection; "
         + ", ".join(f"{label(f)} {h:.1f}" for f, h in record["core_hours"].items())
-        + f"; {made:%Y-%m-%d %H:%M} UTC, from one timed control step per robot and physics, "
-        f"load average {record['load'][0]:.2f} on {record['cores']} cores); the done runs "
+        + ", from one timed control step per robot and physics, load average "
+        f"{record['load'][0]:.2f} on {record['cores']} cores); the done runs "
         f"took {taken:.2f} times their projected time (the table's last columns)."
     )
 
