@@ -11,6 +11,7 @@ import sqlite3
 import subprocess
 import sys
 import time
+import types
 from pathlib import Path
 
 import numpy as np
@@ -716,6 +717,10 @@ def test_one_framework_gets_an_integration_of_its_own_over_the_studys():
     assert "physics_settings/ann-revde" not in meta
     assert own_integration(meta, "cpg-revde") == "euler:0.00025"
     assert own_integration(meta, "ann-revde") == own_integration(meta) == "euler:0.0005"
+    heading = report_module.prose.heading("study.sqlite", types.SimpleNamespace(
+        settings={**meta, "max_episode_steps": 5}, curves={}, frameworks=[], diverged={},
+        budget=10, robots=[], left_out=[], versions=[]))  # fmt: skip
+    assert "integrator euler, timestep 0.0005, cpg-revde's runs at euler:0.00025, " in heading
     # no --integration: nothing recorded, so a study made before the flag still matches
     assert "integrations" not in study_settings(["cpg-revde"], "spider", TINY_SETTINGS)
 

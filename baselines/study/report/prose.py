@@ -286,6 +286,7 @@ def heading(db_path: str | Path, data: StudyData) -> str:
         f"Database `{Path(db_path).name}`: {s['evaluations']} evaluations per run "
         f"({data.budget} in the curves), physics `{s['physics']}`"
         + "".join(f", {key} {s[key]}" for key in ("integrator", "timestep") if key in s)
+        + "".join(f", {f}'s runs at {i}" for f, i in s.get("integrations", {}).items())
         + ", "
         f"{s['max_episode_steps']} control steps per evaluation ({s['episode_seconds']:g} s).",
         "Done runs: " + ", ".join(f"{label(f)} {n}" for f, n in counts.items()) + ".",
