@@ -9,12 +9,16 @@ hinge offset uniformly within ±:data:`~baselines.scoring.NOISE_RAD` rad
 draw's distance, :func:`trace_controller` the same episodes step by step (a
 :class:`Trace`, which :mod:`baselines.study.gaits` draws). An integration is written
 ``integrator:timestep`` (:func:`check_integration`); the study's own is in its settings
-(:func:`own_integration`).
+(:func:`own_integration`), and so is each framework's where its runs have one of their
+own (:func:`own_integrations`; :func:`integration_label` names such a set in one string,
+and :func:`own_reading` gives the name and what to read of a study's replays under them).
 """
 
 from __future__ import annotations
 
 import json
+from collections import Counter
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -22,7 +26,7 @@ import numpy as np
 
 from baselines import train
 from baselines.scoring import DRAWS, NOISE_RAD, SEED, rollout_model, start_offsets
-from baselines.study.database import Database, DatabaseError
+from baselines.study.database import Database, DatabaseError, Integrations
 from modbot_gym.cli import FieldError, check_physics, parse_integration
 from modbot_gym.env import ModBotEnv
 from modbot_gym.model import DEFAULT_PHYSICS
@@ -31,9 +35,13 @@ from modbot_gym.rollout import Rollout
 __all__ = [
     "Trace",
     "check_integration",
+    "integration_label",
     "learned_model",
     "own_integration",
+    "own_integrations",
+    "own_reading",
     "policy_model",
+    "reading_name",
     "replay_controller",
     "replay_env",
     "run_config",
@@ -55,6 +63,60 @@ def own_integration(settings: dict, framework: str | None = None) -> str:
     if integrator is None or timestep is None:
         raise DatabaseError("the study's settings hold no integrator and time step")
     return f"{integrator}:{float(timestep):g}"
+
+
+def own_integrations(settings: dict, frameworks: Iterable[str]) -> dict[str, str]:
+    """Each of ``frameworks``' own integration (:func:`own_integration`), by name: what
+    its runs learned under, and so what they are replayed under first.
+
+    Raises:
+        DatabaseError: the study's settings hold no integrator and time step.
+    """
+    return {name: own_integration(settings, name) for name in frameworks}
+
+
+def integration_label(integrations: Mapping[str, str], study: str | None = None) -> str:
+    """One name for the integrations of :func:`own_integrations`: the integration itself
+    where every framework has the same (``study`` where there is none); else ``study``
+    where some framework has it (else the one most frameworks have, the first of them on
+    a tie) and the frameworks of the others after it,
+    ``euler:0.0005 (cpg-revde euler:0.00025)``.
+
+    Raises:
+        FieldError: ``integrations`` is empty and no ``study`` is given.
+    """
+    distinct = list(dict.fromkeys(integrations.values()))
+    if len(distinct) == 1:
+        return distinct[0]
+    if not distinct:
+        if study is None:
+            raise FieldError("{integrations} is empty, and no study's is given", "integrations")
+        return study
+    main = study if study in distinct else Counter(integrations.values()).most_common(1)[0][0]
+    others = ", ".join(f"{name} {i}" for name, i in integrations.items() if i != main)
+    return f"{main} ({others})"
+
+
+def own_reading(settings: dict, frameworks: Iterable[str]) -> tuple[str, Integrations]:
+    """The replays of ``frameworks``' runs each under its own integration
+    (:func:`own_integrations`): their name (:func:`integration_label`, the study's
+    first) and what to read them under. Where every framework has the same, as in every
+    study before frameworks had integrations of their own, both are that integration.
+
+    Raises:
+        DatabaseError: the study's settings hold no integrator and time step.
+    """
+    own = own_integrations(settings, frameworks)
+    name = integration_label(own, own_integration(settings))
+    return name, (name if len(set(own.values())) <= 1 else own)
+
+
+def reading_name(settings: dict, integration: Integrations) -> str:
+    """The name of replays under ``integration``: itself, or where it is one by
+    framework, their :func:`integration_label` (the study's first)."""
+    if isinstance(integration, str):
+        return integration
+    return integration_label(integration, own_integration(settings))
 
 
 def check_integration(text: str, field: str = "against") -> tuple[str, float]:

@@ -25,7 +25,7 @@ from __future__ import annotations
 import json
 from typing import Any
 
-from baselines.study.database.learned import LearnedTables
+from baselines.study.database.learned import Integrations, LearnedTables
 from baselines.study.database.runs import RunRecord, RunTable, driver_id
 from baselines.study.database.schema import (
     ADDED_COLUMNS,
@@ -46,6 +46,7 @@ __all__ = [
     "SQLITE_SIDE_FILES",
     "Database",
     "DatabaseError",
+    "Integrations",
     "RunRecord",
     "SettingsMismatch",
     "check_file",

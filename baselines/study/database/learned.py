@@ -1,19 +1,43 @@
 """What a study's done runs learned, and its replays: the ``controllers``, ``checkpoints``,
 ``populations``, ``replays`` and ``checkpoint_replays`` tables (:mod:`~baselines.study.
 database.schema`). A database made before a table was added reads as one without rows
-there."""
+there.
+
+The replays are read under one integration (``"euler:0.001"``), or under one for each
+framework (``{"cpg-revde": "euler:0.00025", "ann-revde": "euler:0.0005"}``, each run's
+under its framework's, those of a framework not named left out): an
+:data:`Integrations`."""
 
 from __future__ import annotations
 
 import sqlite3
-from typing import Any
+from collections.abc import Callable, Mapping
+from typing import Any, TypeVar
 
 import numpy as np
 
 from baselines.study.database.connection import Connection
 from baselines.study.database.schema import from_blob, to_blob
 
-__all__ = ["LearnedTables", "replace_learned"]
+__all__ = ["Integrations", "LearnedTables", "replace_learned"]
+
+#: An integration, ``integrator:timestep``, or one by framework name.
+Integrations = str | Mapping[str, str]
+
+_Found = TypeVar("_Found")
+
+
+def _by_framework(
+    read: Callable[[str], dict[tuple, _Found]], integration: Integrations
+) -> dict[tuple, _Found]:
+    """What ``read`` finds under ``integration``; under a mapping, each run's (a key
+    whose first item is its framework) under its framework's, in key order."""
+    if isinstance(integration, str):
+        return read(integration)
+    found = {}
+    for one in dict.fromkeys(integration.values()):
+        found |= {key: v for key, v in read(one).items() if integration.get(key[0]) == one}
+    return dict(sorted(found.items()))
 
 
 def replace_learned(
@@ -171,11 +195,14 @@ class LearnedTables(Connection):
             )
 
     def replays(
-        self, integration: str
+        self, integration: Integrations
     ) -> dict[tuple[str, str, int], tuple[np.ndarray, np.ndarray]]:
-        """Every done run's replays under ``integration``: (fitness, m; diverged) by draw."""
+        """Every done run's replays under ``integration`` (one, or by framework; module
+        docstring): (fitness, m; diverged) by draw."""
         if not self._has_table("replays"):
             return {}
+        if not isinstance(integration, str):
+            return _by_framework(self.replays, integration)
         rows = self.conn.execute(
             "SELECT r.framework, r.robot, r.repetition, p.fitness, p.diverged "
             "FROM replays p JOIN runs r ON r.id = p.run_id "
@@ -190,14 +217,16 @@ class LearnedTables(Connection):
         return {key: (np.array(f), np.array(d)) for key, (f, d) in found.items()}
 
     def replay_starts(
-        self, integration: str
+        self, integration: Integrations
     ) -> dict[tuple[str, str, int], tuple[float | None, int | None]]:
-        """How each done run's replays under ``integration`` were started: their
-        ``(noise, seed)``, or ``(None, None)`` for replays stored before those were
-        recorded (draw k every hinge k × :data:`~baselines.study.database.schema.CHAOS_RAD` rad
-        off)."""
+        """How each done run's replays under ``integration`` (one, or by framework) were
+        started: their ``(noise, seed)``, or ``(None, None)`` for replays stored before
+        those were recorded (draw k every hinge k ×
+        :data:`~baselines.study.database.schema.CHAOS_RAD` rad off)."""
         if not self._has_table("replays"):
             return {}
+        if not isinstance(integration, str):
+            return _by_framework(self.replay_starts, integration)
         if not self._has_column("replays", "noise"):
             return {key: (None, None) for key in self.replays(integration)}
         rows = self.conn.execute(
@@ -209,13 +238,15 @@ class LearnedTables(Connection):
         return {(f, robot, k): (noise, seed) for f, robot, k, noise, seed in rows}
 
     def checkpoint_replays(
-        self, integration: str
+        self, integration: Integrations
     ) -> dict[tuple[str, str, int, int], tuple[np.ndarray, np.ndarray, float, int]]:
-        """The replays of every done run's checkpoints under ``integration``, by
-        (framework, robot, repetition, evaluation): (fitness, m; diverged) by draw, and
-        the ``noise`` and ``seed`` of their perturbed starts."""
+        """The replays of every done run's checkpoints under ``integration`` (one, or by
+        framework), by (framework, robot, repetition, evaluation): (fitness, m;
+        diverged) by draw, and the ``noise`` and ``seed`` of their perturbed starts."""
         if not self._has_table("checkpoint_replays"):
             return {}
+        if not isinstance(integration, str):
+            return _by_framework(self.checkpoint_replays, integration)
         rows = self.conn.execute(
             "SELECT r.framework, r.robot, r.repetition, p.evaluation, p.fitness, p.diverged, "
             "p.noise, p.seed FROM checkpoint_replays p JOIN runs r ON r.id = p.run_id "
@@ -244,6 +275,19 @@ class LearnedTables(Connection):
             "FROM checkpoint_replays p JOIN runs r ON r.id = p.run_id WHERE r.status = 'done')"
         ).fetchone()
         return int(stored), int(replayed)
+
+    def replayed_frameworks(self) -> dict[str, set[str]]:
+        """The frameworks of the done runs replayed under each integration."""
+        if not self._has_table("replays"):
+            return {}
+        rows = self.conn.execute(
+            "SELECT DISTINCT p.integration, r.framework FROM replays p "
+            "JOIN runs r ON r.id = p.run_id WHERE r.status = 'done'"
+        )
+        found: dict[str, set[str]] = {}
+        for integration, framework in rows:
+            found.setdefault(integration, set()).add(framework)
+        return found
 
     def replay_counts(self) -> tuple[dict[str, int], int]:
         """The done runs replayed under each integration, and the done runs that stored
