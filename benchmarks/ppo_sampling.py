@@ -8,8 +8,9 @@ PPO learns with sampled actions: every evaluation it logs, its best of 1000 incl
 an episode of the Gaussian policy, while its replays (``study replay``, ``enjoy``) take
 the mean action. For every done DRL+PPO run of a study this scores the final policy
 (the ``controllers`` table) both ways with the honest score, :func:`baselines.evaluate`:
-``--draws`` starts within ±0.01 rad, the same starts for both, under the study's own
-integration; sampled actions are seeded. It also reads the policy's final action
+``--draws`` starts within ±0.01 rad, the same starts for both, under the runs' own
+integration (DRL+PPO's: the study's, unless it has one of its own); sampled actions are
+seeded. It also reads the policy's final action
 standard deviation, ``exp(log_std)`` averaged over its hinges (it starts at 1 rad). The
 report gives per robot and over all runs the mean-action and sampled speeds, their
 ratio, and the action SD, against the best speed in learning.
@@ -98,7 +99,7 @@ def main(argv: list[str] | None = None) -> dict:
         parser.error(f"--draws must be >= 2, got {args.draws}")
     out = Path(args.out)
     with Database(args.db, readonly=True) as db:
-        integration = own_integration(db.settings())
+        integration = own_integration(db.settings(), FRAMEWORK)
         seconds = float(db.settings()["episode_seconds"])
         done = [r for r in db.done_runs() if r.framework == FRAMEWORK]
         results = stored_results(out, parser)

@@ -10,8 +10,9 @@ gaits are chaotic, any perturbation, however small, ends on the same spread of s
 after enough of 30 s, and that mean does not depend on the scale; if they are not, a
 smaller scale leaves the replays at the learned speed. For every run named and every
 scale this replays the run's controller ``--draws`` times (draw 0 unperturbed, the
-others k × scale rad off, batched by :func:`baselines.scoring.rollout_model`) under the
-study's own integration, and prints the mean ± SD of the perturbed draws' speeds beside
+others k × scale rad off, batched by :func:`baselines.scoring.rollout_model`) under its
+own integration (its framework's, the study's unless the framework has one of its own),
+and prints the mean ± SD of the perturbed draws' speeds beside
 draw 0's. Reads the database only.
 """
 
@@ -21,6 +22,7 @@ import numpy as np
 
 from baselines.scoring import rollout_model
 from baselines.study.database import Database, DatabaseError
+from baselines.study.episodes import integration_label
 from baselines.study.replay import learned_model, own_integration, replay_env
 from modbot_gym import speed_cm_s
 from modbot_gym.cli import ArgumentError, Parser, command
@@ -55,10 +57,12 @@ def main(argv: list[str] | None = None) -> dict:
     except DatabaseError as exc:
         raise ArgumentError(f"--db: {exc}") from None
     with db:
-        integration = own_integration(db.settings())
-        seconds = float(db.settings()["episode_seconds"])
+        settings = db.settings()
+        under = {key[0]: own_integration(settings, key[0]) for key in keys}
+        seconds = float(settings["episode_seconds"])
         print(
-            f"{args.db}: replays under {integration}, cm/s; perturbed: mean ± SD of "
+            f"{args.db}: replays under {integration_label(under, own_integration(settings))}, "
+            f"cm/s; perturbed: mean ± SD of "
             f"{args.draws - 1} draws started k × scale rad off"
         )
         print(f"{'run':<24}{'draw 0':>8}" + "".join(f"{f'{s:g} rad':>16}" for s in args.scales))
@@ -70,7 +74,7 @@ def main(argv: list[str] | None = None) -> dict:
                     f"--runs {'/'.join(map(str, key))}: no stored controller"
                 ) from None
             cells, row = [], {}
-            env = replay_env(config, integration)
+            env = replay_env(config, under[key[0]])
             ladder = np.repeat(np.arange(args.draws, dtype=float)[:, None], env.num_hinges, 1)
             for scale in args.scales:
                 fitness = rollout_model(

@@ -132,7 +132,7 @@ def _add_replay(sub: argparse._SubParsersAction) -> None:
         action=ListAction,
         default=list(AGAINST),
         metavar="INTEGRATOR:TIMESTEP",
-        help=f"integrations besides the study's own (default {','.join(AGAINST)})",
+        help=f"integrations besides each run's own (its framework's; default {','.join(AGAINST)})",
     )
     replay.add_argument(
         "--draws",
@@ -178,7 +178,7 @@ def _add_gaits(sub: argparse._SubParsersAction) -> None:
     gaits.add_argument(
         "--integration",
         metavar="INTEGRATOR:TIMESTEP",
-        help="to replay under (default: the study's own)",
+        help="to replay under (default: each run's own, its framework's)",
     )
     gaits.add_argument(
         "--draws",
@@ -217,8 +217,7 @@ def replay(args: argparse.Namespace) -> int:
     print(
         f"{args.db}: replayed {runs} run(s) under {', '.join(done.integrations)}"
         + (
-            f", {checkpoints} checkpoint(s) of {len(done.checkpoints)} run(s) under "
-            f"{done.integrations[0]}"
+            f", {checkpoints} checkpoint(s) of {len(done.checkpoints)} run(s) under {done.label}"
             if checkpoints
             else ""
         )
@@ -269,9 +268,7 @@ def gaits(args: argparse.Namespace) -> int:
             output_path(flag, path)
     _existing_db(args)
     try:
-        traced, integration = trace_gaits(
-            args.db, args.robot, args.repetition, args.integration, args.draws
-        )
+        traced, _ = trace_gaits(args.db, args.robot, args.repetition, args.integration, args.draws)
     except FieldError as error:
         raise args.gaits_parser.fail(error) from None
     except DatabaseError as exc:
@@ -291,7 +288,7 @@ def gaits(args: argparse.Namespace) -> int:
         print(
             f"{gait.framework}/{args.robot}/{args.repetition}: best in learning "
             f"{gait.best_cm_s:.2f} cm/s, replayed {gait.replayed_cm_s:.2f} ({args.draws} "
-            f"perturbed draws under {integration}"
+            f"perturbed draws under {gait.integration}"
             + (f", {diverged} diverged)" if diverged else ")")
         )
     print(f"gaits: {out}" + (f", {args.video}" if args.video else ""))

@@ -14,7 +14,7 @@ importable from here too.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -25,8 +25,8 @@ import modbot_gym
 from baselines.frameworks import FRAMEWORKS
 from baselines.scoring import NOISE_RAD, SEED
 from baselines.study import stats
-from baselines.study.database import CHAOS_RAD, Database
-from baselines.study.episodes import own_integration
+from baselines.study.database import CHAOS_RAD, Database, Integrations
+from baselines.study.episodes import own_reading, reading_name
 from baselines.study.significance import ALPHA, RobotTest, robot_tests, significantly_best
 
 __all__ = [
@@ -178,9 +178,10 @@ def _starts(kinds: list[tuple[float | None, int | None]]) -> str:
     return "mixed: " + ", ".join(f"{n} runs {text}" for text, n in counts.items())
 
 
-def load_replays(db_path: str | Path, integration: str) -> StudyData | None:
-    """The study's replayed runs under ``integration`` as a study of one "evaluation" each:
-    a run's value is the mean speed of its perturbed draws (draw 1 and on, cm/s; a diverged
+def load_replays(db_path: str | Path, integration: Integrations) -> StudyData | None:
+    """The study's replayed runs under ``integration`` (one, or one by framework,
+    :func:`~baselines.study.episodes.own_reading`) as a study of one "evaluation" each: a
+    run's value is the mean speed of its perturbed draws (draw 1 and on, cm/s; a diverged
     draw counts 0), :mod:`baselines.study.replay`. None where no run was replayed so.
 
     Only the verdicts on final speeds apply to it
@@ -225,7 +226,8 @@ def load_replays(db_path: str | Path, integration: str) -> StudyData | None:
         versions=versions,
         diverged={key: sum(b for _, b, _ in group) for key, group in grouped.items()},
         measure=(
-            f"replayed speed ({integration}, mean of {draws - 1} perturbed starts, "
+            f"replayed speed ({reading_name(settings, integration)}, mean of {draws - 1} "
+            "perturbed starts, "
             f"{_starts([starts[key] for key in replays])})"
         ),
         learning=False,
@@ -278,12 +280,16 @@ class ReplayedRun:
 
 
 def load_replayed_runs(
-    db_path: str | Path, integrations: Sequence[str], budget: int
+    db_path: str | Path, integrations: Sequence[str] | Mapping[str, Integrations], budget: int
 ) -> list[ReplayedRun]:
-    """The done runs replayed under every one of ``integrations``, in key order."""
+    """The done runs replayed under every one of ``integrations``, in key order: their
+    names, or by name what they are (one integration, or one by framework: the own
+    reading's, :func:`~baselines.study.episodes.own_reading`); ``under`` is by name."""
+    if not isinstance(integrations, Mapping):
+        integrations = {i: i for i in integrations}
     with Database(db_path, readonly=True) as db:
         to_speed = _to_speed(db.settings())
-        found = {i: db.replays(i) for i in integrations}
+        found = {name: db.replays(i) for name, i in integrations.items()}
         best = {(r.framework, r.robot, r.repetition): r.fitness[:budget].max()
                 for r in db.done_runs()}  # fmt: skip
     keys = sorted(set.intersection(*(set(found[i]) for i in integrations)))
@@ -308,7 +314,8 @@ class CheckpointScores:
     on no lucky episode, read from the ``checkpoint_replays`` table.
 
     Attributes:
-        integration: the integration they were replayed under (the study's own).
+        integration: the name of the integration they were replayed under (by
+            default each run's own, :func:`~baselines.study.episodes.own_reading`).
         evaluations: the checkpoints, ascending; the runs read have a score at each.
         draws: the perturbed starts each score is the mean of (the fewest stored).
         noise, seed: how those starts were drawn (:func:`baselines.scoring.start_offsets`).
@@ -331,13 +338,14 @@ class CheckpointScores:
 
 def load_checkpoint_scores(
     db_path: str | Path,
-    integration: str | None = None,
+    integration: Integrations | None = None,
     *,
     noise: float = NOISE_RAD,
     seed: int = SEED,
 ) -> CheckpointScores | None:
-    """The honest scores of the done runs' checkpoints under ``integration`` (default the
-    study's own) from starts of ``noise`` and ``seed``; None where none was replayed so.
+    """The honest scores of the done runs' checkpoints under ``integration`` (one, or one
+    by framework; default each run's own, its framework's) from starts of ``noise`` and
+    ``seed``; None where none was replayed so.
 
     The checkpoints are those that some run has a score of; a run without a score at one
     of them (a replay that has not finished) is left out.
@@ -346,13 +354,16 @@ def load_checkpoint_scores(
         if not db.checkpoint_counts()[1]:
             return None  # nothing replayed (and a study of old may not name its integration)
         settings = db.settings()
-        integration = integration or own_integration(settings)
+        done = db.done_runs()
+        if not integration:
+            frameworks = [f for f in FRAMEWORKS if any(r.framework == f for r in done)]
+            integration = own_reading(settings, frameworks)[1]
         replays = {
             key: found
             for key, found in db.checkpoint_replays(integration).items()
             if found[2:] == (noise, seed) and len(found[0]) > 1
         }
-        fitness = {(r.framework, r.robot, r.repetition): r.fitness for r in db.done_runs()}
+        fitness = {(r.framework, r.robot, r.repetition): r.fitness for r in done}
     if not replays:
         return None
     evaluations = tuple(sorted({key[3] for key in replays}))
@@ -377,7 +388,7 @@ def load_checkpoint_scores(
         blew = np.array([np.count_nonzero(d[1 : draws + 1]) for _, d, *_ in found])
         diverged[run[:2]] = diverged.get(run[:2], 0) + blew
     return CheckpointScores(
-        integration=integration,
+        integration=reading_name(settings, integration),
         evaluations=evaluations,
         draws=draws,
         noise=noise,

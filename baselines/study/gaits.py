@@ -8,7 +8,7 @@ For every framework of the study, the run of ``repetition`` on ``robot`` has its
 controller replayed as ``baselines.study replay`` does (:func:`~baselines.study.replay.
 trace_controller`): draw 0 from the start state, draws 1 to ``draws`` (default
 :data:`GAIT_DRAWS`) with every hinge started uniformly within ±``NOISE_RAD`` rad (the
-first starts of the honest score), under the study's own integration (or
+first starts of the honest score), under its own integration, its framework's (or
 ``integration``). The top
 row draws the core's path seen from above, the bottom row its distance from the start
 over the episode. Where the paths of draw 0 and the perturbed draws part, the gait is
@@ -42,6 +42,7 @@ from baselines.study.database import Database, DatabaseError
 from baselines.study.episodes import (
     Trace,
     check_integration,
+    integration_label,
     learned_model,
     own_integration,
     trace_controller,
@@ -133,7 +134,9 @@ def trace_gaits(
     """Trace the learned controller of every framework's run ``repetition`` on ``robot``.
 
     Returns the gaits, in the study's framework order (those whose run is done and
-    stored a controller), and the integration they ran under.
+    stored a controller), and the integration they ran under: ``integration``, or by
+    default each run's own, its framework's, in one name
+    (:func:`~baselines.study.episodes.integration_label`).
 
     Raises:
         FieldError: a bad ``draws``, ``repetition`` or ``integration``, named.
@@ -142,12 +145,14 @@ def trace_gaits(
     """
     integer("draws", draws, 1, MAX_DRAWS + 1)
     integer("repetition", repetition, 0)
-    with Database(db_path, readonly=True) as db:
-        integration = integration or own_integration(db.settings())
+    if integration is not None:
         check_integration(integration, "integration")
+    with Database(db_path, readonly=True) as db:
+        settings = db.settings()
         keys = _learned_runs(db, robot, repetition)
-        gaits = [trace_gait(db, key, integration, draws) for key in keys]
-    return gaits, integration
+        under = {key[0]: integration or own_integration(settings, key[0]) for key in keys}
+        gaits = [trace_gait(db, key, under[key[0]], draws) for key in keys]
+    return gaits, integration_label(under, own_integration(settings))
 
 
 def trace_gait(
@@ -194,7 +199,7 @@ def gait_video(
         tiles.append(frames)
     bar.close()
     labels = [f"{FRAMEWORKS[g.framework].label}: {g.draw0_cm_s:.1f} cm/s" for g in gaits]
-    header = _strip(labels, width, f"{gaits[0].robot}, draw 0, {gaits[0].integration}")
+    header = _strip(labels, width, f"{gaits[0].robot}, draw 0, {_under(gaits)}")
     steps = max(len(frames) for frames in tiles)  # a diverged episode may end early
     video = [
         np.concatenate(
@@ -203,6 +208,12 @@ def gait_video(
         for t in range(steps)
     ]
     return video, 1.0 / gaits[0].trace.control_period
+
+
+def _under(gaits: list[Gait]) -> str:
+    """The integration the gaits ran under, in one name: the one they share, or the one
+    most have with the others after it (:func:`~baselines.study.episodes.integration_label`)."""
+    return integration_label({g.framework: g.integration for g in gaits})
 
 
 def _strip(labels: list[str], width: int, title: str) -> np.ndarray:
@@ -268,7 +279,7 @@ def gait_figure(gaits: list[Gait]) -> Figure:
     axes[1, 0].legend(fontsize=7, loc="upper left")
     first = gaits[0]
     fig.suptitle(
-        f"{first.robot}: the core's path under {first.integration} from the start state "
+        f"{first.robot}: the core's path under {_under(gaits)} from the start state "
         f"(draw 0) and from starts with every hinge within ±{NOISE_RAD:g} rad (x: diverged)",
         fontsize=9,
     )

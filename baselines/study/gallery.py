@@ -5,7 +5,7 @@
 
 For every robot of the study and every framework, the run whose learned controller has
 the highest honest score (:func:`best_runs`: the mean speed of its perturbed replays
-under the study's own integration, from the starts of :func:`baselines.scoring.
+under its own integration, its framework's, from the starts of :func:`baselines.scoring.
 start_offsets`, as ``study replay`` stored them) is traced again (:func:`~baselines.
 study.gaits.trace_gait`) and its draw 0, the episode from the environment's start state,
 rendered as an animated WebP (:func:`gait_clip`): the camera that follows the core, the
@@ -38,8 +38,13 @@ from tqdm.auto import tqdm
 import modbot_gym
 from baselines.frameworks import FRAMEWORKS
 from baselines.scoring import NOISE_RAD, SEED
-from baselines.study.database import Database, DatabaseError
-from baselines.study.episodes import check_integration, own_integration
+from baselines.study.database import Database, DatabaseError, Integrations
+from baselines.study.episodes import (
+    check_integration,
+    integration_label,
+    own_integration,
+    own_integrations,
+)
 from baselines.study.gaits import Gait, trace_gait
 from baselines.video import write_video
 from modbot_gym.cli import integer
@@ -84,14 +89,15 @@ class Pick:
 
 def best_runs(
     db: Database,
-    integration: str,
+    integration: Integrations,
     robots: Sequence[str] | None = None,
     *,
     noise: float = NOISE_RAD,
     seed: int = SEED,
 ) -> list[Pick]:
     """Each framework's best run on each robot (all of the study's, or ``robots``) by its
-    honest score: the replays under ``integration`` from starts of ``noise`` and ``seed``.
+    honest score: the replays under ``integration`` (one, or one by framework) from starts
+    of ``noise`` and ``seed``.
 
     Robots come in suite order, frameworks in :data:`~baselines.frameworks.FRAMEWORKS`
     order; among runs of equal score the first repetition wins. A run with no such
@@ -110,6 +116,8 @@ def best_runs(
         pick = Pick(*key, speed, len(fitness) - 1, int(diverged[1:].sum()))
         scored.setdefault(key[:2], []).append(pick)
     found = list(dict.fromkeys(robot for _, robot in scored))
+    if not isinstance(integration, str):
+        integration = integration_label(integration, own_integration(db.settings()))
     for robot in robots or ():
         if robot not in found:
             raise DatabaseError(
@@ -194,6 +202,8 @@ def gallery_page(clips: list[Clip], integration: str, command: str, every: int, 
     frameworks = [f for f in FRAMEWORKS if any(c.pick.framework == f for c in clips)]
     robots = list(dict.fromkeys(c.pick.robot for c in clips))
     first = clips[0]
+    shared = len({c.gait.integration for c in clips}) == 1
+    whose = "study's own integration" if shared else "frameworks' own integrations"
     seconds, period = first.gait.seconds, first.gait.trace.control_period
     speedup = every * period * fps  # simulated seconds a frame over shown seconds a frame
     lines = [
@@ -202,7 +212,7 @@ def gallery_page(clips: list[Clip], integration: str, command: str, every: int, 
         "For every robot of the study, the best controller of each framework, walking. "
         "*Best* is the run with the highest honest score: the mean speed of its learned "
         f"controller replayed from {first.pick.draws} starts with every hinge within "
-        f"±{NOISE_RAD:g} rad, under the study's own integration ({integration}), as "
+        f"±{NOISE_RAD:g} rad, under the {whose} ({integration}), as "
         "`python -m baselines.study replay` stored them.",
         "",
         f"Each clip is that controller's episode from the start state (draw 0), all "
@@ -268,8 +278,9 @@ def write_gallery(
     folder = Path(folder)
     page = folder.with_name(folder.name + ".md")
     with Database(db_path, readonly=True) as db:
-        integration = own_integration(db.settings())
-        picks = best_runs(db, integration, robots)
+        own = own_integrations(db.settings(), FRAMEWORKS)  # each run's own, its framework's
+        integration = integration_label(own, own_integration(db.settings()))
+        picks = best_runs(db, own, robots)
         if not picks:
             raise DatabaseError(
                 f"{db.path} has no run replayed under {integration} from starts within "
@@ -278,7 +289,7 @@ def write_gallery(
         make_folder(folder)
         clips = []
         for pick in tqdm(picks, desc="gallery", unit="clip", disable=not progress):
-            gait = trace_gait(db, pick.key, integration, draws=1)
+            gait = trace_gait(db, pick.key, own[pick.framework], draws=1)
             name = f"{pick.robot}-{pick.framework}.webp"
             write_video(gait_clip(gait, width, height, every), folder / name, fps)
             clips.append(Clip(pick, gait, f"{folder.name}/{name}"))

@@ -1,4 +1,4 @@
-"""What the study's runs learned, replayed: under the study's integration and under others.
+"""What the study's runs learned, replayed: under their own integration and under others.
 
     python -m baselines.study replay --db study.sqlite                  # + rk4:0.0005
     python -m baselines.study replay --db study.sqlite --against rk4:0.00025 --draws 30
@@ -17,9 +17,12 @@ is replayed here, deterministic episodes of the run's body and physics:
   ±:data:`~baselines.scoring.NOISE_RAD` rad (:func:`~baselines.scoring.start_offsets`,
   seeded). The mean speed of draws 1 and on is the controller's score, as
   :func:`baselines.evaluate` gives it;
-- under the study's own integration, and under each ``--against`` integration of the
-  same model (default ``rk4:0.0005``);
-- and, under the study's own integration, every checkpoint the run stored (what it had
+- under its own integration, the one it learned under: its framework's
+  (:func:`~baselines.study.episodes.own_integration`; the study's, unless its framework
+  has one of its own, as the CPG's runs under ``--physics as-run`` or a framework given
+  ``study run --integration``), stored under that integration's name; and under each
+  ``--against`` integration of the same model (default ``rk4:0.0005``), every run alike;
+- and, under its own integration, every checkpoint the run stored (what it had
   learned by evaluation 100, 200, 600 and 1000, the ``checkpoints`` table): its learning
   curve scored so, without learning again (``checkpoint_replays``). A checkpoint that is
   the run's learned controller itself takes that replay.
@@ -62,13 +65,16 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
+from baselines.frameworks import FRAMEWORKS
 from baselines.scoring import DRAWS, MAX_DRAWS, NOISE_RAD, SEED
-from baselines.study.database import CHAOS_RAD, Database, DatabaseError
+from baselines.study.database import CHAOS_RAD, Database, DatabaseError, Integrations
 from baselines.study.episodes import (
     Trace,
     check_integration,
+    integration_label,
     learned_model,
     own_integration,
+    own_integrations,
     policy_model,
     replay_controller,
     replay_env,
@@ -88,6 +94,7 @@ __all__ = [
     "check_integration",
     "learned_model",
     "own_integration",
+    "own_integrations",
     "plan",
     "policy_model",
     "relearn",
@@ -105,13 +112,27 @@ AGAINST = ("rk4:0.0005",)
 @dataclass(frozen=True)
 class ReplayPlan:
     """What ``replay_study`` will do: the replays missing (per run, the integrations; and
-    per run, the checkpoints' evaluations, replayed under the first integration, the
-    study's own), and the runs it cannot replay."""
+    per run, the checkpoints' evaluations, replayed under its own integration), and the
+    runs it cannot replay.
+
+    Attributes:
+        integrations: every integration some run is replayed under: the runs' own (the
+            study's first), then the others.
+        missing: per run, the integrations it lacks replays under.
+        without_controller: the done runs that stored no controller.
+        checkpoints: per run, the evaluations of its checkpoints that lack replays.
+        own: each framework's own integration (of the done runs' frameworks).
+        label: the runs' own integrations in one name
+            (:func:`~baselines.study.episodes.integration_label`): the study's where
+            they all share it.
+    """
 
     integrations: list[str]
     missing: list[tuple[tuple[str, str, int], list[str]]]
     without_controller: list[tuple[str, str, int]]
     checkpoints: list[tuple[tuple[str, str, int], list[int]]] = field(default_factory=list)
+    own: dict[str, str] = field(default_factory=dict)
+    label: str = ""
 
     @property
     def steps(self) -> int:
@@ -133,30 +154,44 @@ def plan(
     seed: int = SEED,
 ) -> ReplayPlan:
     """The done runs with a controller and fewer than ``draws`` perturbed starts of
-    ``noise`` and ``seed`` replayed under some integration, and the stored checkpoints
-    with fewer under the first of ``integrations``."""
+    ``noise`` and ``seed`` replayed under its own integration (its framework's,
+    :func:`~baselines.study.episodes.own_integration`) or under one of
+    ``integrations``, and the stored checkpoints with fewer under their run's own.
+
+    Raises:
+        DatabaseError: the study's settings name no integration of its own.
+    """
     done = [tuple(row[:3]) for row in db.run_table() if row[3] == "done"]
-    stored = {i: _stored(db, i) for i in integrations}
+    order = {name: k for k, name in enumerate(FRAMEWORKS)}
+    frameworks = sorted({key[0] for key in done}, key=lambda f: (order.get(f, len(order)), f))
+    settings = db.settings()
+    study, own = own_integration(settings), own_integrations(settings, frameworks)
+    owns = sorted(set(own.values()), key=lambda i: (i != study, i)) or [study]
+    every = list(dict.fromkeys([*owns, *integrations]))
+    stored = {i: _stored(db, i) for i in every}
     missing, without = [], []
     for key in done:
         if db.controller(key) is None:
             without.append(key)
             continue
-        todo = [i for i in integrations if not _current(stored[i].get(key), draws, noise, seed)]
+        asked = dict.fromkeys([own[key[0]], *integrations])
+        todo = [i for i in asked if not _current(stored[i].get(key), draws, noise, seed)]
         if todo:
             missing.append((key, todo))
-    replayed = db.checkpoint_replays(integrations[0])
+    replayed = db.checkpoint_replays(own)
     checkpoints: dict[tuple[str, str, int], list[int]] = {}
     for *key, evaluation in db.stored_checkpoints():
         if not _current(replayed.get((*key, evaluation)), draws, noise, seed):
             checkpoints.setdefault(tuple(key), []).append(evaluation)
-    return ReplayPlan(integrations, missing, without, list(checkpoints.items()))
+    label = integration_label(own, study)
+    return ReplayPlan(every, missing, without, list(checkpoints.items()), own, label)
 
 
 def _stored(
-    db: Database, integration: str
+    db: Database, integration: Integrations
 ) -> dict[tuple[str, str, int], tuple[np.ndarray, np.ndarray, float | None, int | None]]:
-    """Every done run's replays under ``integration``: fitness, diverged, noise, seed."""
+    """Every done run's replays under ``integration`` (one, or by framework): fitness,
+    diverged, noise, seed."""
     starts = db.replay_starts(integration)
     return {key: (*found, *starts[key]) for key, found in db.replays(integration).items()}
 
@@ -188,12 +223,12 @@ def _steps(
 ) -> Iterator[tuple[tuple[str, str, int], str | int]]:
     """Replay and store what ``todo`` lists, run by run; yields each batch's run and its
     integration (or checkpoint's evaluation)."""
-    own = todo.integrations[0]
     integrations = dict(todo.missing)
     evaluations = dict(todo.checkpoints)
-    stored_own = _stored(db, own)
+    stored_own = _stored(db, todo.own)
     starts = {"noise": noise, "seed": seed}
     for key in dict.fromkeys([*integrations, *evaluations]):
+        own = todo.own[key[0]]
         with single_threaded():
             config = run_config(db, key)
             model = policy_model(config)
@@ -251,8 +286,7 @@ def replay_study(
     for integration in against:
         check_integration(integration)
     with Database(db_path) as db:
-        own = own_integration(db.settings())
-        integrations = list(dict.fromkeys([own, *against]))
+        integrations = list(dict.fromkeys(against))
         todo = plan(db, integrations, draws, noise, seed)
         if relearn_missing and todo.without_controller:
             for key in tqdm(

@@ -90,7 +90,7 @@ from baselines.study.data import (
     load_checkpoint_scores,
     load_replayed_runs,
 )
-from baselines.study.replay import own_integration
+from baselines.study.episodes import own_reading
 from baselines.study.report import numbers, prose, reviewer_prose, verdict_prose
 from baselines.study.report import readings as computed
 from baselines.study.report.compare import compare_studies
@@ -108,7 +108,7 @@ def _replay_section(
     """The replays of :func:`~baselines.study.report.readings.replays` (the study's own
     integration first; ``runs``, their replayed runs) and the claims on final speeds
     judged on them, per reading (``"replayed, <integration>"``)."""
-    own, integrations = own_integration(data.settings), list(readings)
+    own, integrations = own_reading(data.settings, data.frameworks)[0], list(readings)
     starts = "; ".join(f"{r.measure}" for r in readings.values() if r is not None)
     text, judged = verdict_prose.replayed(w, readings, integrations, n_boot, seed)
     return prose.replays(w, data, runs, integrations, own, starts, text), judged
@@ -130,7 +130,8 @@ def write_report(
         raise ValueError(f"{db_path}: no robot has done runs of every framework")
     w = Folder(Path(out))
     aggregate = numbers.aggregate_curves(data)
-    replays = computed.replays(db_path, data)
+    integrations = computed.replay_integrations(db_path, data)
+    replays = computed.replays(db_path, data, integrations)
     text, readings = verdict_prose.judged(w, data, n_boot, seed, replayed=bool(replays))
     sections = [
         text,
@@ -143,7 +144,7 @@ def write_report(
         prose.robustness(w, data),
         prose.parameters(w, data),
     ]
-    runs = load_replayed_runs(db_path, list(replays), data.budget) if replays else []
+    runs = load_replayed_runs(db_path, integrations, data.budget) if replays else []
     if replays:
         text, replayed = _replay_section(w, data, replays, runs, n_boot, seed)
         sections.append(text)

@@ -17,6 +17,7 @@ from baselines.study.data import (
     ReplayedRun,
     StudyData,
 )
+from baselines.study.episodes import own_integrations
 from baselines.study.report import figures, numbers, tables
 from baselines.study.report.tables import Folder, fmt, fmt_p, label
 
@@ -144,6 +145,14 @@ def parameters(w: Folder, data: StudyData) -> str:
     )
 
 
+def own_words(data: StudyData) -> str:
+    """What the own replay reading is replayed under, in words that follow "the": the
+    "study's own integration" where every framework has it, else the "frameworks' own
+    integrations"."""
+    own = set(own_integrations(data.settings, data.frameworks).values())
+    return "study's own integration" if len(own) <= 1 else "frameworks' own integrations"
+
+
 def replays(
     w: Folder,
     data: StudyData,
@@ -153,8 +162,9 @@ def replays(
     starts: str,
     judged: str,
 ) -> str:
-    """The replays under ``integrations``, the study's ``own`` integration, how their
-    starts were drawn, and ``judged``: the verdicts on them
+    """The replays under ``integrations``, the ``own`` reading's name (the study's own
+    integration, or each framework's, :func:`own_words`), how their starts were drawn,
+    and ``judged``: the verdicts on them
     (:func:`~baselines.study.report.verdict_prose.replayed`)."""
     w.table(tables.replays_table(runs, integrations))
     summary = numbers.replay_summaries(data.frameworks, runs, integrations)
@@ -163,7 +173,7 @@ def replays(
         "Every run's learned controller (a RevDE run's best, a PPO run's final policy) "
         "replayed, deterministic 30 s episodes batched (`python -m baselines.study replay`): "
         "draw 0 from the start state, the other draws from perturbed starts, under the "
-        f"study's own integration ({own}) and others of the same model "
+        f"{own_words(data)} ({own}) and others of the same model "
         f"({starts}). A CPG's or ANN's draw 0 under its own integration is its best episode "
         "of learning again; the optimiser picked that episode as its best of all, so a run's "
         "replayed speed is the mean of its perturbed draws, and *kept* is that mean over the "

@@ -8,11 +8,14 @@ each reading is judged by one code path.
 - :data:`LEARNED`: the paper's measure, the best speed so far in learning
   (:func:`learned`);
 - ``"replayed, <integration>"``: the final learned controllers replayed under each
-  integration (:func:`replays`, :func:`replayed`), the claims on final speeds only;
+  integration (:func:`replays`, :func:`replayed`), the claims on final speeds only; the
+  first, the own reading, has each run under its framework's own integration, named by
+  :func:`~baselines.study.episodes.own_reading` (the study's integration where every
+  framework has it, else ``euler:0.0005 (cpg-revde euler:0.00025)``);
 - :data:`HONEST`: the honest scores at the checkpoints (:func:`honest`);
 - the honest score of a study (:func:`honest_reading`): :data:`HONEST` where it has
-  checkpoint scores, else its final controllers replayed under its own integration from
-  :data:`HONEST_DRAWS` or more honest starts.
+  checkpoint scores, else its final controllers replayed under their own integration
+  from :data:`HONEST_DRAWS` or more honest starts.
 """
 
 from __future__ import annotations
@@ -26,10 +29,9 @@ from baselines.study.data import (
     StudyData,
     load_checkpoint_scores,
     load_replays,
-    replayed_integrations,
 )
-from baselines.study.database import Database
-from baselines.study.replay import own_integration
+from baselines.study.database import Database, Integrations
+from baselines.study.episodes import own_integrations, own_reading
 from baselines.study.verdicts import Verdict
 
 __all__ = [
@@ -40,6 +42,7 @@ __all__ = [
     "honest_draws",
     "honest_reading",
     "learned",
+    "replay_integrations",
     "replayed",
     "replays",
 ]
@@ -59,21 +62,46 @@ def learned(data: StudyData, n_boot: int, seed: int) -> list[Verdict]:
     return verdicts.judge(data, n_boot=n_boot, seed=seed)
 
 
-def replays(db_path: str | Path, data: StudyData) -> dict[str, StudyData | None]:
-    """The study's replay readings (:func:`~baselines.study.data.load_replays`) by
-    integration, the study's own first and the others sorted; empty where no run was
-    replayed.
+def replay_integrations(db_path: str | Path, data: StudyData) -> dict[str, Integrations]:
+    """The study's replay readings by name, and what each is replayed under: the own
+    reading first (each framework's runs under its own integration, named as
+    :func:`~baselines.study.episodes.own_reading` names it) where some run was replayed
+    so, then every other integration some run was replayed under, sorted. An
+    integration only the frameworks whose own it is were replayed under is part of the
+    own reading, not a reading of its own.
 
     Raises:
         DatabaseError: where runs were replayed and the study's settings name no
             integration of its own.
     """
-    integrations = replayed_integrations(db_path)
-    if not integrations:
+    with Database(db_path, readonly=True) as db:
+        frameworks = db.replayed_frameworks()
+    if not frameworks:
         return {}
-    own = own_integration(data.settings)
-    integrations = sorted(integrations, key=lambda i: (i != own, i))
-    return {i: load_replays(db_path, i) for i in integrations}
+    label, spec = own_reading(data.settings, data.frameworks)
+    own = own_integrations(data.settings, data.frameworks)
+    owned = any(own.get(f) == i for i, names in frameworks.items() for f in names)
+    readings: dict[str, Integrations] = {label: spec} if owned else {}
+    for i in sorted(frameworks):
+        if i != label and any(own.get(f) != i for f in frameworks[i]):
+            readings[i] = i
+    return readings
+
+
+def replays(
+    db_path: str | Path, data: StudyData, integrations: dict[str, Integrations] | None = None
+) -> dict[str, StudyData | None]:
+    """The study's replay readings (:func:`~baselines.study.data.load_replays`) by name,
+    those of :func:`replay_integrations` (or ``integrations``, as it gives them), the own
+    first; empty where no run was replayed.
+
+    Raises:
+        DatabaseError: where runs were replayed and the study's settings name no
+            integration of its own.
+    """
+    if integrations is None:
+        integrations = replay_integrations(db_path, data)
+    return {name: load_replays(db_path, i) for name, i in integrations.items()}
 
 
 def replayed(
@@ -100,10 +128,11 @@ def honest(
     return reading, verdicts.judge(reading, n_boot=n_boot, seed=seed)
 
 
-def honest_draws(db_path: str | Path, integration: str) -> int:
-    """The fewest perturbed starts of the done runs' replays under ``integration``; 0
-    where none was replayed so, or where some run's replays were started the old way
-    (k × 1e-6 rad off, their noise and seed not recorded), which is no honest score."""
+def honest_draws(db_path: str | Path, integration: Integrations) -> int:
+    """The fewest perturbed starts of the done runs' replays under ``integration`` (one,
+    or one by framework); 0 where none was replayed so, or where some run's replays were
+    started the old way (k × 1e-6 rad off, their noise and seed not recorded), which is
+    no honest score."""
     with Database(db_path, readonly=True) as db:
         found = {key: f for key, (f, _) in db.replays(integration).items() if len(f) > 1}
         starts = db.replay_starts(integration)
@@ -117,9 +146,10 @@ def honest_reading(
 ) -> tuple[str, list[Verdict]] | None:
     """A study's honest score as a reading, its name and its verdicts: :data:`HONEST`
     where it has checkpoint scores (:func:`honest`); otherwise ``"replayed, <its own
-    integration>"`` where its final controllers were replayed so from
-    :data:`HONEST_DRAWS` or more honest starts (:func:`honest_draws`; the claims on final
-    speeds only); None where it has neither.
+    integration>"`` where its final controllers were replayed so, each under its
+    framework's own (named as :func:`~baselines.study.episodes.own_reading` names them),
+    from :data:`HONEST_DRAWS` or more honest starts (:func:`honest_draws`; the claims on
+    final speeds only); None where it has neither.
 
     Raises:
         DatabaseError: where the study's settings name no integration of its own.
@@ -129,8 +159,8 @@ def honest_reading(
         found = honest(scores, data, n_boot, seed)
         if found is not None:
             return HONEST, found[1]
-    own = own_integration(data.settings)
-    if own not in replayed_integrations(db_path) or honest_draws(db_path, own) < HONEST_DRAWS:
+    label, own = own_reading(data.settings, data.frameworks)
+    if honest_draws(db_path, own) < HONEST_DRAWS:
         return None
-    judged = replayed({own: load_replays(db_path, own)}, n_boot, seed)
-    return (f"replayed, {own}", judged[own]) if own in judged else None
+    judged = replayed({label: load_replays(db_path, own)}, n_boot, seed)
+    return (f"replayed, {label}", judged[label]) if label in judged else None

@@ -9,9 +9,10 @@ alone, each None or empty where a study is partial (the text, which says "not re
    :data:`EARLY` and the mean speed of evaluations 1 to :data:`EARLY`, and which of those
    evaluations are initialisation alone (:func:`initial_evaluations`, from the stored
    hyperparameters).
-3. Luck (:func:`luck`): the best in learning against the honest replayed score under the
-   study's own integration (:func:`~baselines.study.report.numbers.replay_summaries`), and
-   the kept share at the last checkpoint where its honest scores are stored.
+3. Luck (:func:`luck`): the best in learning against the honest replayed score under
+   each run's own integration, its framework's
+   (:func:`~baselines.study.report.numbers.replay_summaries`), and the kept share at the
+   last checkpoint where its honest scores are stored.
 4. Exploration noise (:func:`action_spreads`): the final action SD, ``exp(log_std)``, of
    every PPO run's stored policy (the ``controllers`` table, loaded as ``study replay``
    loads it).
@@ -33,7 +34,7 @@ import modbot_gym
 from baselines.frameworks import FRAMEWORKS
 from baselines.study.data import CheckpointScores, ReplayedRun, StudyData
 from baselines.study.database import Database
-from baselines.study.episodes import own_integration, policy_model, run_config
+from baselines.study.episodes import own_reading, policy_model, run_config
 from baselines.study.report import numbers
 
 __all__ = [
@@ -182,7 +183,7 @@ def early(db_path: str | Path, data: StudyData, aggregate: dict) -> list[Early] 
 # ------------------------------------------------------------------ 3. luck
 @dataclass(frozen=True)
 class Luck:
-    """A framework's replayed runs under the study's own integration: their mean best in
+    """A framework's replayed runs under their own integration: their mean best in
     learning and honest replayed score (cm/s), the share kept, and at the last checkpoint
     with honest scores (None: none stored) its evaluation and kept share."""
 
@@ -206,7 +207,7 @@ def luck(
     none), with the checkpoints' honest ``scores`` where they are stored."""
     if not integrations:
         return []
-    own = own_integration(data.settings)
+    own = own_reading(data.settings, data.frameworks)[0]
     summary = numbers.replay_summaries(data.frameworks, runs, integrations)
     last: dict[str, numbers.HonestScore] = {}
     if scores is not None:

@@ -14,8 +14,9 @@ import numpy as np
 
 from baselines.frameworks import label
 from baselines.study.data import CheckpointScores, ReplayedRun, StudyData
-from baselines.study.episodes import own_integration
+from baselines.study.episodes import own_reading
 from baselines.study.report import reviewer
+from baselines.study.report.prose import own_words
 from baselines.study.report.reviewer import AUTHORS_EARLY, EARLY, Early
 from baselines.study.report.tables import Folder, Table, fmt
 from modbot_gym.model import JOINT_RANGE
@@ -174,7 +175,7 @@ def _luck_text(
     return (
         f"{head} Each framework's mean best in learning against its honest score: the "
         "mean speed of each run's learned controller over perturbed starts under the "
-        f"study's own integration ({own_integration(data.settings)}; the section "
+        f"{own_words(data)} ({own_reading(data.settings, data.frameworks)[0]}; the section "
         "[Learned controllers replayed](#learned-controllers-replayed) has every "
         "integration). The share of the best a framework does not keep is its luck: "
         f"{label(luckiest.framework)} keeps the least, {_share(luckiest.kept)}"
