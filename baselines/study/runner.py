@@ -274,8 +274,8 @@ def _check_integrations(db: Database, settings: StudySettings) -> None:
     Raises:
         SettingsMismatch: the database holds a study with other per-framework integrations.
     """
-    stored = db.settings()
-    if stored and stored.get("integrations", {}) != dict(settings.integrations):
+    stored = db.settings()  # a new database holds its schema_version alone
+    if "evaluations" in stored and stored.get("integrations", {}) != dict(settings.integrations):
         raise SettingsMismatch(
             f"{db.path} holds a study with other settings (integrations "
             f"{json.dumps(stored.get('integrations', {}))} there, "

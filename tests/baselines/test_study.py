@@ -400,6 +400,12 @@ def test_a_study_resumed_with_another_integration_of_one_framework_is_refused(tm
         err = capsys.readouterr().err
         assert "other settings (integrations" in err and len(err.strip().splitlines()) == 1
         assert query(db, "SELECT COUNT(*) FROM runs") == [(0,)]  # refused before planning
+    # a new database takes it, and the same command resumes
+    db = tmp_path / "new.sqlite"
+    again = [*base, *own, "--repetitions", "1", "--workers", "1", "--quiet", "--db", str(db)]
+    assert cli.main(again) == 0
+    assert cli.main(again) == 0
+    assert query(db, "SELECT COUNT(*) FROM runs WHERE status = 'done'") == [(2,)]
 
 
 def test_a_dry_run_prints_each_frameworks_core_hours_and_writes_no_database(tmp_path, capsys):
