@@ -149,6 +149,13 @@ def _add_replay(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="learn again (one study run each) the runs that stored no controller",
     )
+    replay.add_argument(
+        "--frameworks",
+        nargs="+",
+        action=ListAction,
+        metavar="NAME",
+        help="a,b or a b: replay only these frameworks' runs (default: every run)",
+    )
     _add_quiet(replay)
     replay.set_defaults(replay_parser=replay)
 
@@ -206,6 +213,7 @@ def replay(args: argparse.Namespace) -> int:
             threads=args.threads,
             relearn_missing=args.relearn,
             progress=not args.quiet,
+            frameworks=args.frameworks,
         )
     except FieldError as error:
         raise args.replay_parser.fail(error) from None

@@ -58,7 +58,7 @@ MuJoCo's share grows with the draws, so 20 draws and 4 checkpoints should make t
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -152,16 +152,22 @@ def plan(
     draws: int,
     noise: float = NOISE_RAD,
     seed: int = SEED,
+    frameworks: Sequence[str] | None = None,
 ) -> ReplayPlan:
     """The done runs with a controller and fewer than ``draws`` perturbed starts of
     ``noise`` and ``seed`` replayed under its own integration (its framework's,
     :func:`~baselines.study.episodes.own_integration`) or under one of
-    ``integrations``, and the stored checkpoints with fewer under their run's own.
+    ``integrations``, and the stored checkpoints with fewer under their run's own; of
+    the runs of ``frameworks`` only, where given.
 
     Raises:
         DatabaseError: the study's settings name no integration of its own.
     """
-    done = [tuple(row[:3]) for row in db.run_table() if row[3] == "done"]
+    done = [
+        tuple(row[:3])
+        for row in db.run_table()
+        if row[3] == "done" and (frameworks is None or row[0] in frameworks)
+    ]
     order = {name: k for k, name in enumerate(FRAMEWORKS)}
     frameworks = sorted({key[0] for key in done}, key=lambda f: (order.get(f, len(order)), f))
     settings = db.settings()
@@ -181,10 +187,29 @@ def plan(
     replayed = db.checkpoint_replays(own)
     checkpoints: dict[tuple[str, str, int], list[int]] = {}
     for *key, evaluation in db.stored_checkpoints():
+        if frameworks is not None and key[0] not in frameworks:
+            continue
         if not _current(replayed.get((*key, evaluation)), draws, noise, seed):
             checkpoints.setdefault(tuple(key), []).append(evaluation)
     label = integration_label(own, study)
     return ReplayPlan(every, missing, without, list(checkpoints.items()), own, label)
+
+
+def _study_frameworks(db: Database, frameworks: str | Sequence[str]) -> list[str]:
+    """``frameworks`` (a list, or ``"a,b"``) checked against the study's runs.
+
+    Raises:
+        FieldError: of ``frameworks``: one the study has no runs of, named with the choices.
+    """
+    names = frameworks.split(",") if isinstance(frameworks, str) else list(frameworks)
+    present = list(dict.fromkeys(row[0] for row in db.run_table()))
+    for name in names:
+        if name not in present:
+            raise FieldError(
+                f"{{frameworks}}: the study has no runs of {name!r}; it has {', '.join(present)}",
+                "frameworks",
+            )
+    return names
 
 
 def _stored(
@@ -268,14 +293,18 @@ def replay_study(
     seed: int = SEED,
     relearn_missing: bool = False,
     progress: bool = True,
+    frameworks: Sequence[str] | None = None,
 ) -> ReplayPlan:
     """Replay every done run of a study, and its checkpoints (module docstring); resumable.
 
     Returns the plan it carried out. Runs without a stored controller are relearned with
-    ``relearn_missing``, else left out (and listed in the plan).
+    ``relearn_missing``, else left out (and listed in the plan). With ``frameworks``
+    only their runs are replayed (under ``--physics as-run`` RK4 does not hold the CPG
+    runs' damping: ``against=["rk4:0.0005"], frameworks=["ann-revde", "drl-ppo"]``).
 
     Raises:
-        FieldError: a bad ``against``, ``draws``, ``threads``, ``noise`` or ``seed``, named.
+        FieldError: a bad ``against``, ``draws``, ``threads``, ``noise``, ``seed`` or
+            ``frameworks`` (one the study has no runs of), named.
         DatabaseError: the database is no study, or a relearned run differs.
     """
     integer("draws", draws, 2, MAX_DRAWS + 1)
@@ -286,14 +315,16 @@ def replay_study(
     for integration in against:
         check_integration(integration)
     with Database(db_path) as db:
+        if frameworks is not None:
+            frameworks = _study_frameworks(db, frameworks)
         integrations = list(dict.fromkeys(against))
-        todo = plan(db, integrations, draws, noise, seed)
+        todo = plan(db, integrations, draws, noise, seed, frameworks)
         if relearn_missing and todo.without_controller:
             for key in tqdm(
                 todo.without_controller, desc="relearning", unit="run", disable=not progress
             ):
                 relearn(db, key)
-            todo = plan(db, integrations, draws, noise, seed)
+            todo = plan(db, integrations, draws, noise, seed, frameworks)
         for _ in tqdm(
             _steps(db, todo, draws, threads, noise, seed),
             total=todo.steps,

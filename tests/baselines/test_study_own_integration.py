@@ -9,6 +9,7 @@ import sqlite3
 import numpy as np
 import pytest
 
+from baselines.study import __main__ as cli
 from baselines.study.data import load_checkpoint_scores, load_replayed_runs, load_replays
 from baselines.study.database import Database
 from baselines.study.episodes import (
@@ -136,3 +137,21 @@ def test_an_against_integration_that_is_one_frameworks_own_replays_the_others_on
     assert data.frameworks == [CPG, ANN]  # now a reading of every framework
     found = readings.replay_integrations(db, data)
     assert list(found) == [LABEL, OWN_CPG, *AGAINST]
+
+
+def test_a_replay_of_some_frameworks_replays_their_runs_only(replayed, tmp_path, capsys):
+    db = tmp_path / "study.sqlite"
+    db.write_bytes(replayed.read_bytes())  # the module's database stays as it was
+    other = "implicitfast:0.002"  # as RK4 for the ANN and PPO runs of the as-run study
+    done = replay_study(db, [other], draws=3, progress=False, frameworks=[ANN])
+    assert {key[0] for key, _ in done.missing} == {ANN} and done.integrations[-1] == other
+    with Database(db, readonly=True) as opened:
+        assert {key[0] for key in opened.replays(other)} == {ANN}
+    with pytest.raises(FieldError, match=r"frameworks.*no runs of 'drl-ppo'; it has cpg-revde"):
+        replay_study(db, [other], draws=3, progress=False, frameworks=["drl-ppo"])
+    argv = ["replay", "--db", str(db), "--against", other, "--draws", "3", "--quiet"]
+    assert cli.main([*argv, "--frameworks", ANN]) == 0  # done already: nothing to replay
+    assert f"replayed 0 run(s) under {STUDY}, {other}" in capsys.readouterr().out
+    with pytest.raises(SystemExit) as exit_info:
+        cli.main([*argv, "--frameworks", "drl-ppo"])
+    assert exit_info.value.code == 2 and "--frameworks" in capsys.readouterr().err
