@@ -126,7 +126,7 @@ def train_config(
         integrator=integrator,
         max_episode_steps=settings.max_episode_steps,
         # one MuJoCo thread per run: the black-box evaluator's batch, PPO's batched VecEnv
-        params={"nthread": 1},
+        params={**settings.params.get(framework, {}), "nthread": 1},
         env_kwargs=settings.environment_arguments(),
     )
 
@@ -166,6 +166,8 @@ def study_settings(frameworks: Sequence[str], robot: str, settings: StudySetting
             out[name] = getattr(settings, name)
     if settings.integrations:
         out["integrations"] = dict(settings.integrations)
+    if settings.params:
+        out["params"] = dict(settings.params)
     with single_threaded():
         for name in frameworks:
             config = train_config(name, robot, 0, settings)
@@ -263,25 +265,29 @@ def run_study(
     return StudySummary(planned=len(specs), **summary)
 
 
-def _check_integrations(db: Database, settings: StudySettings) -> None:
-    """Refuse ``settings.integrations`` other than those of the study the database holds.
+def _check_per_framework(db: Database, settings: StudySettings) -> None:
+    """Refuse ``settings.integrations`` or ``settings.params`` other than those of the
+    study the database holds.
 
-    The settings' check compares only the keys both hold, and ``integrations`` (as the
-    ``physics_settings/<framework>`` it adds) is recorded only when given: without this,
-    a study resumed with ``--integration`` dropped or added would plan its new runs at
-    another integration than its first ones.
+    The settings' check compares only the keys both hold, and these two (as the
+    ``physics_settings/<framework>`` the first adds) are recorded only when given:
+    without this, a study resumed with ``--integration`` or ``--params`` dropped or added
+    would plan its new runs otherwise than its first ones.
 
     Raises:
-        SettingsMismatch: the database holds a study with other per-framework integrations.
+        SettingsMismatch: the database holds a study with other per-framework settings.
     """
     stored = db.settings()  # a new database holds its schema_version alone
-    if "evaluations" in stored and stored.get("integrations", {}) != dict(settings.integrations):
-        raise SettingsMismatch(
-            f"{db.path} holds a study with other settings (integrations "
-            f"{json.dumps(stored.get('integrations', {}))} there, "
-            f"{json.dumps(dict(settings.integrations))} now); use another --db or the same "
-            "settings"
-        )
+    if "evaluations" not in stored:
+        return
+    for name in ("integrations", "params"):
+        wanted = json.loads(json.dumps(getattr(settings, name)))
+        if stored.get(name, {}) != wanted:
+            raise SettingsMismatch(
+                f"{db.path} holds a study with other settings ({name} "
+                f"{json.dumps(stored.get(name, {}))} there, {json.dumps(wanted)} now); use "
+                "another --db or the same settings"
+            )
 
 
 def _open_plan(
@@ -298,7 +304,7 @@ def _open_plan(
         SettingsMismatch: the database holds a study with other settings.
     """
     bodies = {f"body/{s.robot}": str(s.config.body) for s in specs}
-    _check_integrations(db, settings)
+    _check_per_framework(db, settings)
     db.check_settings({**study_settings(frameworks, robot, settings), **bodies})
     db.plan(
         (s.framework, s.robot, s.repetition, s.config.seed, json.dumps(s.config.to_dict()))

@@ -55,6 +55,10 @@ class StudySettings:
             ``baselines.train --env-kwargs`` does (a sequence of such strings is parsed
             here too).
         timestep, integrator: overrides of the preset's integration (None: the preset's).
+        params: hyperparameters of one framework's runs, by framework name
+            (``{"cpg-revde": {"population_size": 20}}``), as ``baselines.train --params``
+            takes them (a run's ``nthread`` stays 1); ``study run --params`` parses them
+            from ``framework=key:value`` strings.
         integrations: one framework's integration, ``integrator:timestep``, by framework
             name (``{"cpg-revde": "euler:0.00025"}``): its runs go at it, whatever
             ``timestep`` and ``integrator`` say; ``study run --integration`` parses them
@@ -91,11 +95,19 @@ class StudySettings:
         group="physics",
     )
 
+    params: dict[str, dict[str, Any]] = option(
+        factory=dict,
+        metavar="FRAMEWORK=KEY:VALUE",
+        help="a hyperparameter of one framework's runs, as train's --params "
+        "(cpg-revde=population_size:20)",
+    )
+
     def __post_init__(self) -> None:
         integer("evaluations", self.evaluations, 1, train.MAX_EVALUATIONS + 1)
         integer("max_episode_steps", self.max_episode_steps, 1, train.LONGEST_EPISODE + 1)
         check_physics(self.physics, self.timestep, self.integrator)
         object.__setattr__(self, "integrations", _integrations(self.physics, self.integrations))
+        object.__setattr__(self, "params", _framework_params(self.params))
         object.__setattr__(self, "env_kwargs", _environment_arguments(self.env_kwargs))
         if self.suite is not None:
             object.__setattr__(self, "suite", str(Path(self.suite).resolve()))
@@ -176,6 +188,42 @@ def _integrations(physics: str, value: Any) -> dict[str, str]:
     return out
 
 
+def _framework_params(value: Any) -> dict[str, dict[str, Any]]:
+    """``params`` as a dict of hyperparameters by framework: a mapping of framework names
+    to dicts, or ``framework=key:value`` strings parsed (values as train's ``--params``).
+
+    Raises:
+        FieldError: of ``params``: an item not of that form, or an unknown framework.
+    """
+    where = "{params}"
+    if isinstance(value, Mapping):
+        items = [(name, dict(given)) for name, given in value.items() if isinstance(given, Mapping)]
+        if len(items) != len(value):
+            raise FieldError(f"{where} must map framework names to dicts", "params")
+    elif isinstance(value, str) or not isinstance(value, Sequence):
+        raise FieldError(
+            f"{where} must be a dict, or a sequence of framework=key:value strings", "params"
+        )
+    else:
+        items = []
+        for item in value:
+            name, sep, pair = str(item).partition("=")
+            if not sep:
+                raise FieldError(f"{where} {item!r}: write framework=key:value", "params")
+            items.append((name, train.parse_params([pair], "params")))
+    out: dict[str, dict[str, Any]] = {}
+    for name, given in items:
+        if name not in FRAMEWORKS:
+            raise FieldError(
+                f"{where}: unknown framework {name!r}; choose one of {', '.join(FRAMEWORKS)}",
+                "params",
+            )
+        if not all(isinstance(key, str) for key in given):
+            raise FieldError(f"{where} {name}: hyperparameter names must be strings", "params")
+        out.setdefault(name, {}).update(given)
+    return out
+
+
 def _environment_arguments(value: Any) -> dict[str, Any]:
     """``env_kwargs`` as a dict: a mapping of names, or ``key:value`` strings parsed.
 
@@ -213,14 +261,15 @@ def check_study(
     """
     frameworks = choose_all(frameworks, list(FRAMEWORKS), "framework", "frameworks")
     robots = choose_all(robots, settings.robots(), "robot", "robots")
-    for name in settings.integrations:
-        if name not in frameworks:
-            raise FieldError(
-                f"{{integrations}} names {name}, which the study does not run "
-                f"(its frameworks: {', '.join(frameworks)})",
-                "integrations",
-                "frameworks",
-            )
+    for field_name in ("integrations", "params"):
+        for name in getattr(settings, field_name):
+            if name not in frameworks:
+                raise FieldError(
+                    f"{{{field_name}}} names {name}, which the study does not run "
+                    f"(its frameworks: {', '.join(frameworks)})",
+                    field_name,
+                    "frameworks",
+                )
     integer("repetitions", repetitions, 1, MAX_REPETITIONS + 1)
     if workers is not None:
         integer("workers", workers, 1, MAX_WORKERS + 1)

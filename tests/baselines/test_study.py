@@ -731,6 +731,53 @@ def test_one_framework_gets_an_integration_of_its_own_over_the_studys():
     assert "integrations" not in study_settings(["cpg-revde"], "spider", TINY_SETTINGS)
 
 
+def test_one_framework_gets_hyperparameters_of_its_own(tmp_path, capsys):
+    args = cli.build_parser().parse_args(
+        ["run", *TINY, "--params", "cpg-revde=population_size:12",
+         "cpg-revde=policy_kwargs:dict(output='clip')"]
+    )  # fmt: skip
+    settings = cli.from_args(StudySettings, args, args.run_parser)
+    given = {"population_size": 12, "policy_kwargs": {"output": "clip"}}
+    assert settings.params == {"cpg-revde": given}
+    cpg, ann = plan_runs(["cpg-revde", "ann-revde"], ["spider"], 1, settings)
+    assert cpg.config.params == {**given, "nthread": 1}  # one MuJoCo thread a run still
+    assert ann.config.params == {"nthread": 1}
+    meta = study_settings(["cpg-revde", "ann-revde"], "spider", settings)
+    assert meta["params"] == {"cpg-revde": given}
+    assert meta["hyperparameters/cpg-revde"]["population_size"] == 12
+    assert meta["hyperparameters/ann-revde"]["population_size"] == 10
+    assert "params" not in study_settings(["cpg-revde"], "spider", TINY_SETTINGS)
+    for bad, message in (
+        (("cpg-revde:population_size:12",), "write framework=key:value"),
+        (("cpg-revd=population_size:12",), "unknown framework 'cpg-revd'"),
+        (("cpg-revde=population_size",), "wants key:value"),
+        ({"cpg-revde": 12}, "must map framework names to dicts"),
+    ):
+        with pytest.raises(ValueError, match=f"^params.*{message}"):
+            StudySettings(params=bad)
+    db = tmp_path / "study.sqlite"
+    with pytest.raises(ValueError, match="population_size"):  # the learner's own check
+        run_study(db, ["cpg-revde"], ["spider"], 1,
+                  StudySettings(10, "fast", 5, params={"cpg-revde": {"population_size": 2}}),
+                  progress=False)  # fmt: skip
+    with pytest.raises(ValueError, match=r"params.*names drl-ppo, which the study does not run"):
+        run_study(db, ["cpg-revde"], ["spider"], 1,
+                  StudySettings(10, "fast", 5, params={"drl-ppo": {"n_steps": 10}}),
+                  progress=False)  # fmt: skip
+    assert not db.exists()
+    # resumed without them, or with others, it is refused; with the same, it resumes
+    base = ["run", "--frameworks", "cpg-revde", "--robots", "spider", *TINY, "--repetitions",
+            "1", "--workers", "1", "--quiet", "--db", str(db)]  # fmt: skip
+    own = ["--params", "cpg-revde=population_size:12"]
+    assert cli.main([*base, *own]) == 0
+    for other in ([], ["--params", "cpg-revde=population_size:14"]):
+        with pytest.raises(SystemExit) as exit_info:
+            cli.main([*base, *other])
+        assert exit_info.value.code == 2 and "other settings (params" in capsys.readouterr().err
+    assert cli.main([*base, *own]) == 0
+    assert query(db, "SELECT COUNT(*) FROM runs WHERE status = 'done'") == [(1,)]
+
+
 def test_a_bad_integration_of_one_framework_is_refused_naming_it(tmp_path):
     for bad, message in (
         (("cpg-revde:euler:0.001",), "write framework=integrator:timestep"),
