@@ -116,7 +116,9 @@ def _labels(args: argparse.Namespace) -> list[str]:
 
 def compare(args: argparse.Namespace) -> int:
     """``study compare``: the verdicts of two or more studies side by side, written as
-    ``verdicts_compared.md`` and ``.csv`` into ``--out`` and printed (Markdown)."""
+    ``verdicts_compared.md`` and ``.csv`` into ``--out``, and with the answer in a few
+    lines above the table (which claims hold in which study and reading, and where the
+    studies differ) as ``verdicts_compared_summary.md``, which is printed."""
     if len(args.db) < 2:
         raise _error(f"compare needs two or more --db, got {len(args.db)}")
     for db in args.db:
@@ -124,16 +126,20 @@ def compare(args: argparse.Namespace) -> int:
             raise _error(f"no database {db}")
     labels = _labels(args)
     _check_resamples_and_out(args, f"{COMPARED}.md")
-    from baselines.study.report import compare_studies  # scipy: when asked
+    from baselines.study.report.compare import compare_verdicts, summary  # scipy: when asked
     from baselines.study.report.tables import Folder
+    from modbot_gym.files import write_file
 
+    dbs = dict(zip(labels, args.db))
     try:
-        table = compare_studies(dict(zip(labels, args.db)), n_boot=args.bootstrap, seed=args.seed)
+        table, outcomes = compare_verdicts(dbs, n_boot=args.bootstrap, seed=args.seed)
     except (ValueError, DatabaseError) as exc:
         raise _error(str(exc)) from None
+    text = summary(outcomes) + "\n" + table.markdown()
     try:
         Folder(Path(args.out)).table(table)
+        write_file(Path(args.out) / f"{COMPARED}_summary.md", text)
     except OSError as exc:
         raise _error(f"--out {args.out}: {exc.strerror or exc}") from None
-    print(table.markdown(), end="")
+    print(text, end="")
     return 0

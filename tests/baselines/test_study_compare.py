@@ -14,6 +14,7 @@ from baselines.study.data import load
 from baselines.study.replay import replay_study
 from baselines.study.report import compare_studies, write_report
 from baselines.study.report.compare import NO_HONEST, NOT_MEASURABLE
+from baselines.study.report.compare import summary as compare_summary
 from baselines.study.runner import StudySettings, run_study
 
 FRAMEWORKS = ["cpg-revde", "ann-revde", "drl-ppo"]
@@ -95,12 +96,21 @@ def test_the_command_writes_and_prints_the_table(studies, tmp_path, capsys):
             "--bootstrap", str(N_BOOT)]  # fmt: skip
     assert cli.main(argv) == 0
     printed = capsys.readouterr().out
-    assert printed == (out / "verdicts_compared.md").read_text()
-    assert printed.startswith(
+    assert printed == (out / "verdicts_compared_summary.md").read_text()
+    table = (out / "verdicts_compared.md").read_text()
+    assert printed.endswith("\n" + table)
+    assert table.startswith(
         "| # | the paper's claim | this suite's task: learning's best | this suite's task: "
         f"honest, at the checkpoints | as-run: learning's best | as-run: replayed, {OWN} |"
     )
-    assert len(printed.splitlines()) == 2 + 8
+    assert len(table.splitlines()) == 2 + 8
+    # the answer above it: each column's claims by verdict, then where the studies differ
+    lines = printed[: -len(table) - 1].splitlines()
+    assert len(lines) == 4 + 2
+    assert lines[0].startswith("- **this suite's task: learning's best**: ")
+    assert lines[3].startswith(f"- **as-run: replayed, {OWN}**: ")
+    assert lines[4].startswith("- On the paper's measure, this suite's task against as-run: ")
+    assert lines[5].startswith("- On the honest score, this suite's task against as-run: ")
     with open(out / "verdicts_compared.csv", newline="") as f:
         assert len(list(csv.reader(f))) == 1 + 8
     assert cli.main(["compare", "--db", str(studies[0]), "--db", str(studies[1]), "--out",
@@ -140,3 +150,23 @@ def test_a_study_without_an_honest_score_gets_a_column_that_says_so(studies, tmp
     assert list(table.header)[-2:] == ["bare: learning's best", "bare: honest score (none)"]
     assert {row[-1] for row in table.rows} == {NO_HONEST}
     assert all(row[-2] != NO_HONEST for row in table.rows)  # its learning is judged all the same
+
+
+def test_the_summary_lists_each_cells_verdict_and_the_claims_that_differ():
+    outcomes = {
+        "suite": {"learning's best": {1: "cannot tell", 2: "does not hold", 3: "holds"},
+                  "honest": {1: "does not hold", 2: NOT_MEASURABLE, 3: "holds"}},
+        "as-run": {"learning's best": {1: "holds", 2: "does not hold", 3: "holds"},
+                   "honest score (none)": {1: NO_HONEST, 2: NO_HONEST, 3: NO_HONEST}},
+    }  # fmt: skip
+    assert compare_summary(outcomes).splitlines() == [
+        "- **suite: learning's best**: cannot tell 1; does not hold 2; holds 3.",
+        f"- **suite: honest**: does not hold 1; {NOT_MEASURABLE} 2; holds 3.",
+        "- **as-run: learning's best**: holds 1, 3; does not hold 2.",
+        f"- **as-run: honest score (none)**: {NO_HONEST} 1, 2, 3.",
+        "- On the paper's measure, suite against as-run: the verdicts differ on claims "
+        "1 (cannot tell / holds).",
+        "- On the honest score, suite against as-run: the verdicts differ on claims "
+        f"1 (does not hold / {NO_HONEST}), 2 ({NOT_MEASURABLE} / {NO_HONEST}), "
+        f"3 (holds / {NO_HONEST}).",
+    ]

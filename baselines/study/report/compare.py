@@ -26,7 +26,15 @@ from baselines.study.report.tables import Table
 from baselines.study.verdicts import Verdict
 from baselines.study.verdicts.rules import CURVES_ONLY
 
-__all__ = ["NOT_MEASURABLE", "NO_HONEST", "cell", "compare_studies", "study_readings"]
+__all__ = [
+    "NOT_MEASURABLE",
+    "NO_HONEST",
+    "cell",
+    "compare_studies",
+    "compare_verdicts",
+    "study_readings",
+    "summary",
+]
 
 #: A claim on the learning curves in a reading of final controllers only.
 NOT_MEASURABLE = CURVES_ONLY
@@ -64,6 +72,13 @@ def study_readings(
 
 
 def compare_studies(dbs: Mapping[str, str | Path], *, n_boot: int = 2000, seed: int = 0) -> Table:
+    """The verdicts of studies side by side: the table of :func:`compare_verdicts`."""
+    return compare_verdicts(dbs, n_boot=n_boot, seed=seed)[0]
+
+
+def compare_verdicts(
+    dbs: Mapping[str, str | Path], *, n_boot: int = 2000, seed: int = 0
+) -> tuple[Table, dict[str, dict[int, str]]]:
     """The verdicts of studies side by side (module docstring): the table
     ``verdicts_compared``, a row per claim; for each study the columns ``"<label>:
     learning's best"`` and ``"<label>: <its honest reading>"`` (``honest, at the
@@ -75,7 +90,10 @@ def compare_studies(dbs: Mapping[str, str | Path], *, n_boot: int = 2000, seed: 
         seed: the bootstrap's random seed (as ``study report``'s).
 
     Returns:
-        The table, to write with :meth:`~baselines.study.report.tables.Folder.table`.
+        The table, to write with :meth:`~baselines.study.report.tables.Folder.table`,
+        and its cells' verdicts: study label -> reading (the paper's measure first, then
+        the honest score, named as in the header) -> claim number -> the verdict,
+        :data:`NOT_MEASURABLE` or :data:`NO_HONEST`; for :func:`summary`.
 
     Raises:
         ValueError: where ``dbs`` names fewer than two studies, or a study has no robot
@@ -85,19 +103,57 @@ def compare_studies(dbs: Mapping[str, str | Path], *, n_boot: int = 2000, seed: 
     if len(dbs) < 2:
         raise ValueError(f"dbs: two or more studies to compare, got {len(dbs)}")
     header, columns = [], []
+    outcomes: dict[str, dict[str, dict[int, str]]] = {}
     claims: dict[int, str] = {}
     for name, path in dbs.items():
         learned, honest_name, honest = study_readings(path, n_boot, seed)
         claims |= {v.number: v.claim for v in learned}
-        header += [f"{name}: {readings.LEARNED}", f"{name}: {honest_name or 'honest score (none)'}"]
+        honest_column = honest_name or "honest score (none)"
+        header += [f"{name}: {readings.LEARNED}", f"{name}: {honest_column}"]
         columns.append({v.number: cell(v) for v in learned})
-        by_number = {v.number: cell(v) for v in honest}
+        outcomes[name] = {readings.LEARNED: {v.number: str(v.verdict) for v in learned}}
+        by_number = {v.number: v for v in honest}
         missing = NOT_MEASURABLE if honest_name is not None else NO_HONEST
-        columns.append({n: by_number.get(n, missing) for n in claims})
+        columns.append({n: cell(by_number[n]) if n in by_number else missing for n in claims})
+        outcomes[name][honest_column] = {
+            n: str(by_number[n].verdict) if n in by_number else missing for n in claims
+        }
     rows = [[n, claim, *(column[n] for column in columns)] for n, claim in claims.items()]
-    return Table(
+    table = Table(
         "verdicts_compared",
         ["number", "claim", *header],
         rows,
         ["#", "the paper's claim", *header],
     )
+    return table, outcomes
+
+
+def summary(outcomes: Mapping[str, Mapping[str, Mapping[int, str]]]) -> str:
+    """The answer in a few lines, from :func:`compare_verdicts`'s verdicts: for each
+    study and reading the claims by verdict, and for each pair of studies on the same
+    reading (the paper's measure; the honest score) the claims whose verdicts differ.
+    """
+    lines = []
+    for study, columns in outcomes.items():
+        for column, found in columns.items():
+            by_verdict: dict[str, list[int]] = {}
+            for number, verdict in sorted(found.items()):
+                by_verdict.setdefault(verdict, []).append(number)
+            parts = [f"{v} {', '.join(map(str, ns))}" for v, ns in by_verdict.items()]
+            lines.append(f"- **{study}: {column}**: " + "; ".join(parts) + ".")
+    studies = list(outcomes)
+    for k, reading in enumerate(("the paper's measure", "the honest score")):
+        for a, first in enumerate(studies):
+            for second in studies[a + 1 :]:
+                one, other = (list(outcomes[s].values())[k] for s in (first, second))
+                differ = [
+                    f"{n} ({one[n]} / {other.get(n, '-')})"
+                    for n in sorted(one)
+                    if one[n] != other.get(n)
+                ]
+                lines.append(
+                    f"- On {reading}, {first} against {second}: "
+                    + (f"the verdicts differ on claims {', '.join(differ)}." if differ
+                       else "every verdict is the same.")
+                )  # fmt: skip
+    return "\n".join(lines) + "\n"
