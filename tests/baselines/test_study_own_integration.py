@@ -106,7 +106,7 @@ def test_the_own_readings_load_both_frameworks_under_their_own(replayed):
 def test_the_report_names_both_integrations_of_the_own_reading(replayed, tmp_path):
     write_report(replayed, tmp_path, n_boot=50)
     text = (tmp_path / "report.md").read_text()
-    assert f"the frameworks' own integrations ({LABEL}) and others" in text
+    assert f"the frameworks' own integrations, {LABEL}, and others" in text
     assert f"replayed speed ({LABEL}, mean of 3 perturbed starts" in text
     with open(tmp_path / "replays.csv") as f:
         rows = list(csv.DictReader(f))

@@ -174,7 +174,8 @@ def replays(
         "Every run's learned controller (a RevDE run's best, a PPO run's final policy) "
         "replayed, deterministic 30 s episodes batched (`python -m baselines.study replay`): "
         "draw 0 from the start state, the other draws from perturbed starts, under the "
-        f"{own_words(data)} ({own}) and others of the same model "
+        + (f"{own_words(data)} ({own})" if "(" not in own else f"{own_words(data)}, {own},")
+        + " and others of the same model "
         f"({starts}). A CPG's or ANN's draw 0 under its own integration is its best episode "
         "of learning again; the optimiser picked that episode as its best of all, so a run's "
         "replayed speed is the mean of its perturbed draws, and *kept* is that mean over the "
