@@ -17,12 +17,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
 from baselines.frameworks import label
 from baselines.study.data import load_replayed_runs
 from baselines.study.database import Database, DatabaseError
 from baselines.study.episodes import own_reading
+from baselines.study.report.numbers import replay_summaries
 from modbot_gym.cli import ArgumentError, Parser, command
 
 
@@ -39,13 +38,11 @@ def kept_shares(db_path: str | Path, robots: list[str] | None = None) -> dict:
         frameworks = list(dict.fromkeys(row[0] for row in db.run_table()))
     name, integration = own_reading(settings, frameworks)
     runs = load_replayed_runs(db_path, {name: integration}, settings["evaluations"])
-    rows = {}
-    for framework in frameworks:
-        chosen = [r for r in runs if r.framework == framework and (not robots or r.robot in robots)]
-        if chosen:
-            best = float(np.mean([r.best_cm_s for r in chosen]))
-            honest = float(np.mean([r.under[name].replayed_cm_s for r in chosen]))
-            rows[framework] = (len(chosen), best, honest, honest / best)
+    chosen = [r for r in runs if not robots or r.robot in robots]
+    rows = {
+        m.framework: (m.runs, m.best_cm_s, m.under[name].replayed_cm_s, m.under[name].kept)
+        for m in replay_summaries(frameworks, chosen, [name])
+    }  # the report's means (its "Learned controllers replayed")
     return {"physics": settings["physics"], "integration": name, "frameworks": rows}
 
 
